@@ -1,0 +1,11 @@
+#pragma once
+// Each subcommand of `supervins` lives in its own file and registers itself here. A command's
+// callback throws on failure; main() turns the exception into one line and an exit code.
+
+#include <CLI/CLI.hpp>
+
+namespace supervins::app {
+
+void registerDatasetInfoCommand(CLI::App& app);
+
+}  // namespace supervins::app

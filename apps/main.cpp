@@ -1,0 +1,42 @@
+// `supervins`: the project's single command. Exit codes: 0 success, 1 bad input or a failed
+// run (the message names the file/line/key), 2 a wrong command line.
+
+#include <cstdio>
+#include <exception>
+
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include "commands/commands.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"SuperVINS in C++: visual-inertial odometry and SLAM for hard imaging conditions"};
+  app.name("supervins");
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "supervins 0.1.0");
+  std::string log_level = "info";
+  app.add_option("--log-level", log_level, "trace, debug, info, warn, error or off")
+      ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "off"}));
+  app.parse_complete_callback([&] { spdlog::set_level(spdlog::level::from_str(log_level)); });
+
+  supervins::app::registerDatasetInfoCommand(app);
+
+  spdlog::set_pattern("[%l] %v");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    fmt::print(stderr, "supervins: {} (see supervins --help)\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "supervins: error: {}\n", e.what());
+    return 1;
+  }
+  return 0;
+}

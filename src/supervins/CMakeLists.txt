@@ -1,0 +1,4 @@
+# Modules in dependency order; each folder declares its own library with supervins_module().
+foreach(module common io)
+  add_subdirectory(${module})
+endforeach()

@@ -1,0 +1,73 @@
+#pragma once
+// An EuRoC/ASL dataset folder (`<root>/mav0/{cam0,cam1,imu0,state_groundtruth_estimate0}`) as
+// a time-ordered stream of IMU samples and camera frames.
+//
+// Everything except the images is read and checked when the dataset is opened, so that bad
+// input fails before a run starts, with the file and line. Faults that real datasets have and
+// where skipping is right (a listed frame whose image file is missing, a cam1 frame without a
+// cam0 partner) are skipped with one warning that gives the count.
+
+#include <filesystem>
+#include <optional>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "supervins/io/euroc_sensor_yaml.h"
+#include "supervins/io/sensor_data.h"
+#include "supervins/io/trajectory_io.h"
+
+namespace supervins {
+
+struct EurocDatasetOptions {
+  /// Ground truth to use instead of state_groundtruth_estimate0/data.csv (EuRoC CSV or TUM).
+  std::optional<std::filesystem::path> ground_truth_file;
+  /// Read cam1 when present (stereo). Off: monocular even if cam1 exists.
+  bool use_cam1 = true;
+};
+
+class EurocDataset {
+ public:
+  /// `root` is the folder that holds mav0/ (or mav0 itself). Throws InputError/ConfigError.
+  explicit EurocDataset(const std::filesystem::path& root, const EurocDatasetOptions& options = {});
+
+  const std::filesystem::path& root() const { return mav0_; }
+  bool isStereo() const { return cam1_.has_value(); }
+  const CameraCalibration& cam0() const { return cam0_; }
+  const std::optional<CameraCalibration>& cam1() const { return cam1_; }
+  const ImuCalibration& imuCalibration() const { return imu_calibration_; }
+
+  const std::vector<CameraFrameRef>& frames() const { return frames_; }
+  const std::vector<ImuSample>& imu() const { return imu_; }
+  /// Ground truth in the body (IMU) frame, when the dataset has it.
+  const std::optional<std::vector<GroundTruthState>>& groundTruth() const { return ground_truth_; }
+
+  /// Decodes a grey image and checks it against the calibration's resolution. Throws InputError
+  /// naming the file when it cannot be decoded or has the wrong size.
+  cv::Mat loadImage(const std::filesystem::path& path, const CameraCalibration& calibration) const;
+
+  /// All IMU samples and frames merged in time order; at equal stamps IMU comes first, so that
+  /// a consumer has the IMU up to a frame's time when the frame arrives.
+  class Stream {
+   public:
+    explicit Stream(const EurocDataset& dataset) : dataset_(dataset) {}
+    std::optional<SensorEvent> next();
+
+   private:
+    const EurocDataset& dataset_;
+    std::size_t imu_index_ = 0;
+    std::size_t frame_index_ = 0;
+  };
+  Stream stream() const { return Stream(*this); }
+
+ private:
+  std::filesystem::path mav0_;
+  CameraCalibration cam0_;
+  std::optional<CameraCalibration> cam1_;
+  ImuCalibration imu_calibration_;
+  std::vector<CameraFrameRef> frames_;
+  std::vector<ImuSample> imu_;
+  std::optional<std::vector<GroundTruthState>> ground_truth_;
+};
+
+}  // namespace supervins

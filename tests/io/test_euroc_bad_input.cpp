@@ -1,0 +1,172 @@
+// Bad input must give a clear error naming the file (and line), never a crash or a silently
+// wrong answer. Each case starts from a valid tiny dataset and breaks one thing.
+
+#include <gtest/gtest.h>
+
+#include <random>
+#include <regex>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include "io/euroc_fixture.h"
+#include "support/test_support.h"
+#include "supervins/common/error.h"
+#include "supervins/io/euroc_dataset.h"
+
+namespace supervins {
+namespace {
+
+namespace fs = std::filesystem;
+
+// Opens the dataset and expects an error whose message contains every one of `needles`.
+void expectError(const fs::path& root, const std::vector<std::string>& needles) {
+  try {
+    const EurocDataset dataset(root);
+    for (const auto& f : dataset.frames()) dataset.loadImage(f.left, dataset.cam0());
+    ADD_FAILURE() << "no error; expected one mentioning " << needles.front();
+  } catch (const std::runtime_error& e) {
+    for (const auto& needle : needles)
+      EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << "message: " << e.what();
+  }
+}
+
+class EurocBadInput : public ::testing::Test {
+ protected:
+  void SetUp() override { root_ = test::writeTinyEuroc(test::scratchDir("bad")); }
+  fs::path mav0() const { return root_ / "mav0"; }
+  void replaceLine(const fs::path& file, int line, const std::string& text) {
+    std::string content = test::readText(file);
+    std::vector<std::string> lines;
+    std::size_t start = 0;
+    while (start < content.size()) {
+      const std::size_t end = content.find('\n', start);
+      lines.push_back(content.substr(start, end - start));
+      start = end == std::string::npos ? content.size() : end + 1;
+    }
+    lines.at(static_cast<std::size_t>(line - 1)) = text;
+    std::string joined;
+    for (const auto& l : lines) joined += l + "\n";
+    test::writeText(file, joined);
+  }
+  fs::path root_;
+};
+
+TEST_F(EurocBadInput, MissingFolders) {
+  expectError(root_ / "nothing_here", {"does not exist"});
+  fs::remove_all(mav0() / "imu0");
+  expectError(root_, {"imu0"});
+}
+
+TEST_F(EurocBadInput, MissingDataCsv) {
+  fs::remove(mav0() / "cam0" / "data.csv");
+  expectError(root_, {"cam0/data.csv", "does not exist"});
+}
+
+TEST_F(EurocBadInput, MissingSensorYaml) {
+  fs::remove(mav0() / "cam0" / "sensor.yaml");
+  expectError(root_, {"cam0/sensor.yaml"});
+}
+
+TEST_F(EurocBadInput, MalformedImuLine) {
+  replaceLine(mav0() / "imu0" / "data.csv", 5, "999965000000,0.1,abc,0.3,0.1,0.2,9.8");
+  expectError(root_, {"imu0/data.csv:5:", "not a number"});
+}
+
+TEST_F(EurocBadInput, ImuWithTooFewColumns) {
+  replaceLine(mav0() / "imu0" / "data.csv", 3, "999955000000,0.1,0.2");
+  expectError(root_, {"imu0/data.csv:3:", "expected 7 fields"});
+}
+
+TEST_F(EurocBadInput, NanAndInfImu) {
+  replaceLine(mav0() / "imu0" / "data.csv", 4, "999960000000,nan,0.2,0.3,0.1,0.2,9.8");
+  expectError(root_, {"imu0/data.csv:4:", "not finite"});
+  SetUp();
+  replaceLine(mav0() / "imu0" / "data.csv", 4, "999960000000,0.1,0.2,0.3,inf,0.2,9.8");
+  expectError(root_, {"imu0/data.csv:4:", "not finite"});
+}
+
+TEST_F(EurocBadInput, NonMonotonicAndDuplicateImuStamps) {
+  replaceLine(mav0() / "imu0" / "data.csv", 4, "1,0.1,0.2,0.3,0.1,0.2,9.8");
+  expectError(root_, {"imu0/data.csv:4:", "earlier"});
+  SetUp();
+  const std::string line2 = "999950000000,0.01,0.02,0.03,0.1,0.2,9.81";
+  replaceLine(mav0() / "imu0" / "data.csv", 3, line2);
+  expectError(root_, {"imu0/data.csv:3:", "duplicate"});
+}
+
+TEST_F(EurocBadInput, DuplicateFrameStamp) {
+  const std::string first = "1000000000000,1000000000000.png";
+  replaceLine(mav0() / "cam0" / "data.csv", 3, first);
+  expectError(root_, {"cam0/data.csv:3:", "duplicate"});
+}
+
+TEST_F(EurocBadInput, MissingImageIsSkipped) {
+  fs::remove(mav0() / "cam0" / "data" / "1000050000000.png");
+  const EurocDataset dataset(root_);
+  EXPECT_EQ(dataset.frames().size(), 3u);
+}
+
+TEST_F(EurocBadInput, UndecodableAndWrongSizeImages) {
+  test::writeText(mav0() / "cam0" / "data" / "1000050000000.png", "this is not a png");
+  expectError(root_, {"1000050000000.png", "cannot decode"});
+  SetUp();
+  cv::imwrite((mav0() / "cam0" / "data" / "1000100000000.png").string(), cv::Mat(5, 5, CV_8UC1, cv::Scalar(0)));
+  expectError(root_, {"1000100000000.png", "5x5", "16x12"});
+}
+
+TEST_F(EurocBadInput, BadCalibrationNamesTheKey) {
+  const fs::path yaml = mav0() / "cam0" / "sensor.yaml";
+  std::string text = test::readText(yaml);
+  test::writeText(yaml, std::regex_replace(text, std::regex("camera_model: pinhole"), "camera_model: fisheye9"));
+  expectError(root_, {"sensor.yaml", "camera_model", "fisheye9"});
+  test::writeText(yaml, std::regex_replace(text, std::regex("intrinsics: \\[10.0, 10.0, 8.0, 6.0\\]"), "intrinsics: [1, 2]"));
+  expectError(root_, {"sensor.yaml", "intrinsics", "expected 4"});
+  test::writeText(yaml, std::regex_replace(text, std::regex("rows: 4"), "rows: 3"));
+  expectError(root_, {"sensor.yaml", "T_BS"});
+  test::writeText(yaml, std::regex_replace(text, std::regex("rate_hz: 20\n"), ""));
+  expectError(root_, {"sensor.yaml", "rate_hz", "missing"});
+}
+
+// Truncated, garbled and empty versions of every CSV and YAML file: each must give an error
+// or a valid dataset, never a crash (the test binary would die) or an uncaught exception type.
+TEST_F(EurocBadInput, TruncatedGarbledAndEmptyFilesNeverCrash) {
+  const std::vector<fs::path> files = {"cam0/data.csv", "cam1/data.csv", "imu0/data.csv",
+                                       "state_groundtruth_estimate0/data.csv", "cam0/sensor.yaml",
+                                       "cam1/sensor.yaml", "imu0/sensor.yaml"};
+  std::mt19937 rng(1234);
+  int errors = 0;
+  int opened = 0;
+  for (const auto& relative : files) {
+    const std::string original = test::readText(mav0() / relative);
+    std::vector<std::string> variants = {"", "\n", std::string(1, '\0'), "\xff\xfe\x00garbage\x01\x02"};
+    for (std::size_t cut : {std::size_t{1}, original.size() / 3, original.size() / 2, original.size() - 1})
+      variants.push_back(original.substr(0, cut));
+    for (int k = 0; k < 12; ++k) {
+      std::string garbled = original;
+      for (int j = 0; j < 6; ++j)
+        garbled[std::uniform_int_distribution<std::size_t>(0, garbled.size() - 1)(rng)] =
+            static_cast<char>(std::uniform_int_distribution<int>(0, 255)(rng));
+      variants.push_back(garbled);
+    }
+    for (const auto& variant : variants) {
+      test::writeText(mav0() / relative, variant);
+      try {
+        const EurocDataset dataset(root_);
+        ++opened;
+        EXPECT_FALSE(dataset.frames().empty());
+        EXPECT_FALSE(dataset.imu().empty());
+      } catch (const InputError& e) {
+        ++errors;
+        EXPECT_NE(std::string(e.what()).find(relative.filename().string()), std::string::npos) << e.what();
+      } catch (const ConfigError& e) {
+        ++errors;
+        EXPECT_NE(std::string(e.what()).find("sensor.yaml"), std::string::npos) << e.what();
+      }
+    }
+    test::writeText(mav0() / relative, original);
+  }
+  EXPECT_GT(errors, 50);
+}
+
+}  // namespace
+}  // namespace supervins
