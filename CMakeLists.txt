@@ -53,6 +53,7 @@ function(supervins_module name)
   add_library(supervins::${name} ALIAS supervins_${name})
   target_include_directories(supervins_${name} PUBLIC ${PROJECT_SOURCE_DIR}/src)
   target_link_libraries(supervins_${name} PUBLIC ${M_DEPS} PRIVATE supervins_warnings)
+  set_property(GLOBAL APPEND PROPERTY SUPERVINS_MODULE_TARGETS supervins_${name})
 endfunction()
 
 add_subdirectory(src/supervins)

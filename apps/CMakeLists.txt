@@ -2,5 +2,6 @@
 file(GLOB SUPERVINS_COMMAND_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/commands/*.cpp)
 add_executable(supervins main.cpp ${SUPERVINS_COMMAND_SOURCES})
 target_include_directories(supervins PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(supervins PRIVATE supervins_warnings CLI11::CLI11 supervins::io)
+get_property(SUPERVINS_MODULE_TARGETS GLOBAL PROPERTY SUPERVINS_MODULE_TARGETS)
+target_link_libraries(supervins PRIVATE supervins_warnings CLI11::CLI11 ${SUPERVINS_MODULE_TARGETS})
 set_target_properties(supervins PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
