@@ -1,0 +1,100 @@
+#include "supervins/estimator/estimator_config.h"
+
+#include <cmath>
+
+#include <fmt/format.h>
+
+#include "supervins/common/error.h"
+
+namespace supervins {
+
+namespace {
+
+void requirePositive(const std::string& source, const char* key, double value) {
+  if (!std::isfinite(value) || value <= 0.0) {
+    throw ConfigError(source, key, fmt::format("must be a positive number, got {}", value));
+  }
+}
+
+void requireNonNegative(const std::string& source, const char* key, double value) {
+  if (!std::isfinite(value) || value < 0.0) {
+    throw ConfigError(source, key, fmt::format("must be zero or positive, got {}", value));
+  }
+}
+
+void requireRigid(const std::string& source, const char* key, const Eigen::Isometry3d& T) {
+  if (!T.matrix().allFinite()) throw ConfigError(source, key, "has non-finite entries");
+  const Eigen::Matrix3d R = T.linear();
+  const double orthogonality = (R.transpose() * R - Eigen::Matrix3d::Identity()).norm();
+  // 1e-3 admits the 6-7 significant digits config files print rotations with; anything worse is
+  // not a rotation and would silently skew every reprojection.
+  if (orthogonality > 1e-3 || R.determinant() < 0.0) {
+    throw ConfigError(source, key, fmt::format("rotation part is not a rotation (|R^T R - I| = {:.2g})", orthogonality));
+  }
+}
+
+}  // namespace
+
+void EstimatorConfig::validate(const std::string& source) const {
+  if (num_cameras != 1 && num_cameras != 2) {
+    throw ConfigError(source, "num_of_cam", fmt::format("must be 1 or 2, got {}", num_cameras));
+  }
+  if (!use_imu && num_cameras != 2) {
+    throw ConfigError(source, "imu", "running without an IMU needs a stereo camera (num_of_cam: 2)");
+  }
+  requireRigid(source, "body_T_cam0", T_body_cam[0]);
+  if (num_cameras == 2) requireRigid(source, "body_T_cam1", T_body_cam[1]);
+  requirePositive(source, "acc_n", imu_noise.acc_n);
+  requirePositive(source, "gyr_n", imu_noise.gyr_n);
+  requirePositive(source, "acc_w", imu_noise.acc_w);
+  requirePositive(source, "gyr_w", imu_noise.gyr_w);
+  requirePositive(source, "g_norm", g_norm);
+  if (window_size < 4 || window_size > 100) {
+    throw ConfigError(source, "window_size", fmt::format("must be between 4 and 100, got {}", window_size));
+  }
+  requireNonNegative(source, "keyframe_parallax", keyframe_parallax);
+  requirePositive(source, "focal_length", focal_length);
+  requirePositive(source, "feature_sigma_px", feature_sigma_px);
+  requirePositive(source, "huber_scale", huber_scale);
+  requirePositive(source, "min_depth", min_depth);
+  requirePositive(source, "max_depth", max_depth);
+  if (max_depth <= min_depth) throw ConfigError(source, "max_depth", "must be larger than min_depth");
+  requirePositive(source, "init_depth", init_depth);
+  if (min_track_length < 2) {
+    throw ConfigError(source, "min_track_length", fmt::format("must be at least 2, got {}", min_track_length));
+  }
+  requirePositive(source, "outlier_reprojection_px", outlier_reprojection_px);
+  requirePositive(source, "max_solver_time", max_solver_time);
+  if (max_num_iterations < 1) {
+    throw ConfigError(source, "max_num_iterations", fmt::format("must be at least 1, got {}", max_num_iterations));
+  }
+  if (solver_threads < 1) throw ConfigError(source, "solver_threads", "must be at least 1");
+  const int mode = static_cast<int>(estimate_extrinsic);
+  if (mode < 0 || mode > 2) {
+    throw ConfigError(source, "estimate_extrinsic", fmt::format("must be 0, 1 or 2, got {}", mode));
+  }
+  if (!std::isfinite(td) || std::abs(td) > 1.0) {
+    throw ConfigError(source, "td", fmt::format("must be a time offset in seconds within [-1, 1], got {}", td));
+  }
+  if (init.min_correspondences < 8) throw ConfigError(source, "init.min_correspondences", "must be at least 8");
+  requireNonNegative(source, "init.min_parallax_px", init.min_parallax_px);
+  if (init.min_relative_pose_inliers < 5) {
+    throw ConfigError(source, "init.min_relative_pose_inliers", "must be at least 5");
+  }
+  requirePositive(source, "init.relative_pose_threshold_px", init.relative_pose_threshold_px);
+  requirePositive(source, "init.max_gravity_norm_error", init.max_gravity_norm_error);
+  requirePositive(source, "init.max_scale", init.max_scale);
+  requireNonNegative(source, "init.min_accel_std", init.min_accel_std);
+  requireNonNegative(source, "init.min_seconds_between_tries", init.min_seconds_between_tries);
+  if (failure.min_tracked_features < 0) throw ConfigError(source, "failure.min_tracked_features", "must be >= 0");
+  if (failure.max_frames_without_tracks < 0) {
+    throw ConfigError(source, "failure.max_frames_without_tracks", "must be >= 0");
+  }
+  requirePositive(source, "failure.max_accel_bias", failure.max_accel_bias);
+  requirePositive(source, "failure.max_gyro_bias", failure.max_gyro_bias);
+  requirePositive(source, "failure.max_translation_jump", failure.max_translation_jump);
+  requirePositive(source, "failure.max_vertical_jump", failure.max_vertical_jump);
+  requirePositive(source, "failure.max_rotation_jump_deg", failure.max_rotation_jump_deg);
+}
+
+}  // namespace supervins

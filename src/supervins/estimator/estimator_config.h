@@ -1,0 +1,134 @@
+#pragma once
+// Every setting of the sliding-window back end, with the VINS-Fusion config key it comes from
+// (where there is one) and its default. The config-file reader fills this struct; tests build
+// it directly. `validate()` rejects values the estimator cannot work with, naming the key.
+
+#include <array>
+#include <string>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include "supervins/imu/imu_noise.h"
+
+namespace supervins {
+
+/// VINS-Fusion's `estimate_extrinsic`.
+enum class ExtrinsicMode {
+  kFixed = 0,     ///< 0: body_T_cam is exact; never estimated.
+  kRefine = 1,    ///< 1: body_T_cam is a good initial guess; optimised online in the window.
+  kCalibrate = 2  ///< 2: no usable guess; the rotation is calibrated from motion first, then refined.
+};
+
+struct EstimatorInitConfig {
+  /// Monocular SfM needs a frame in the window that shares at least this many features with the
+  /// newest frame (VINS-Mono: 20) ...
+  int min_correspondences = 20;
+  /// ... and whose average parallax to it, in pixels at `focal_length`, is at least this (VINS: 30).
+  double min_parallax_px = 30.0;
+  /// Minimum inlier count of the 5-point relative pose (VINS: 12).
+  int min_relative_pose_inliers = 12;
+  /// RANSAC threshold of the 5-point relative pose, in pixels at `focal_length` (VINS: 0.3).
+  double relative_pose_threshold_px = 0.3;
+  /// Visual-inertial alignment fails when the estimated gravity norm differs from `g_norm` by
+  /// more than this [m/s^2] (VINS: 0.5) ...
+  double max_gravity_norm_error = 0.5;
+  /// ... or when the estimated metric scale is not positive / above this bound.
+  double max_scale = 1000.0;
+  /// Minimum standard deviation of the accelerometer over the window [m/s^2] before a monocular
+  /// initialisation is tried; 0 disables the check (VINS computes it but does not enforce it).
+  double min_accel_std = 0.0;
+  /// Minimum time between two monocular initialisation tries [s] (VINS: 0.1), so that a
+  /// failing SfM does not run on every frame.
+  double min_seconds_between_tries = 0.1;
+};
+
+struct EstimatorFailureConfig {
+  /// Fewer tracked (triangulated) features than this in the newest frame counts as a failure
+  /// (VINS-Fusion logs this case at 2 but does not act on it).
+  int min_tracked_features = 4;
+  /// Number of consecutive frames the feature count may stay below `min_tracked_features`
+  /// before the estimator declares a failure; the IMU carries the state meanwhile.
+  int max_frames_without_tracks = 10;
+  /// Accelerometer bias norm above which the solution is considered diverged [m/s^2] (VINS: 2.5).
+  double max_accel_bias = 2.5;
+  /// Gyroscope bias norm above which the solution is considered diverged [rad/s] (VINS: 1.0).
+  double max_gyro_bias = 1.0;
+  /// Largest plausible change of the newest position between two solves [m] (VINS: 5).
+  double max_translation_jump = 5.0;
+  /// Largest plausible change of the newest height between two solves [m] (VINS: 1).
+  double max_vertical_jump = 1.0;
+  /// Largest plausible change of the newest orientation between two solves [deg] (VINS: 50).
+  double max_rotation_jump_deg = 50.0;
+};
+
+struct EstimatorConfig {
+  // --- sensors -------------------------------------------------------------------------------
+  /// `imu`: fuse the IMU. Without it only stereo is supported (scale comes from the baseline).
+  bool use_imu = true;
+  /// `num_of_cam`: 1 (monocular) or 2 (stereo).
+  int num_cameras = 1;
+  /// `body_T_cam0`, `body_T_cam1`: camera-to-IMU extrinsics (p_body = T_body_cam * p_cam).
+  std::array<Eigen::Isometry3d, 2> T_body_cam = {Eigen::Isometry3d::Identity(), Eigen::Isometry3d::Identity()};
+  /// `acc_n`, `gyr_n`, `acc_w`, `gyr_w`.
+  ImuNoise imu_noise;
+  /// `g_norm`: local gravity magnitude [m/s^2] (VINS-Fusion EuRoC: 9.81007).
+  double g_norm = 9.81007;
+
+  // --- window and keyframes ------------------------------------------------------------------
+  /// Number of keyframes in the sliding window (VINS: WINDOW_SIZE 10); the window holds this
+  /// many keyframes plus the newest frame.
+  int window_size = 10;
+  /// `keyframe_parallax`: the newest frame becomes a keyframe when the average parallax of the
+  /// features it shares with the window is at least this, in pixels at `focal_length`.
+  double keyframe_parallax = 10.0;
+  /// Virtual focal length [px] that converts normalised-plane quantities to pixels for the
+  /// parallax test, the reprojection weight and the outlier threshold (VINS: FOCAL_LENGTH 460).
+  double focal_length = 460.0;
+  /// Standard deviation of a feature measurement in pixels at `focal_length` (VINS: 1.5).
+  double feature_sigma_px = 1.5;
+  /// Huber loss scale on the whitened reprojection residual (VINS: HuberLoss(1.0)).
+  double huber_scale = 1.0;
+  /// Features triangulated closer than this [m] in their first frame are put at `init_depth`
+  /// and left to the optimiser (VINS: 0.1).
+  double min_depth = 0.1;
+  /// Features triangulated farther than this [m] are not used (no usable parallax).
+  double max_depth = 100.0;
+  /// Initial depth of features that could not be triangulated [m] (VINS: INIT_DEPTH 5).
+  double init_depth = 5.0;
+  /// Features are used in the optimisation once seen in at least this many frames (VINS: 4 for
+  /// monocular tracks; stereo features are usable from their first frame).
+  int min_track_length = 4;
+  /// After each solve, features whose mean reprojection error exceeds this [px at focal_length]
+  /// are removed (VINS-Fusion outlierRejection: 3).
+  double outlier_reprojection_px = 3.0;
+
+  // --- solver --------------------------------------------------------------------------------
+  /// `max_solver_time`: wall-clock budget of one window solve [s].
+  double max_solver_time = 0.04;
+  /// `max_num_iterations`: iteration cap of one window solve.
+  int max_num_iterations = 8;
+  /// Threads Ceres may use for Jacobian evaluation and the linear solver.
+  int solver_threads = 1;
+
+  // --- online calibration --------------------------------------------------------------------
+  /// `estimate_extrinsic`.
+  ExtrinsicMode estimate_extrinsic = ExtrinsicMode::kFixed;
+  /// `estimate_td`: estimate the camera-IMU time offset online.
+  bool estimate_td = false;
+  /// `td` [s]: initial time offset, t_imu = t_cam + td.
+  double td = 0.0;
+
+  // --- initialisation and failure ------------------------------------------------------------
+  EstimatorInitConfig init;
+  EstimatorFailureConfig failure;
+
+  /// Fill EstimatorUpdate::window every frame (poses and landmarks of the window keyframes, for
+  /// loop closure). Costs a copy of the window per frame.
+  bool report_window = true;
+
+  /// Throws ConfigError(source, key, what) for the first unusable value.
+  void validate(const std::string& source = "estimator config") const;
+};
+
+}  // namespace supervins
