@@ -37,7 +37,9 @@ add_library(supervins_warnings INTERFACE)
 target_compile_options(supervins_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
   -Wnon-virtual-dtor -Wcast-align -Woverloaded-virtual -Wnull-dereference)
 if(SUPERVINS_WERROR)
-  target_compile_options(supervins_warnings INTERFACE -Werror)
+  # GCC 12 reports maybe-uninitialized inside its own AVX-512 intrinsic headers when Eigen is
+  # inlined with -march=native (false positives); keep the warning visible, do not fail on it.
+  target_compile_options(supervins_warnings INTERFACE -Werror -Wno-error=maybe-uninitialized)
 endif()
 
 # Release builds tune for the machine they run on: the per-frame kernels (Eigen, our own
