@@ -37,15 +37,16 @@ add_library(supervins_warnings INTERFACE)
 target_compile_options(supervins_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
   -Wnon-virtual-dtor -Wcast-align -Woverloaded-virtual -Wnull-dereference)
 if(SUPERVINS_WERROR)
-  # GCC 12 reports maybe-uninitialized inside its own AVX-512 intrinsic headers when Eigen is
-  # inlined with -march=native (false positives); keep the warning visible, do not fail on it.
-  target_compile_options(supervins_warnings INTERFACE -Werror -Wno-error=maybe-uninitialized)
+  target_compile_options(supervins_warnings INTERFACE -Werror)
 endif()
 
 # Release builds tune for the machine they run on: the per-frame kernels (Eigen, our own
-# loops) gain ~1.5x from AVX2/FMA, and the binaries are built where they run.
+# loops) gain ~1.5x from AVX2/FMA, and the binaries are built where they run. AVX-512 code
+# generation stays off: Eigen 3.4's AVX-512 paths make GCC 12 report out-of-bounds loads and
+# uninitialised reads inside its intrinsic headers, and oneDNN picks AVX-512/bf16 kernels at run
+# time by itself, whatever we compile with.
 if(CMAKE_BUILD_TYPE STREQUAL "Release")
-  add_compile_options(-O3 -march=native)
+  add_compile_options(-O3 -march=native -mno-avx512f)
 endif()
 
 # Helper: one static library per module under src/supervins/<module>.
