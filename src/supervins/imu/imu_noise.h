@@ -1,9 +1,11 @@
 #pragma once
 // IMU noise model with the meaning VINS-Fusion gives its config keys (`acc_n`, `gyr_n`,
 // `acc_w`, `gyr_w`), so that its tuned config files keep their behaviour: each value is the
-// standard deviation of the noise of ONE sample, not a continuous-time density. Pre-integration
-// propagates n^2 per sample (through the dt-scaled noise Jacobian), so a continuous density
-// sigma [unit/sqrt(Hz)] at sample rate f corresponds to sigma * sqrt(f) here (fromDensities).
+// standard deviation of the noise of ONE sample, not a continuous-time density (a continuous
+// density sigma [unit/sqrt(Hz)] at sample rate f corresponds to sigma * sqrt(f), fromDensities).
+// Pre-integration propagates n^2 per sample interval for the readings and (w dt)^2 per interval
+// for the bias walks. (VINS-Fusion propagates half the reading variance, as if the two readings
+// of a midpoint step were independent; the same config values give 2x its reading covariance.)
 
 #include <cmath>
 
