@@ -7,5 +7,7 @@
 namespace supervins::app {
 
 void registerDatasetInfoCommand(CLI::App& app);
+void registerEvalCommand(CLI::App& app);
+void registerDemoTrajectoryCommand(CLI::App& app);
 
 }  // namespace supervins::app

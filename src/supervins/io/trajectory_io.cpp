@@ -176,16 +176,25 @@ Trajectory readKitti(const std::filesystem::path& path, const std::optional<std:
   return trajectory;
 }
 
-Trajectory readTrajectory(const std::filesystem::path& path) {
+TrajectoryFormat detectTrajectoryFormat(const std::filesystem::path& path) {
   TextRowReader probe(path);
   if (!probe.next()) throw InputError(probe.path(), 0, "no poses in file");
   const std::size_t fields = probe.fieldCount();
   const bool is_csv = path.extension() == ".csv";
-  if (fields == 12) return readKitti(path);
-  if (fields == 17 || (fields == 8 && is_csv)) return readEurocTrajectory(path);
-  if (fields == 8) return readTum(path);
+  if (fields == 12) return TrajectoryFormat::kKitti;
+  if (fields == 17 || (fields == 8 && is_csv)) return TrajectoryFormat::kEurocCsv;
+  if (fields == 8) return TrajectoryFormat::kTum;
   probe.fail(fmt::format("cannot tell the trajectory format: {} fields (TUM has 8, KITTI 12, EuRoC CSV 8 or 17)",
                          fields));
+}
+
+Trajectory readTrajectory(const std::filesystem::path& path) {
+  switch (detectTrajectoryFormat(path)) {
+    case TrajectoryFormat::kKitti: return readKitti(path);
+    case TrajectoryFormat::kEurocCsv: return readEurocTrajectory(path);
+    case TrajectoryFormat::kTum: break;
+  }
+  return readTum(path);
 }
 
 }  // namespace supervins

@@ -36,6 +36,12 @@ void writeEurocStates(const std::filesystem::path& path, const std::vector<Groun
 /// time stamps 0, 1, 2 ... seconds, so that index pairing and time pairing agree.
 Trajectory readKitti(const std::filesystem::path& path, const std::optional<std::filesystem::path>& times = {});
 
+enum class TrajectoryFormat { kTum, kEurocCsv, kKitti };
+
+/// Tells the format from the first data row: 12 fields = KITTI, 17 fields or a ".csv" file
+/// with 8 = EuRoC, 8 fields otherwise = TUM. Throws InputError for anything else.
+TrajectoryFormat detectTrajectoryFormat(const std::filesystem::path& path);
+
 /// Picks the reader from the content: 12 fields = KITTI, 8 fields with a first column in
 /// seconds = TUM, a ".csv" file with integer ns time stamps = EuRoC.
 Trajectory readTrajectory(const std::filesystem::path& path);

@@ -1,0 +1,90 @@
+// `supervins eval`: ATE and RPE of an estimated trajectory against ground truth, as a table,
+// JSON and a self-contained HTML report.
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include "commands/commands.h"
+#include "supervins/eval/evaluation_json.h"
+#include "supervins/eval/html_report.h"
+#include "supervins/io/trajectory_io.h"
+
+namespace supervins::app {
+
+namespace {
+
+struct EvalArguments {
+  std::string ground_truth;
+  std::string estimate;
+  std::string alignment = "posyaw";
+  double max_dt_s = 0.02;
+  double offset_s = 0.0;
+  double rpe_delta = 1.0;
+  std::string rpe_unit = "m";
+  std::string rpe_pairs_from = "estimate";
+  bool pair_by_index = false;
+  std::string json;
+  std::string report;
+};
+
+void runEval(const EvalArguments& args) {
+  const Trajectory ground_truth = readTrajectory(args.ground_truth);
+  const Trajectory estimate = readTrajectory(args.estimate);
+  eval::EvaluationOptions options;
+  options.alignment = eval::parseAlignmentKind(args.alignment);
+  options.association.max_dt = fromSeconds(args.max_dt_s);
+  options.association.offset = fromSeconds(args.offset_s);
+  // KITTI pose files carry no time stamps: pair them by index, as evo does.
+  options.pair_by_index = args.pair_by_index || detectTrajectoryFormat(args.ground_truth) == TrajectoryFormat::kKitti ||
+                          detectTrajectoryFormat(args.estimate) == TrajectoryFormat::kKitti;
+  options.rpe.delta = args.rpe_delta;
+  options.rpe.unit = args.rpe_unit == "m" ? eval::RpeUnit::kMeters : eval::RpeUnit::kFrames;
+  options.rpe.pairs_from_ground_truth = args.rpe_pairs_from == "gt";
+
+  const eval::EvaluationResult result = eval::evaluateTrajectory(ground_truth, estimate, options);
+  const eval::EvaluationLabels labels{args.ground_truth, args.estimate};
+  fmt::print("{}", eval::formatEvaluationTable(result, options));
+  if (!args.json.empty()) {
+    eval::writeEvaluationJson(args.json, result, options, labels);
+    fmt::print("wrote {}\n", args.json);
+  }
+  if (!args.report.empty()) {
+    eval::writeHtmlReport(args.report, result, options, labels);
+    fmt::print("wrote {}\n", args.report);
+  }
+}
+
+}  // namespace
+
+void registerEvalCommand(CLI::App& app) {
+  auto* cmd = app.add_subcommand("eval", "Evaluate an estimated trajectory against ground truth (ATE, RPE)");
+  auto args = std::make_shared<EvalArguments>();
+  cmd->add_option("--gt", args->ground_truth, "Ground truth: TUM text, EuRoC CSV or KITTI poses")
+      ->required()
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--est", args->estimate, "Estimate: TUM text, EuRoC CSV or KITTI poses")
+      ->required()
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--align", args->alignment, "Alignment before ATE: posyaw (4-DoF, right for VIO), se3, sim3, none")
+      ->check(CLI::IsMember({"se3", "sim3", "posyaw", "none"}))
+      ->capture_default_str();
+  cmd->add_option("--max-dt", args->max_dt_s, "Largest time difference of an associated pair [s]")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_option("--offset", args->offset_s, "Added to the estimate's time stamps before association [s]")
+      ->capture_default_str();
+  cmd->add_flag("--pair-by-index", args->pair_by_index, "Pair poses by index (automatic for KITTI files)");
+  cmd->add_option("--rpe-delta", args->rpe_delta, "RPE pair distance")->check(CLI::PositiveNumber)->capture_default_str();
+  cmd->add_option("--rpe-unit", args->rpe_unit, "RPE distance unit: m (path length) or frames")
+      ->check(CLI::IsMember({"m", "frames"}))
+      ->capture_default_str();
+  cmd->add_option("--rpe-pairs-from", args->rpe_pairs_from,
+                  "Choose RPE pairs on the estimate's path (evo's default) or the ground truth's")
+      ->check(CLI::IsMember({"estimate", "gt"}))
+      ->capture_default_str();
+  cmd->add_option("--json", args->json, "Write the results as JSON");
+  cmd->add_option("--report", args->report, "Write a self-contained HTML report with plots");
+  cmd->callback([args] { runEval(*args); });
+}
+
+}  // namespace supervins::app

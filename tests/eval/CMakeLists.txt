@@ -1,0 +1,3 @@
+supervins_test(test_eval
+  SOURCES test_association.cpp test_alignment.cpp test_metrics.cpp test_reference_agreement.cpp test_report.cpp
+  DEPS supervins::eval)
