@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <random>
+
 #include "support/test_support.h"
 #include "supervins/common/error.h"
 #include "supervins/io/trajectory_io.h"
@@ -112,6 +114,60 @@ TEST(TrajectoryIo, ReadsTheRealFiles) {
   EXPECT_EQ(mh.front().t, 1403636580838560000);
   // V102.txt repeats 4 time stamps: the TUM tools keep 803 distinct poses.
   EXPECT_EQ(readTrajectory(real / "evo_test_data/V102.txt").size(), 803u);
+}
+
+}  // namespace
+}  // namespace supervins
+
+namespace supervins {
+namespace {
+
+// Truncated, garbled and empty trajectory files of every format: each read either succeeds
+// with finite, time-ordered poses or throws InputError naming the file; nothing crashes.
+TEST(TrajectoryIo, TruncatedGarbledAndEmptyFilesNeverCrash) {
+  const auto dir = test::scratchDir("fuzz");
+  writeTum(dir / "a.tum", makeTrajectory());
+  std::vector<GroundTruthState> states;
+  for (const auto& pose : makeTrajectory()) {
+    GroundTruthState s;
+    s.pose = pose;
+    states.push_back(s);
+  }
+  writeEurocStates(dir / "b.csv", states);
+  test::writeText(dir / "c.txt", "1 0 0 1 0 1 0 2 0 0 1 3\n0 -1 0 4 1 0 0 5 0 0 1 6\n1 0 0 7 0 1 0 8 0 0 1 9\n");
+  std::mt19937 rng(99);
+  int errors = 0;
+  for (const std::string name : {"a.tum", "b.csv", "c.txt"}) {
+    const std::string original = test::readText(dir / name);
+    std::vector<std::string> variants = {"", "\n\n", std::string(3, '\0'), "#only a comment\n", "\xef\xbb\xbf\x01"};
+    for (std::size_t cut = 1; cut < original.size(); cut += original.size() / 7 + 1) variants.push_back(original.substr(0, cut));
+    for (int k = 0; k < 40; ++k) {
+      std::string garbled = original;
+      for (int j = 0; j < 4; ++j)
+        garbled[std::uniform_int_distribution<std::size_t>(0, garbled.size() - 1)(rng)] =
+            static_cast<char>(std::uniform_int_distribution<int>(0, 255)(rng));
+      variants.push_back(garbled);
+    }
+    for (const auto& variant : variants) {
+      const auto path = dir / ("fuzz_" + name);
+      test::writeText(path, variant);
+      try {
+        const Trajectory t = readTrajectory(path);
+        ASSERT_FALSE(t.empty());
+        for (std::size_t i = 0; i < t.size(); ++i) {
+          EXPECT_TRUE(t[i].p.allFinite());
+          EXPECT_NEAR(t[i].q.norm(), 1.0, 1e-9);
+          if (i > 0) {
+            EXPECT_GT(t[i].t, t[i - 1].t);
+          }
+        }
+      } catch (const InputError& e) {
+        ++errors;
+        EXPECT_NE(std::string(e.what()).find("fuzz_" + name), std::string::npos) << e.what();
+      }
+    }
+  }
+  EXPECT_GT(errors, 60);
 }
 
 }  // namespace
