@@ -1,0 +1,221 @@
+#include "supervins/frontend/klt_feature_tracker.h"
+
+#include <algorithm>
+#include <stdexcept>
+#include <utility>
+
+#include <fmt/format.h>
+
+#include "supervins/common/error.h"
+
+namespace supervins {
+
+namespace {
+
+// Keeps the elements whose flag is set, in order.
+template <typename T>
+void keepFlagged(std::vector<T>& values, const std::vector<std::uint8_t>& keep) {
+  std::size_t out = 0;
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    if (keep[i]) values[out++] = std::move(values[i]);
+  }
+  values.resize(out);
+}
+
+Eigen::Vector2d toEigen(const cv::Point2f& p) {
+  return {static_cast<double>(p.x), static_cast<double>(p.y)};
+}
+
+features::KltOptions temporalKltOptions(const FrontendConfig& c) {
+  features::KltOptions o;
+  o.window = c.klt_window;
+  o.max_level = c.klt_levels;
+  o.backward_check = c.flow_back;
+  o.max_backward_error_px = c.flow_back_max_error_px;
+  // Between frames the backward pass starts from where the point was, a good guess.
+  o.backward_max_level = 1;
+  o.backward_from_original = true;
+  return o;
+}
+
+features::KltOptions stereoKltOptions(const FrontendConfig& c) {
+  features::KltOptions o = temporalKltOptions(c);
+  // Left to right the disparity can be large and the backward pass has no guess: it runs
+  // from the right-image position through the whole pyramid, as VINS-Fusion does. The check
+  // always runs in stereo (VINS-Fusion ties it to flow_back; a wrong stereo match costs more
+  // than a lost one, because it puts a wrong depth into the estimator at once).
+  o.backward_check = true;
+  o.backward_max_level = c.klt_levels;
+  o.backward_from_original = false;
+  return o;
+}
+
+}  // namespace
+
+KltFeatureTracker::KltFeatureTracker(const FrontendConfig& config, TrackerCameras cameras)
+    : config_(config),
+      cameras_(std::move(cameras)),
+      temporal_klt_(temporalKltOptions(config)),
+      stereo_klt_(stereoKltOptions(config)),
+      detector_(features::ShiTomasiOptions{config.shi_tomasi_quality, 3}),
+      ransac_(features::FundamentalRansacOptions{config.f_threshold, config.virtual_focal_px, 0.99}) {
+  config_.validate();
+  if (!cameras_.cam0) throw std::invalid_argument("KltFeatureTracker: cam0 is required");
+  if (cameras_.cam1 && config_.stereo_epipolar_threshold_px > 0.0)
+    epipolar_check_.emplace(cameras_.T_cam0_cam1, config_.stereo_epipolar_threshold_px, config_.virtual_focal_px);
+}
+
+void KltFeatureTracker::checkImage(const cv::Mat& image, const camera::CameraModel& camera, const char* which) const {
+  if (image.empty()) throw InputError(fmt::format("front end: the {} image is empty", which));
+  if (image.type() != CV_8UC1)
+    throw InputError(
+        fmt::format("front end: the {} image must be 8-bit grey, found OpenCV type {}", which, image.type()));
+  if (image.cols != camera.width() || image.rows != camera.height())
+    throw InputError(fmt::format("front end: the {} image is {}x{}, the calibration says {}x{}", which, image.cols,
+                                 image.rows, camera.width(), camera.height()));
+}
+
+FeatureFrame KltFeatureTracker::track(const StereoImages& images) {
+  checkImage(images.left, *cameras_.cam0, "left");
+  const bool stereo = !images.right.empty();
+  if (stereo && !cameras_.cam1)
+    throw std::invalid_argument("KltFeatureTracker: a right image was given to a monocular tracker");
+  if (stereo) checkImage(images.right, *cameras_.cam1, "right");
+  if (previous_t_ && images.t <= *previous_t_)
+    throw InputError(fmt::format("front end: frame time stamp {} is not after the previous one ({})",
+                                 formatSeconds(images.t), formatSeconds(*previous_t_)));
+  const double dt = previous_t_ ? toSeconds(images.t - *previous_t_) : 0.0;
+
+  stats_ = TrackingStats{};
+  current_pyramid_.build(images.left, config_.klt_window, config_.klt_levels);
+  trackFromPreviousFrame();
+  rejectWithRansac();
+  for (int& length : track_lengths_) ++length;
+  applySpreadMask();
+  detectNewFeatures(images.left);
+  if (stereo) {
+    matchRight(images.right);
+  } else {
+    right_status_.assign(ids_.size(), 0);
+  }
+
+  FeatureFrame frame = makeFrame(images.t, dt);
+
+  // This frame becomes the previous one.
+  std::swap(previous_pyramid_, current_pyramid_);
+  previous_t_ = images.t;
+  previous_xy_ = xy_;
+  previous_right_ids_.clear();
+  previous_right_xy_.clear();
+  for (std::size_t i = 0; i < ids_.size(); ++i) {
+    if (!right_status_[i]) continue;
+    previous_right_ids_.push_back(ids_[i]);
+    previous_right_xy_.push_back(right_xy_[i]);
+  }
+  return frame;
+}
+
+void KltFeatureTracker::trackFromPreviousFrame() {
+  if (points_.empty() || previous_pyramid_.empty()) {
+    points_.clear();
+    ids_.clear();
+    track_lengths_.clear();
+    previous_xy_.clear();
+    xy_.clear();
+    return;
+  }
+  temporal_klt_.track(previous_pyramid_, current_pyramid_, points_, tracked_points_, status_);
+  std::swap(points_, tracked_points_);
+  keepFlagged(points_, status_);
+  keepFlagged(ids_, status_);
+  keepFlagged(track_lengths_, status_);
+  keepFlagged(previous_xy_, status_);
+  stats_.tracked = static_cast<int>(points_.size());
+  xy_.resize(points_.size());
+  for (std::size_t i = 0; i < points_.size(); ++i) xy_[i] = cameras_.cam0->liftToNormalizedPlane(toEigen(points_[i]));
+}
+
+void KltFeatureTracker::rejectWithRansac() {
+  if (config_.f_threshold <= 0.0 || points_.empty()) return;
+  ransac_.reject(previous_xy_, xy_, cv::Size(cameras_.cam0->width(), cameras_.cam0->height()), status_);
+  const auto kept = static_cast<int>(std::count(status_.begin(), status_.end(), std::uint8_t{1}));
+  stats_.rejected_ransac = static_cast<int>(points_.size()) - kept;
+  if (stats_.rejected_ransac == 0) return;
+  keepFlagged(points_, status_);
+  keepFlagged(ids_, status_);
+  keepFlagged(track_lengths_, status_);
+  keepFlagged(previous_xy_, status_);
+  keepFlagged(xy_, status_);
+}
+
+void KltFeatureTracker::applySpreadMask() {
+  spread_mask_.build(current_pyramid_.size(), config_.min_dist, points_, track_lengths_, status_);
+  const auto kept = static_cast<int>(std::count(status_.begin(), status_.end(), std::uint8_t{1}));
+  stats_.dropped_by_mask = static_cast<int>(points_.size()) - kept;
+  if (stats_.dropped_by_mask == 0) return;
+  keepFlagged(points_, status_);
+  keepFlagged(ids_, status_);
+  keepFlagged(track_lengths_, status_);
+  keepFlagged(previous_xy_, status_);
+  keepFlagged(xy_, status_);
+}
+
+void KltFeatureTracker::detectNewFeatures(const cv::Mat& image) {
+  const std::size_t before = points_.size();
+  detector_.detect(image, spread_mask_.freeMask(), config_.max_cnt - static_cast<int>(before), config_.min_dist,
+                   points_);
+  stats_.detected = static_cast<int>(points_.size() - before);
+  for (std::size_t i = before; i < points_.size(); ++i) {
+    ids_.push_back(next_id_++);
+    track_lengths_.push_back(1);
+    const Eigen::Vector2d xy = cameras_.cam0->liftToNormalizedPlane(toEigen(points_[i]));
+    xy_.push_back(xy);
+    previous_xy_.push_back(xy);  // a new feature has no motion yet
+  }
+}
+
+void KltFeatureTracker::matchRight(const cv::Mat& right_image) {
+  right_pyramid_.build(right_image, config_.klt_window, config_.klt_levels);
+  stereo_klt_.track(current_pyramid_, right_pyramid_, points_, right_points_, right_status_);
+  right_xy_.resize(points_.size());
+  for (std::size_t i = 0; i < points_.size(); ++i) {
+    if (!right_status_[i]) continue;
+    right_xy_[i] = cameras_.cam1->liftToNormalizedPlane(toEigen(right_points_[i]));
+    if (epipolar_check_ && !epipolar_check_->accepts(xy_[i], right_xy_[i])) {
+      right_status_[i] = 0;
+      ++stats_.stereo_rejected;
+      continue;
+    }
+    ++stats_.stereo_matched;
+  }
+}
+
+FeatureFrame KltFeatureTracker::makeFrame(TimestampNs t, double dt) const {
+  FeatureFrame frame;
+  frame.t = t;
+  frame.observations.reserve(ids_.size() * 2);
+  std::size_t previous_right = 0;  // merge cursor: both id lists are ascending
+  for (std::size_t i = 0; i < ids_.size(); ++i) {
+    FeatureObservation left;
+    left.id = ids_[i];
+    left.camera = 0;
+    left.uv = toEigen(points_[i]);
+    left.xy = xy_[i];
+    if (dt > 0.0 && track_lengths_[i] > 1) left.velocity = (xy_[i] - previous_xy_[i]) / dt;
+    frame.observations.push_back(left);
+    if (!right_status_[i]) continue;
+    FeatureObservation right;
+    right.id = ids_[i];
+    right.camera = 1;
+    right.uv = toEigen(right_points_[i]);
+    right.xy = right_xy_[i];
+    while (previous_right < previous_right_ids_.size() && previous_right_ids_[previous_right] < ids_[i])
+      ++previous_right;
+    if (dt > 0.0 && previous_right < previous_right_ids_.size() && previous_right_ids_[previous_right] == ids_[i])
+      right.velocity = (right_xy_[i] - previous_right_xy_[previous_right]) / dt;
+    frame.observations.push_back(right);
+  }
+  return frame;
+}
+
+}  // namespace supervins
