@@ -1,0 +1,32 @@
+#pragma once
+// Row-wise operations of the transformer on row-major [rows x cols] float blocks with a leading
+// dimension, on Eigen (vectorised exp/erf). Each follows PyTorch's definition exactly (same
+// formula and epsilon) so that the parity tests can hold 1e-4.
+
+#include <cstdint>
+
+namespace supervins::nn {
+
+/// LayerNorm over each row: (x - mean) / sqrt(var + eps) * gamma + beta, biased variance.
+void layerNormRows(float* x, std::int64_t rows, int cols, std::int64_t ld, const float* gamma, const float* beta,
+                   float eps = 1e-5f);
+/// Exact GELU, 0.5 x (1 + erf(x / sqrt 2)), in place.
+void geluRows(float* x, std::int64_t rows, int cols, std::int64_t ld);
+/// Softmax over the first `cols` entries of each row; entries [cols, padded_cols) are set to 0.
+void softmaxRows(float* x, std::int64_t rows, int cols, int padded_cols, std::int64_t ld);
+/// Softmax over each column (the first `rows` rows), in place; like softmaxRows of the transpose.
+void softmaxColumns(float* x, std::int64_t rows, int cols, std::int64_t ld);
+/// log-softmax over rows (`out` may alias nothing; `x` unchanged) and over columns.
+void logSoftmaxRows(const float* x, std::int64_t rows, int cols, std::int64_t ld, float* out, std::int64_t ld_out);
+void logSoftmaxColumns(const float* x, std::int64_t rows, int cols, std::int64_t ld, float* out,
+                       std::int64_t ld_out);
+/// log(sigmoid(x)), computed stably as min(x, 0) - log1p(exp(-|x|)).
+float logSigmoid(float x);
+float sigmoid(float x);
+
+/// Rotary embedding of LightGlue: t * cos + rotate_half(t) * sin on `rows` rows of `dim`
+/// (rotate_half maps pairs (a, b) to (-b, a)); cos/sin are [rows x dim].
+void applyRotary(float* t, std::int64_t rows, int dim, std::int64_t ld, const float* cos, const float* sin,
+                 std::int64_t ld_enc);
+
+}  // namespace supervins::nn

@@ -1,0 +1,82 @@
+#pragma once
+// SuperPoint (DeTone et al., 2018), the official architecture: a VGG-style encoder (four stages
+// of two 3x3 conv + ReLU, max-pool between them), a detector head (3x3 conv, 1x1 conv to 65
+// channels: 64 pixels of an 8x8 cell plus a "no keypoint" dustbin) and a descriptor head (3x3
+// conv, 1x1 conv to D channels). Weights: safetensors with the state-dict names of Magic Leap's
+// superpoint_v1.pth (`conv1a.weight` ... `convDb.bias`); training/convert_official.py converts
+// the official file, and the project's own weights use the same names.
+//
+// Post-processing follows the LightGlue repository's SuperPoint: softmax over 65 channels, dustbin
+// dropped, pixel shuffle to full resolution, max-pool NMS, border removal, threshold, top-k, and
+// bilinear descriptor sampling with L2 normalisation. Images whose sides are not multiples of 8
+// are padded on the bottom/right by edge replication (keypoints stay inside the real image).
+// Reference: training/supervins_models/superpoint.py; parity: tests/nn/test_superpoint_parity.cpp.
+
+#include <array>
+#include <filesystem>
+#include <memory>
+
+#include <opencv2/core/mat.hpp>
+
+#include "supervins/nn/conv_graph.h"
+#include "supervins/nn/features.h"
+#include "supervins/nn/tensor.h"
+
+namespace supervins::nn {
+
+struct SuperPointConfig {
+  /// Widths (c1, c2, c3, c4, c5): encoder stages 1-4 and both heads' 3x3 conv. Official
+  /// SuperPoint is {64, 64, 128, 128, 256}; a lighter variant only changes these.
+  std::array<int, 5> widths{64, 64, 128, 128, 256};
+  int descriptor_dim = 256;
+  int nms_radius = 4;                 ///< suppression window is (2r+1)^2 pixels
+  float keypoint_threshold = 0.0005f; ///< minimum detector probability
+  int remove_borders = 4;             ///< drop keypoints closer than this (px) to the border
+  int max_keypoints = -1;             ///< keep the best k by score; -1 keeps all
+  Precision precision = Precision::kFp32;
+
+  /// The official configuration with widths and descriptor size read from a weights file.
+  static SuperPointConfig fromWeights(const std::filesystem::path& weights);
+};
+
+class SuperPoint {
+ public:
+  /// Loads and checks the weights (InputError naming the tensor on a missing tensor, wrong shape
+  /// or dtype, or a truncated file).
+  SuperPoint(const std::filesystem::path& weights, const SuperPointConfig& config);
+
+  /// Keypoints and descriptors of an 8-bit (CV_8UC1) or float [0,1] (CV_32FC1) grayscale image.
+  Features detectAndDescribe(const cv::Mat& gray);
+  /// Same, reusing `out`'s storage.
+  void detectAndDescribe(const cv::Mat& gray, Features& out);
+
+  const SuperPointConfig& config() const { return config_; }
+  /// Detector probabilities before NMS, image size (H x W, row-major), of the last call.
+  const float* denseScores() const { return dense_scores_.data(); }
+  /// L2-normalised descriptor map of the last call, (H/8, W/8, D) of the padded image.
+  const float* denseDescriptors() const { return graph_.outputData(desc_out_); }
+  int cellsHigh() const { return graph_.height(desc_out_); }
+  int cellsWide() const { return graph_.width(desc_out_); }
+  /// Convolution GFLOP of one frame at the current size.
+  double convGflop() const { return graph_.convFlops() * 1e-9; }
+  /// Storage (re)allocations so far; constant in steady state.
+  std::size_t bufferAllocations() const;
+
+ private:
+  void prepare(int height, int width);
+
+  SuperPointConfig config_;
+  std::array<ConvWeights, 12> layers_;
+  ConvGraph graph_;
+  int graph_height_ = -1, graph_width_ = -1;
+  ConvGraph::Value input_ = -1, logits_out_ = -1, desc_out_ = -1;
+  Tensor dense_scores_;  ///< cropped, before NMS
+  Tensor padded_scores_;
+  Tensor nms_;
+  Tensor nms_work_;
+  Tensor sampled_;
+  std::vector<std::int64_t> candidates_;
+  std::size_t graph_builds_ = 0;
+};
+
+}  // namespace supervins::nn

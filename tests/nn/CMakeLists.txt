@@ -1,0 +1,3 @@
+supervins_test(test_nn
+  SOURCES nn_test_support.cpp test_superpoint_parity.cpp
+  DEPS supervins::nn opencv_imgcodecs)
