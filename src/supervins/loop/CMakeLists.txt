@@ -1,0 +1,8 @@
+# Loop closure: bag-of-words vocabulary, keyframe database, loop detection and verification,
+# 4-DoF pose graph, maps. zlib provides the CRC-32 of the binary files.
+find_package(ZLIB REQUIRED)
+supervins_module(loop
+  SOURCES
+    binary_file.cpp quantized_descriptor.cpp kmeans.cpp bow_vector.cpp training_set.cpp
+    vocabulary.cpp vocabulary_io.cpp vocabulary_trainer.cpp
+  DEPS supervins::common supervins::io Ceres::ceres opencv_core opencv_calib3d opencv_features2d ZLIB::ZLIB)
