@@ -1,0 +1,76 @@
+#pragma once
+// VINS-Fusion / SuperVINS config files, read as they are (OpenCV "%YAML:1.0" with
+// !!opencv-matrix), into the typed settings of the front end and the estimator.
+//
+// Keys and where they go:
+//   imu, num_of_cam                      EstimatorConfig::use_imu, num_cameras (required)
+//   cam0_calib, cam1_calib               camera intrinsics files, relative to the config's folder
+//   image_width, image_height            checked against the intrinsics when present
+//   body_T_cam0, body_T_cam1             4x4 camera-to-IMU extrinsics
+//   acc_n, gyr_n, acc_w, gyr_w           EstimatorConfig::imu_noise (per-sample stds, VINS' meaning)
+//   g_norm                               EstimatorConfig::g_norm (required with an IMU)
+//   max_cnt, min_dist, F_threshold, flow_back        FrontendConfig (required)
+//   keyframe_parallax, max_solver_time, max_num_iterations, estimate_extrinsic,
+//   estimate_td, td                      EstimatorConfig (required)
+//   freq                                 VinsConfig::freq (optional, 0 = every frame)
+//   show_track, multiple_thread          parsed and kept (optional)
+//   matche_score_threshold, ransacReprojThreshold, extractor_weight_path, matcher_weight_path
+//                                        SuperVINS' learned front end (optional)
+//   ours (optional): window_size, solver_threads, klt_window, klt_levels, flow_back_max_error,
+//   shi_tomasi_quality, stereo_epipolar_threshold
+//
+// Calibration the file leaves out (no camX_calib, no body_T_camX, no IMU noise keys) comes from
+// the dataset's sensor.yaml files when the caller passes them; otherwise the missing key is an
+// error. Every error is a ConfigError naming the file and the key.
+
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "supervins/estimator/estimator_config.h"
+#include "supervins/frontend/frontend_config.h"
+#include "supervins/io/euroc_sensor_yaml.h"
+
+namespace supervins {
+
+/// Calibration a dataset ships (EuRoC: mav0/{cam0,cam1,imu0}/sensor.yaml).
+struct DatasetCalibration {
+  std::optional<CameraCalibration> cam0;
+  std::optional<CameraCalibration> cam1;
+  std::optional<ImuCalibration> imu;
+  std::string source = "dataset";  ///< for messages, e.g. the dataset folder
+};
+
+struct VinsConfigOptions {
+  /// Overrides `num_of_cam` (the run command's --mono / --stereo).
+  std::optional<int> num_cameras;
+  /// Fallback for calibration keys the config leaves out.
+  DatasetCalibration dataset;
+};
+
+struct VinsConfig {
+  std::filesystem::path path;
+  EstimatorConfig estimator;
+  FrontendConfig frontend;
+  /// One per camera in use: intrinsics, resolution, and T_B_S = body_T_cam (p_body = T p_cam),
+  /// where body is the IMU frame. estimator.T_body_cam holds the same extrinsics.
+  std::vector<CameraCalibration> cameras;
+  /// `freq` [Hz]: at most this many frames per second go to the estimator (the front end
+  /// tracks every image); 0 sends every frame.
+  double freq = 0.0;
+  /// `show_track`: VINS draws the tracks; kept for tools, no viewer here.
+  bool show_track = false;
+  /// `multiple_thread`: VINS' switch for its threaded pipeline; kept, the run command decides.
+  bool multiple_thread = true;
+  /// One line per calibration item saying where it came from, for the run's log.
+  std::vector<std::string> provenance;
+  /// Keys in the file that nothing reads (possibly typos), for a warning.
+  std::vector<std::string> unknown_keys;
+};
+
+/// Throws ConfigError (file + key) for a missing required key, a wrong matrix size, an unknown
+/// camera model, an out-of-range value, or a calibration file that cannot be read.
+VinsConfig readVinsConfig(const std::filesystem::path& path, const VinsConfigOptions& options = {});
+
+}  // namespace supervins

@@ -1,0 +1,366 @@
+#include <gtest/gtest.h>
+
+#include <regex>
+
+#include "supervins/common/error.h"
+#include "supervins/config/vins_config.h"
+#include "support/test_support.h"
+
+namespace supervins {
+namespace {
+
+using test::scratchDir;
+using test::writeText;
+
+const char* kCam0 = R"(%YAML:1.0
+---
+model_type: PINHOLE
+camera_name: camera
+image_width: 752
+image_height: 480
+distortion_parameters: {k1: -0.28, k2: 0.07, p1: 0.0002, p2: 0.00002}
+projection_parameters: {fx: 458.6, fy: 457.3, cx: 367.2, cy: 248.4}
+)";
+const char* kCam1 = R"(%YAML:1.0
+---
+model_type: PINHOLE
+camera_name: camera
+image_width: 752
+image_height: 480
+distortion_parameters: {k1: -0.29, k2: 0.08, p1: -0.0001, p2: -0.00004}
+projection_parameters: {fx: 457.6, fy: 456.1, cx: 380.0, cy: 255.2}
+)";
+
+// A complete VINS-Fusion stereo + IMU config, as VINS-Fusion ships them (ROS topics, output
+// path and loop-closure keys included).
+const char* kStereoConfig = R"(%YAML:1.0
+
+#common parameters
+imu: 1
+num_of_cam: 2
+
+imu_topic: "/imu0"
+image0_topic: "/cam0/image_raw"
+image1_topic: "/cam1/image_raw"
+output_path: "/home/tony-ws1/output/"
+
+cam0_calib: "cam0_pinhole.yaml"
+cam1_calib: "cam1_pinhole.yaml"
+image_width: 752
+image_height: 480
+
+estimate_extrinsic: 1
+
+body_T_cam0: !!opencv-matrix
+   rows: 4
+   cols: 4
+   dt: d
+   data: [0.0148655429818, -0.999880929698, 0.00414029679422, -0.0216401454975,
+           0.999557249008, 0.0149672133247, 0.025715529948, -0.064676986768,
+           -0.0257744366974, 0.00375618835797, 0.999660727178, 0.00981073058949,
+           0, 0, 0, 1]
+
+body_T_cam1: !!opencv-matrix
+   rows: 4
+   cols: 4
+   dt: d
+   data: [0.0125552670891, -0.999755099723, 0.0182237714554, -0.0198435579556,
+           0.999598781151, 0.0130119051815, 0.0251588363115, 0.0453689425024,
+          -0.0253898008918, 0.0179005838253, 0.999517347078, 0.00786212447038,
+          0, 0, 0, 1]
+
+multiple_thread: 1
+
+max_cnt: 150
+min_dist: 30
+freq: 10
+F_threshold: 1.0
+show_track: 1
+flow_back: 1
+
+max_solver_time: 0.04
+max_num_iterations: 8
+keyframe_parallax: 10.0
+
+acc_n: 0.1
+gyr_n: 0.01
+acc_w: 0.001
+gyr_w: 0.0001
+g_norm: 9.81007
+
+estimate_td: 0
+td: 0.0
+
+load_previous_pose_graph: 0
+pose_graph_save_path: "/home/tony-ws1/output/pose_graph/"
+save_image: 1
+)";
+
+// The config with one top-level key removed (its line and any indented continuation lines).
+std::string without(const std::string& text, const std::string& key) {
+  const std::regex line("(^|\\n)" + key + ":[^\\n]*(\\n[ \\t]+[^\\n]*)*");
+  std::string out = std::regex_replace(text, line, "");
+  EXPECT_NE(out, text) << "key " << key << " not in the config";
+  return out;
+}
+
+// The config with one scalar key's value replaced.
+std::string with(const std::string& text, const std::string& key, const std::string& value) {
+  const std::regex line("(^|\\n)" + key + ":[^\\n]*");
+  std::string out = std::regex_replace(text, line, "$1" + key + ": " + value);
+  if (out == text) out = text + "\n" + key + ": " + value + "\n";
+  return out;
+}
+
+std::filesystem::path writeConfig(const std::string& name, const std::string& text) {
+  const auto dir = scratchDir(name);
+  writeText(dir / "cam0_pinhole.yaml", kCam0);
+  writeText(dir / "cam1_pinhole.yaml", kCam1);
+  writeText(dir / "config.yaml", text);
+  return dir / "config.yaml";
+}
+
+template <typename F>
+std::string configErrorMessage(F&& f) {
+  try {
+    f();
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  ADD_FAILURE() << "expected a ConfigError";
+  return {};
+}
+
+void expectErrorNaming(const std::string& text, const std::string& key, const std::string& name) {
+  const auto path = writeConfig(name, text);
+  const std::string message = configErrorMessage([&] { readVinsConfig(path); });
+  EXPECT_NE(message.find("'" + key + "'"), std::string::npos) << message;
+  EXPECT_NE(message.find(path.string()), std::string::npos) << message;
+}
+
+TEST(VinsConfig, ReadsAVinsFusionStereoConfigAsItIs) {
+  const auto path = writeConfig("vins_stereo", kStereoConfig);
+  const VinsConfig c = readVinsConfig(path);
+  EXPECT_TRUE(c.estimator.use_imu);
+  EXPECT_EQ(c.estimator.num_cameras, 2);
+  ASSERT_EQ(c.cameras.size(), 2U);
+  EXPECT_EQ(c.cameras[0].intrinsics, Eigen::Vector4d(458.6, 457.3, 367.2, 248.4));
+  EXPECT_EQ(c.cameras[1].distortion, (std::vector<double>{-0.29, 0.08, -0.0001, -0.00004}));
+  // body_T_cam0 row 1 and translation, as written (the rotation is re-orthonormalised, which
+  // moves entries printed with 12 digits by < 1e-9).
+  EXPECT_NEAR(c.estimator.T_body_cam[0].linear()(1, 0), 0.999557249008, 1e-9);
+  EXPECT_EQ(c.estimator.T_body_cam[0].translation(),
+            Eigen::Vector3d(-0.0216401454975, -0.064676986768, 0.00981073058949));
+  EXPECT_EQ(c.estimator.T_body_cam[1].translation(),
+            Eigen::Vector3d(-0.0198435579556, 0.0453689425024, 0.00786212447038));
+  EXPECT_TRUE(c.cameras[1].T_B_S.isApprox(c.estimator.T_body_cam[1]));
+  EXPECT_EQ(c.estimator.imu_noise.acc_n, 0.1);
+  EXPECT_EQ(c.estimator.imu_noise.gyr_n, 0.01);
+  EXPECT_EQ(c.estimator.imu_noise.acc_w, 0.001);
+  EXPECT_EQ(c.estimator.imu_noise.gyr_w, 0.0001);
+  EXPECT_EQ(c.estimator.g_norm, 9.81007);
+  EXPECT_EQ(c.estimator.estimate_extrinsic, ExtrinsicMode::kRefine);
+  EXPECT_FALSE(c.estimator.estimate_td);
+  EXPECT_EQ(c.estimator.td, 0.0);
+  EXPECT_EQ(c.estimator.keyframe_parallax, 10.0);
+  EXPECT_EQ(c.estimator.max_solver_time, 0.04);
+  EXPECT_EQ(c.estimator.max_num_iterations, 8);
+  EXPECT_EQ(c.frontend.max_cnt, 150);
+  EXPECT_EQ(c.frontend.min_dist, 30.0);
+  EXPECT_EQ(c.frontend.f_threshold, 1.0);
+  EXPECT_TRUE(c.frontend.flow_back);
+  EXPECT_EQ(c.freq, 10.0);
+  EXPECT_TRUE(c.show_track);
+  // ROS topics, output and loop-closure keys are known and ignored, not reported.
+  EXPECT_TRUE(c.unknown_keys.empty());
+}
+
+TEST(VinsConfig, SuperVinsKeysAndOurOwnAreKept) {
+  std::string text = kStereoConfig;
+  text = with(text, "matche_score_threshold", "0.55");
+  text = with(text, "ransacReprojThreshold", "0.8");
+  text = with(text, "extractor_weight_path", "\"weights/superpoint.onnx\"");
+  text = with(text, "matcher_weight_path", "\"/abs/lightglue.onnx\"");
+  text = with(text, "klt_window", "15");
+  text = with(text, "stereo_epipolar_threshold", "0");
+  text = with(text, "window_size", "8");
+  text = with(text, "typo_max_cnt", "3");
+  const auto path = writeConfig("supervins_keys", text);
+  const VinsConfig c = readVinsConfig(path);
+  EXPECT_EQ(c.frontend.match_score_threshold, 0.55);
+  EXPECT_EQ(c.frontend.ransac_reproj_threshold, 0.8);
+  EXPECT_EQ(c.frontend.extractor_weight_path, (path.parent_path() / "weights/superpoint.onnx").string());
+  EXPECT_EQ(c.frontend.matcher_weight_path, "/abs/lightglue.onnx");
+  EXPECT_EQ(c.frontend.klt_window, 15);
+  EXPECT_EQ(c.frontend.stereo_epipolar_threshold_px, 0.0);
+  EXPECT_EQ(c.estimator.window_size, 8);
+  EXPECT_EQ(c.unknown_keys, std::vector<std::string>{"typo_max_cnt"});
+}
+
+TEST(VinsConfig, MissingRequiredKeysAreNamed) {
+  for (const std::string key :
+       {"imu", "num_of_cam", "max_cnt", "min_dist", "F_threshold", "flow_back", "keyframe_parallax", "max_solver_time",
+        "max_num_iterations", "estimate_extrinsic", "estimate_td", "td", "g_norm", "acc_n", "gyr_w", "cam0_calib",
+        "cam1_calib", "body_T_cam0", "body_T_cam1"}) {
+    SCOPED_TRACE(key);
+    expectErrorNaming(without(kStereoConfig, key), key, "missing_" + key);
+  }
+}
+
+TEST(VinsConfig, WrongMatrixSizeIsNamed) {
+  const std::string text =
+      std::regex_replace(std::string(kStereoConfig), std::regex("body_T_cam1: !!opencv-matrix\\n   rows: 4"),
+                         "body_T_cam1: !!opencv-matrix\n   rows: 3");
+  const auto path = writeConfig("matrix_size", text);
+  const std::string message = configErrorMessage([&] { readVinsConfig(path); });
+  EXPECT_NE(message.find("'body_T_cam1'"), std::string::npos) << message;
+  EXPECT_NE(message.find("4x4"), std::string::npos) << message;
+}
+
+TEST(VinsConfig, BadValuesAreNamed) {
+  expectErrorNaming(with(kStereoConfig, "num_of_cam", "3"), "num_of_cam", "bad_num_of_cam");
+  expectErrorNaming(with(kStereoConfig, "imu", "2"), "imu", "bad_imu");
+  expectErrorNaming(with(kStereoConfig, "flow_back", "yes"), "flow_back", "bad_flow_back");
+  expectErrorNaming(with(kStereoConfig, "max_cnt", "0"), "max_cnt", "bad_max_cnt");
+  expectErrorNaming(with(kStereoConfig, "min_dist", "-3"), "min_dist", "bad_min_dist");
+  expectErrorNaming(with(kStereoConfig, "F_threshold", "abc"), "F_threshold", "bad_f");
+  expectErrorNaming(with(kStereoConfig, "estimate_extrinsic", "3"), "estimate_extrinsic", "bad_extrinsic");
+  expectErrorNaming(with(kStereoConfig, "acc_n", "-0.1"), "acc_n", "bad_acc_n");
+  expectErrorNaming(with(kStereoConfig, "max_num_iterations", "0"), "max_num_iterations", "bad_iterations");
+  expectErrorNaming(with(kStereoConfig, "image_width", "640"), "image_width", "bad_width");
+  expectErrorNaming(with(kStereoConfig, "freq", "-1"), "freq", "bad_freq");
+  expectErrorNaming(with(kStereoConfig, "cam1_calib", "\"absent.yaml\""), "cam1_calib", "bad_calib_path");
+  // A rotation block that is not a rotation.
+  const std::string scaled = std::regex_replace(
+      std::string(kStereoConfig), std::regex("0.999557249008, 0.0149672133247"), "1.999557249008, 0.0149672133247");
+  expectErrorNaming(scaled, "body_T_cam0", "bad_rotation");
+}
+
+TEST(VinsConfig, UnknownCameraModelInTheCalibrationFileIsNamed) {
+  const auto path = writeConfig("mei", kStereoConfig);
+  writeText(path.parent_path() / "cam0_pinhole.yaml",
+            "%YAML:1.0\nmodel_type: MEI\nimage_width: 752\nimage_height: 480\nmirror_parameters: {xi: 1.2}\n");
+  const std::string message = configErrorMessage([&] { readVinsConfig(path); });
+  EXPECT_NE(message.find("'model_type'"), std::string::npos) << message;
+  EXPECT_NE(message.find("MEI"), std::string::npos) << message;
+}
+
+// The dataset's calibration, with an IMU whose T_BS is not the identity, so that the
+// camera-to-IMU composition is exercised.
+DatasetCalibration syntheticDataset() {
+  DatasetCalibration d;
+  d.source = "dataset";
+  CameraCalibration cam0;
+  cam0.width = 752;
+  cam0.height = 480;
+  cam0.rate_hz = 20.0;
+  cam0.intrinsics = Eigen::Vector4d(450.0, 451.0, 370.0, 240.0);
+  cam0.distortion = {0.0, 0.0, 0.0, 0.0};
+  cam0.T_B_S.linear() = Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  cam0.T_B_S.translation() = Eigen::Vector3d(0.1, 0.2, 0.3);
+  CameraCalibration cam1 = cam0;
+  cam1.T_B_S.translation() = Eigen::Vector3d(0.2, 0.2, 0.3);
+  ImuCalibration imu;
+  imu.rate_hz = 200.0;
+  imu.T_B_S.translation() = Eigen::Vector3d(0.0, 0.0, 0.05);
+  imu.accelerometer_noise_density = 2.0e-3;
+  imu.gyroscope_noise_density = 1.6968e-04;
+  imu.accelerometer_random_walk = 3.0e-3;
+  imu.gyroscope_random_walk = 1.9393e-05;
+  d.cam0 = cam0;
+  d.cam1 = cam1;
+  d.imu = imu;
+  return d;
+}
+
+TEST(VinsConfig, CalibrationTheConfigLeavesOutComesFromTheDataset) {
+  std::string text = kStereoConfig;
+  for (const char* key : {"cam0_calib", "cam1_calib", "body_T_cam0", "body_T_cam1", "acc_n", "gyr_n", "acc_w", "gyr_w"})
+    text = without(text, key);
+  const auto path = writeConfig("from_dataset", text);
+  VinsConfigOptions options;
+  options.dataset = syntheticDataset();
+  const VinsConfig c = readVinsConfig(path, options);
+  ASSERT_EQ(c.cameras.size(), 2U);
+  EXPECT_EQ(c.cameras[0].intrinsics, options.dataset.cam0->intrinsics);
+  EXPECT_EQ(c.cameras[0].rate_hz, 20.0);
+  // T_imu_cam = T_B_imu^-1 * T_B_cam: the IMU sits 5 cm above the body origin.
+  const Eigen::Vector3d expected_t0(0.1, 0.2, 0.25);
+  EXPECT_TRUE(c.estimator.T_body_cam[0].translation().isApprox(expected_t0, 1e-12));
+  EXPECT_TRUE(c.estimator.T_body_cam[0].linear().isApprox(options.dataset.cam0->T_B_S.linear(), 1e-12));
+  EXPECT_TRUE(c.estimator.T_body_cam[1].translation().isApprox(Eigen::Vector3d(0.2, 0.2, 0.25), 1e-12));
+  // Continuous densities at 200 Hz become per-sample standard deviations: sigma * sqrt(200).
+  EXPECT_NEAR(c.estimator.imu_noise.acc_n, 2.0e-3 * std::sqrt(200.0), 1e-15);
+  EXPECT_NEAR(c.estimator.imu_noise.gyr_n, 1.6968e-04 * std::sqrt(200.0), 1e-15);
+  EXPECT_NEAR(c.estimator.imu_noise.acc_w, 3.0e-3 * std::sqrt(200.0), 1e-15);
+  EXPECT_NEAR(c.estimator.imu_noise.gyr_w, 1.9393e-05 * std::sqrt(200.0), 1e-15);
+  EXPECT_FALSE(c.provenance.empty());
+
+  // What the config does give wins over the dataset.
+  const VinsConfig own = readVinsConfig(writeConfig("config_wins", kStereoConfig), options);
+  EXPECT_EQ(own.cameras[0].intrinsics, Eigen::Vector4d(458.6, 457.3, 367.2, 248.4));
+  EXPECT_EQ(own.estimator.imu_noise.acc_n, 0.1);
+  EXPECT_EQ(own.cameras[0].rate_hz, 20.0);  // the rate only the dataset knows
+}
+
+TEST(VinsConfig, HalfSpecifiedImuNoiseIsAnErrorEvenWithADataset) {
+  const auto path = writeConfig("half_noise", without(kStereoConfig, "acc_w"));
+  VinsConfigOptions options;
+  options.dataset = syntheticDataset();
+  const std::string message = configErrorMessage([&] { readVinsConfig(path, options); });
+  EXPECT_NE(message.find("'acc_w'"), std::string::npos) << message;
+}
+
+TEST(VinsConfig, NumberOfCamerasCanBeOverridden) {
+  const auto stereo = writeConfig("override_mono", kStereoConfig);
+  VinsConfigOptions mono;
+  mono.num_cameras = 1;
+  const VinsConfig m = readVinsConfig(stereo, mono);
+  EXPECT_EQ(m.estimator.num_cameras, 1);
+  EXPECT_EQ(m.cameras.size(), 1U);
+
+  // A mono config run as stereo takes cam1 from the dataset when the config has none.
+  std::string mono_text = with(kStereoConfig, "num_of_cam", "1");
+  mono_text = without(without(mono_text, "cam1_calib"), "body_T_cam1");
+  const auto mono_path = writeConfig("override_stereo", mono_text);
+  VinsConfigOptions as_stereo;
+  as_stereo.num_cameras = 2;
+  const std::string message = configErrorMessage([&] { readVinsConfig(mono_path, as_stereo); });
+  EXPECT_NE(message.find("'cam1_calib'"), std::string::npos) << message;
+  as_stereo.dataset = syntheticDataset();
+  const VinsConfig s = readVinsConfig(mono_path, as_stereo);
+  EXPECT_EQ(s.cameras.size(), 2U);
+  EXPECT_EQ(s.cameras[1].intrinsics, as_stereo.dataset.cam1->intrinsics);
+}
+
+TEST(VinsConfig, TheShippedConfigsParse) {
+  const auto dir = test::sourceDir() / "config";
+  for (const char* name : {"euroc_mono_imu.yaml", "euroc_stereo_imu.yaml"}) {
+    SCOPED_TRACE(name);
+    const VinsConfig c = readVinsConfig(dir / name);
+    EXPECT_TRUE(c.estimator.use_imu);
+    EXPECT_TRUE(c.unknown_keys.empty());
+    ASSERT_GE(c.cameras.size(), 1U);
+    // EuRoC cam0 as in mav0/cam0/sensor.yaml.
+    EXPECT_EQ(c.cameras[0].intrinsics, Eigen::Vector4d(458.654, 457.296, 367.215, 248.375));
+    EXPECT_EQ(c.cameras[0].distortion, (std::vector<double>{-0.28340811, 0.07395907, 0.00019359, 1.76187114e-05}));
+  }
+  EXPECT_EQ(readVinsConfig(dir / "euroc_mono_imu.yaml").cameras.size(), 1U);
+  const VinsConfig stereo = readVinsConfig(dir / "euroc_stereo_imu.yaml");
+  ASSERT_EQ(stereo.cameras.size(), 2U);
+  EXPECT_EQ(stereo.cameras[1].intrinsics, Eigen::Vector4d(457.587, 456.134, 379.999, 255.238));
+}
+
+TEST(VinsConfig, TheShippedExtrinsicsMatchTheEurocSensorFiles) {
+  SUPERVINS_REQUIRE_SHARED(euroc, "data/real/kimera_micro_euroc_V1_01/mav0");
+  const VinsConfig c = readVinsConfig(test::sourceDir() / "config/euroc_stereo_imu.yaml");
+  for (int i = 0; i < 2; ++i) {
+    const CameraCalibration sensor = readCameraSensorYaml(euroc / ("cam" + std::to_string(i)) / "sensor.yaml");
+    EXPECT_TRUE(c.estimator.T_body_cam[static_cast<std::size_t>(i)].matrix().isApprox(sensor.T_B_S.matrix(), 1e-9));
+    EXPECT_EQ(c.cameras[static_cast<std::size_t>(i)].intrinsics, sensor.intrinsics);
+    EXPECT_EQ(c.cameras[static_cast<std::size_t>(i)].distortion, sensor.distortion);
+  }
+}
+
+}  // namespace
+}  // namespace supervins
