@@ -16,7 +16,9 @@ void registerDemoTrajectoryCommand(CLI::App& app) {
   auto out = std::make_shared<std::string>();
   auto options = std::make_shared<eval::SyntheticDriftOptions>();
   cmd->add_option("--out", *out, "Output folder (gets groundtruth.tum and estimate.tum)")->required();
-  cmd->add_option("--duration", options->duration_s, "Length [s]")->check(CLI::Range(1.0, 36000.0))->capture_default_str();
+  cmd->add_option("--duration", options->duration_s, "Length [s]")
+      ->check(CLI::Range(1.0, 36000.0))
+      ->capture_default_str();
   cmd->add_option("--seed", options->seed, "Random seed")->capture_default_str();
   cmd->callback([out, options] {
     const auto trajectories = eval::makeSyntheticDrift(*options);

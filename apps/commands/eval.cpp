@@ -74,7 +74,9 @@ void registerEvalCommand(CLI::App& app) {
   cmd->add_option("--offset", args->offset_s, "Added to the estimate's time stamps before association [s]")
       ->capture_default_str();
   cmd->add_flag("--pair-by-index", args->pair_by_index, "Pair poses by index (automatic for KITTI files)");
-  cmd->add_option("--rpe-delta", args->rpe_delta, "RPE pair distance")->check(CLI::PositiveNumber)->capture_default_str();
+  cmd->add_option("--rpe-delta", args->rpe_delta, "RPE pair distance")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   cmd->add_option("--rpe-unit", args->rpe_unit, "RPE distance unit: m (path length) or frames")
       ->check(CLI::IsMember({"m", "frames"}))
       ->capture_default_str();

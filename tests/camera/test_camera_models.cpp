@@ -11,10 +11,12 @@ namespace {
 
 // EuRoC cam0 and a TUM-VI-like fisheye.
 PinholeRadtan eurocCam0() {
-  return PinholeRadtan(752, 480, {458.654, 457.296, 367.215, 248.375}, {-0.28340811, 0.07395907, 0.00019359, 1.76187114e-05});
+  return PinholeRadtan(752, 480, {458.654, 457.296, 367.215, 248.375},
+                       {-0.28340811, 0.07395907, 0.00019359, 1.76187114e-05});
 }
 PinholeEquidistant fisheye() {
-  return PinholeEquidistant(512, 512, {190.978, 190.973, 254.932, 256.897}, {0.0034823, 0.000715, -0.0020532, 0.0002029});
+  return PinholeEquidistant(512, 512, {190.978, 190.973, 254.932, 256.897},
+                            {0.0034823, 0.000715, -0.0020532, 0.0002029});
 }
 
 template <typename Model>
@@ -54,9 +56,13 @@ void checkRoundTripAndJacobian(const Model& model, double max_angle_rad) {
   EXPECT_GT(checked, 500);
 }
 
-TEST(PinholeRadtan, RoundTripAndJacobian) { checkRoundTripAndJacobian(eurocCam0(), 0.6); }
+TEST(PinholeRadtan, RoundTripAndJacobian) {
+  checkRoundTripAndJacobian(eurocCam0(), 0.6);
+}
 
-TEST(PinholeEquidistant, RoundTripAndJacobian) { checkRoundTripAndJacobian(fisheye(), 1.2); }
+TEST(PinholeEquidistant, RoundTripAndJacobian) {
+  checkRoundTripAndJacobian(fisheye(), 1.2);
+}
 
 TEST(PinholeEquidistant, ImagesRaysBeyondNinetyDegrees) {
   const auto model = fisheye();

@@ -7,7 +7,7 @@ namespace {
 
 TEST(So3, ExpLogRoundTrip) {
   for (const Eigen::Vector3d& v : {Eigen::Vector3d(0.1, -0.2, 0.3), Eigen::Vector3d(1e-9, 0, 0),
-                                  Eigen::Vector3d(3.0, 0.5, -0.4), Eigen::Vector3d(0, 0, 0)}) {
+                                   Eigen::Vector3d(3.0, 0.5, -0.4), Eigen::Vector3d(0, 0, 0)}) {
     EXPECT_LT((so3::log(so3::exp(v)) - v).norm(), 1e-12) << v.transpose();
   }
 }

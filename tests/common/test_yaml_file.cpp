@@ -1,8 +1,8 @@
 #include <gtest/gtest.h>
 
-#include "support/test_support.h"
 #include "supervins/common/error.h"
 #include "supervins/common/yaml_file.h"
+#include "support/test_support.h"
 
 namespace supervins {
 namespace {

@@ -58,7 +58,9 @@ TEST(Alignment, PositionYawRecoversYawAndTranslation) {
 TEST(Alignment, PositionYawNeverTilts) {
   // The true transform has roll; 4-DoF alignment must keep z up and only fit yaw.
   const auto est = randomPoints(80, 6);
-  const Eigen::Matrix3d R = (Eigen::AngleAxisd(0.4, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(0.2, Eigen::Vector3d::UnitX())).toRotationMatrix();
+  const Eigen::Matrix3d R =
+      (Eigen::AngleAxisd(0.4, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(0.2, Eigen::Vector3d::UnitX()))
+          .toRotationMatrix();
   std::vector<Eigen::Vector3d> gt;
   for (const auto& p : est) gt.push_back(R * p);
   const Alignment a = alignPositions(est, gt, AlignmentKind::kPositionYaw);

@@ -4,8 +4,8 @@
 
 #include "supervins/common/so3.h"
 #include "supervins/eval/error_statistics.h"
-#include "supervins/eval/trajectory_evaluation.h"
 #include "supervins/eval/synthetic_drift.h"
+#include "supervins/eval/trajectory_evaluation.h"
 
 namespace supervins::eval {
 namespace {

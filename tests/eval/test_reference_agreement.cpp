@@ -5,9 +5,9 @@
 
 #include <gtest/gtest.h>
 
-#include "support/test_support.h"
 #include "supervins/eval/trajectory_evaluation.h"
 #include "supervins/io/trajectory_io.h"
+#include "support/test_support.h"
 
 namespace supervins::eval {
 namespace {
@@ -63,6 +63,7 @@ TEST(EvoAgreement, Rpe10mSptamKitti00) {
 }
 
 struct TumCase {
+  const char* name;
   const char* ground_truth;
   const char* estimate;
   std::size_t pairs;
@@ -86,13 +87,14 @@ TEST_P(TumToolAgreement, AteSe3WithTwentyMillisecondAssociation) {
 
 INSTANTIATE_TEST_SUITE_P(
     ReferenceValues, TumToolAgreement,
-    ::testing::Values(TumCase{"evo_test_data/freiburg1_xyz-groundtruth.txt", "evo_test_data/freiburg1_xyz-rgbdslam.txt",
-                              786, 0.013473, 0.012029, 0.011176},
-                      TumCase{"evo_test_data/fr2_desk_groundtruth.txt", "evo_test_data/fr2_desk_ORB.txt", 2223,
-                              0.008144, 0.007514, 0.007432},
+    ::testing::Values(TumCase{"fr1_xyz_rgbdslam", "evo_test_data/freiburg1_xyz-groundtruth.txt",
+                              "evo_test_data/freiburg1_xyz-rgbdslam.txt", 786, 0.013473, 0.012029, 0.011176},
+                      TumCase{"fr2_desk_orb", "evo_test_data/fr2_desk_groundtruth.txt",
+                              "evo_test_data/fr2_desk_ORB.txt", 2223, 0.008144, 0.007514, 0.007432},
                       // EuRoC CSV ground truth read directly (the reference converted it to TUM first).
-                      TumCase{"openvins_euroc_groundtruth/V1_02_medium.csv", "evo_test_data/V102.txt", 794, 0.091686,
-                              0.081470, 0.077796}));
+                      TumCase{"euroc_v1_02", "openvins_euroc_groundtruth/V1_02_medium.csv", "evo_test_data/V102.txt",
+                              794, 0.091686, 0.081470, 0.077796}),
+    [](const ::testing::TestParamInfo<TumCase>& info) { return std::string(info.param.name); });
 
 }  // namespace
 }  // namespace supervins::eval

@@ -3,10 +3,10 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
-#include "support/test_support.h"
 #include "supervins/eval/html_report.h"
 #include "supervins/eval/synthetic_drift.h"
 #include "supervins/io/trajectory_io.h"
+#include "support/test_support.h"
 
 namespace supervins::eval {
 namespace {
@@ -25,8 +25,8 @@ TEST(Report, HtmlHasTheFourFiguresAndTheNumbers) {
   EXPECT_EQ(countOf(html, "<svg "), 4u);
   EXPECT_EQ(countOf(html, "</svg>"), 4u);
   EXPECT_NE(html.find(fmt::format("{:.6f}", r.ate_translation.rmse)), std::string::npos);
-  EXPECT_NE(html.find("est &lt;1&gt;.tum"), std::string::npos);  // escaped
-  EXPECT_EQ(html.find("<script"), std::string::npos);             // self-contained, static
+  EXPECT_NE(html.find("est &lt;1&gt;.tum"), std::string::npos);             // escaped
+  EXPECT_EQ(html.find("<script"), std::string::npos);                       // self-contained, static
   EXPECT_EQ(html.find("http://www.w3.org/2000/svg\""), html.find("http"));  // no external links but the SVG namespace
   EXPECT_NE(html.find("Gaussian"), std::string::npos);
 }
@@ -55,9 +55,9 @@ class EvalCommand : public ::testing::Test {
 };
 
 TEST_F(EvalCommand, WritesTableJsonAndReport) {
-  const auto result = test::runCommand(binary() + " eval --gt " + (dir_ / "gt.tum").string() + " --est " +
-                                       (dir_ / "est.tum").string() + " --json " + (dir_ / "r.json").string() +
-                                       " --report " + (dir_ / "r.html").string());
+  const auto result =
+      test::runCommand(binary() + " eval --gt " + (dir_ / "gt.tum").string() + " --est " + (dir_ / "est.tum").string() +
+                       " --json " + (dir_ / "r.json").string() + " --report " + (dir_ / "r.html").string());
   ASSERT_EQ(result.exit_code, 0) << result.output;
   EXPECT_NE(result.output.find("ATE"), std::string::npos);
   EXPECT_NE(result.output.find("rmse"), std::string::npos);
@@ -67,7 +67,8 @@ TEST_F(EvalCommand, WritesTableJsonAndReport) {
 }
 
 TEST_F(EvalCommand, WrongArgumentsExitTwoWithOneLine) {
-  for (const std::string args : {" eval --gt x", " eval --gt a --est b --align se4", " eval --bogus", " nosuchcommand"}) {
+  for (const std::string args :
+       {" eval --gt x", " eval --gt a --est b --align se4", " eval --bogus", " nosuchcommand"}) {
     const auto result = test::runCommand(binary() + args);
     EXPECT_EQ(result.exit_code, 2) << args << ": " << result.output;
     EXPECT_EQ(countOf(result.output, "\n"), 1u) << args << ": " << result.output;

@@ -4,8 +4,8 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
-#include "support/test_support.h"
 #include "supervins/common/time.h"
+#include "support/test_support.h"
 
 namespace supervins::test {
 
@@ -45,8 +45,9 @@ fs::path writeTinyEuroc(const fs::path& dir, const TinyEurocOptions& options) {
                         "gyroscope_random_walk: 1.9393e-05\naccelerometer_noise_density: 2.0000e-3\n"
                         "accelerometer_random_walk: 3.0000e-3\n",
                         kTransform));
-  std::string imu = "#timestamp [ns],w_RS_S_x [rad s^-1],w_RS_S_y [rad s^-1],w_RS_S_z [rad s^-1],"
-                    "a_RS_S_x [m s^-2],a_RS_S_y [m s^-2],a_RS_S_z [m s^-2]\n";
+  std::string imu =
+      "#timestamp [ns],w_RS_S_x [rad s^-1],w_RS_S_y [rad s^-1],w_RS_S_z [rad s^-1],"
+      "a_RS_S_x [m s^-2],a_RS_S_y [m s^-2],a_RS_S_z [m s^-2]\n";
   for (int i = 0; i < options.imu_samples; ++i)
     imu += fmt::format("{},0.01,0.02,0.03,0.1,0.2,9.81\n", t0 - 10 * imu_dt + i * imu_dt);
   writeText(mav0 / "imu0" / "data.csv", imu);

@@ -9,9 +9,9 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "io/euroc_fixture.h"
-#include "support/test_support.h"
 #include "supervins/common/error.h"
 #include "supervins/io/euroc_dataset.h"
+#include "support/test_support.h"
 
 namespace supervins {
 namespace {
@@ -119,7 +119,8 @@ TEST_F(EurocBadInput, BadCalibrationNamesTheKey) {
   std::string text = test::readText(yaml);
   test::writeText(yaml, std::regex_replace(text, std::regex("camera_model: pinhole"), "camera_model: fisheye9"));
   expectError(root_, {"sensor.yaml", "camera_model", "fisheye9"});
-  test::writeText(yaml, std::regex_replace(text, std::regex("intrinsics: \\[10.0, 10.0, 8.0, 6.0\\]"), "intrinsics: [1, 2]"));
+  test::writeText(yaml,
+                  std::regex_replace(text, std::regex("intrinsics: \\[10.0, 10.0, 8.0, 6.0\\]"), "intrinsics: [1, 2]"));
   expectError(root_, {"sensor.yaml", "intrinsics", "expected 4"});
   test::writeText(yaml, std::regex_replace(text, std::regex("rows: 4"), "rows: 3"));
   expectError(root_, {"sensor.yaml", "T_BS"});
@@ -130,9 +131,9 @@ TEST_F(EurocBadInput, BadCalibrationNamesTheKey) {
 // Truncated, garbled and empty versions of every CSV and YAML file: each must give an error
 // or a valid dataset, never a crash (the test binary would die) or an uncaught exception type.
 TEST_F(EurocBadInput, TruncatedGarbledAndEmptyFilesNeverCrash) {
-  const std::vector<fs::path> files = {"cam0/data.csv", "cam1/data.csv", "imu0/data.csv",
-                                       "state_groundtruth_estimate0/data.csv", "cam0/sensor.yaml",
-                                       "cam1/sensor.yaml", "imu0/sensor.yaml"};
+  const std::vector<fs::path> files = {
+      "cam0/data.csv",    "cam1/data.csv",    "imu0/data.csv",   "state_groundtruth_estimate0/data.csv",
+      "cam0/sensor.yaml", "cam1/sensor.yaml", "imu0/sensor.yaml"};
   std::mt19937 rng(1234);
   int errors = 0;
   int opened = 0;

@@ -3,8 +3,8 @@
 #include <variant>
 
 #include "io/euroc_fixture.h"
-#include "support/test_support.h"
 #include "supervins/io/euroc_dataset.h"
+#include "support/test_support.h"
 
 namespace supervins {
 namespace {

@@ -2,9 +2,9 @@
 
 #include <random>
 
-#include "support/test_support.h"
 #include "supervins/common/error.h"
 #include "supervins/io/trajectory_io.h"
+#include "support/test_support.h"
 
 namespace supervins {
 namespace {
@@ -47,10 +47,10 @@ TEST(TrajectoryIo, TumBadInput) {
   const auto dir = test::scratchDir("tum");
   const std::vector<std::pair<std::string, std::string>> cases = {
       {"2.0 0 0 0 0 0 0 1\n1.0 0 0 0 0 0 0 1\n", ":2:"},  // goes back in time
-      {"1.0 0 0 0 0 0 0\n", ":1:"},                        // 7 fields
-      {"1.0 0 0 0 0 0 0 0\n", ":1:"},                      // zero quaternion
-      {"1.0 0 0 x 0 0 0 1\n", ":1:"},                      // not a number
-      {"", "no poses"},                                    // empty
+      {"1.0 0 0 0 0 0 0\n", ":1:"},                       // 7 fields
+      {"1.0 0 0 0 0 0 0 0\n", ":1:"},                     // zero quaternion
+      {"1.0 0 0 x 0 0 0 1\n", ":1:"},                     // not a number
+      {"", "no poses"},                                   // empty
   };
   for (const auto& [text, expected] : cases) {
     test::writeText(dir / "bad.txt", text);
@@ -140,7 +140,8 @@ TEST(TrajectoryIo, TruncatedGarbledAndEmptyFilesNeverCrash) {
   for (const std::string name : {"a.tum", "b.csv", "c.txt"}) {
     const std::string original = test::readText(dir / name);
     std::vector<std::string> variants = {"", "\n\n", std::string(3, '\0'), "#only a comment\n", "\xef\xbb\xbf\x01"};
-    for (std::size_t cut = 1; cut < original.size(); cut += original.size() / 7 + 1) variants.push_back(original.substr(0, cut));
+    for (std::size_t cut = 1; cut < original.size(); cut += original.size() / 7 + 1)
+      variants.push_back(original.substr(0, cut));
     for (int k = 0; k < 40; ++k) {
       std::string garbled = original;
       for (int j = 0; j < 4; ++j)

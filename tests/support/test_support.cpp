@@ -1,11 +1,11 @@
 #include "support/test_support.h"
 
+#include <sys/wait.h>
 #include <array>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
-#include <sys/wait.h>
 
 namespace supervins::test {
 
@@ -28,9 +28,15 @@ std::optional<fs::path> sharedPath(const std::string& relative) {
   return std::nullopt;
 }
 
-fs::path sourceDir() { return SUPERVINS_SOURCE_DIR; }
-fs::path binaryDir() { return SUPERVINS_BINARY_DIR; }
-fs::path supervinsBinary() { return binaryDir() / "bin" / "supervins"; }
+fs::path sourceDir() {
+  return SUPERVINS_SOURCE_DIR;
+}
+fs::path binaryDir() {
+  return SUPERVINS_BINARY_DIR;
+}
+fs::path supervinsBinary() {
+  return binaryDir() / "bin" / "supervins";
+}
 
 fs::path scratchDir(const std::string& name) {
   const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();

@@ -37,7 +37,7 @@ CommandResult runCommand(const std::string& command_line);
 
 /// Skips the current test with a message when ../shared/<relative> is absent; otherwise
 /// defines `variable` as its path.
-#define SUPERVINS_REQUIRE_SHARED(variable, relative)                                       \
-  const auto variable##_optional = ::supervins::test::sharedPath(relative);                \
+#define SUPERVINS_REQUIRE_SHARED(variable, relative)                                    \
+  const auto variable##_optional = ::supervins::test::sharedPath(relative);             \
   if (!variable##_optional) GTEST_SKIP() << "../shared/" << (relative) << " is absent"; \
   const std::filesystem::path variable = *variable##_optional

@@ -52,7 +52,8 @@ inline Eigen::Matrix3d rightJacobian(const Eigen::Vector3d& phi) {
   const Eigen::Matrix3d W = skew(phi);
   if (theta < 1e-8) return Eigen::Matrix3d::Identity() - 0.5 * W;
   const double t2 = theta * theta;
-  return Eigen::Matrix3d::Identity() - (1.0 - std::cos(theta)) / t2 * W + (theta - std::sin(theta)) / (t2 * theta) * W * W;
+  return Eigen::Matrix3d::Identity() - (1.0 - std::cos(theta)) / t2 * W +
+         (theta - std::sin(theta)) / (t2 * theta) * W * W;
 }
 
 /// Inverse of the right Jacobian.

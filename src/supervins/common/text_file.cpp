@@ -10,7 +10,9 @@
 namespace supervins {
 
 namespace {
-bool isSeparator(char c) { return c == ',' || c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '\v' || c == '\f'; }
+bool isSeparator(char c) {
+  return c == ',' || c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '\v' || c == '\f';
+}
 }  // namespace
 
 TextRowReader::TextRowReader(const std::filesystem::path& path) : path_(path.string()) {
@@ -87,6 +89,8 @@ TimestampNs TextRowReader::seconds(std::size_t i) const {
   return *value;
 }
 
-void TextRowReader::fail(const std::string& what) const { throw InputError(path_, line_number_, what); }
+void TextRowReader::fail(const std::string& what) const {
+  throw InputError(path_, line_number_, what);
+}
 
 }  // namespace supervins

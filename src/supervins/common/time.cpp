@@ -9,14 +9,15 @@
 
 namespace supervins {
 
-TimestampNs fromSeconds(double seconds) { return static_cast<TimestampNs>(std::llround(seconds * 1e9)); }
+TimestampNs fromSeconds(double seconds) {
+  return static_cast<TimestampNs>(std::llround(seconds * 1e9));
+}
 
 std::string formatSeconds(TimestampNs t) {
   const bool negative = t < 0;
   // Work in unsigned to keep INT64_MIN well defined.
   const std::uint64_t magnitude = negative ? (~static_cast<std::uint64_t>(t) + 1) : static_cast<std::uint64_t>(t);
-  return fmt::format("{}{}.{:09d}", negative ? "-" : "", magnitude / 1'000'000'000ULL,
-                     magnitude % 1'000'000'000ULL);
+  return fmt::format("{}{}.{:09d}", negative ? "-" : "", magnitude / 1'000'000'000ULL, magnitude % 1'000'000'000ULL);
 }
 
 std::optional<TimestampNs> parseSeconds(std::string_view text) {

@@ -14,7 +14,9 @@ using TimestampNs = std::int64_t;
 
 constexpr TimestampNs kNsPerSecond = 1'000'000'000;
 
-inline double toSeconds(TimestampNs t) { return static_cast<double>(t) * 1e-9; }
+inline double toSeconds(TimestampNs t) {
+  return static_cast<double>(t) * 1e-9;
+}
 /// Rounds to the nearest nanosecond.
 TimestampNs fromSeconds(double seconds);
 

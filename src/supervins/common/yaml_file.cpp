@@ -43,9 +43,13 @@ YamlFile::YamlFile(const std::filesystem::path& path) : path_(path.string()) {
   if (!root_.IsMap()) throw InputError(path_, 0, "expected a YAML map at the top level");
 }
 
-bool YamlFile::has(const std::string& key) const { return root_[key].IsDefined() && !root_[key].IsNull(); }
+bool YamlFile::has(const std::string& key) const {
+  return root_[key].IsDefined() && !root_[key].IsNull();
+}
 
-void YamlFile::fail(const std::string& key, const std::string& what) const { throw ConfigError(path_, key, what); }
+void YamlFile::fail(const std::string& key, const std::string& what) const {
+  throw ConfigError(path_, key, what);
+}
 
 YAML::Node YamlFile::require(const std::string& key) const {
   const YAML::Node node = root_[key];

@@ -3,9 +3,9 @@
 #include <cmath>
 #include <stdexcept>
 
+#include <fmt/format.h>
 #include <Eigen/Geometry>
 #include <Eigen/SVD>
-#include <fmt/format.h>
 
 namespace supervins::eval {
 
@@ -19,10 +19,14 @@ AlignmentKind parseAlignmentKind(const std::string& name) {
 
 std::string toString(AlignmentKind kind) {
   switch (kind) {
-    case AlignmentKind::kNone: return "none";
-    case AlignmentKind::kSe3: return "se3";
-    case AlignmentKind::kSim3: return "sim3";
-    case AlignmentKind::kPositionYaw: return "posyaw";
+    case AlignmentKind::kNone:
+      return "none";
+    case AlignmentKind::kSe3:
+      return "se3";
+    case AlignmentKind::kSim3:
+      return "sim3";
+    case AlignmentKind::kPositionYaw:
+      return "posyaw";
   }
   return "?";
 }
@@ -66,8 +70,8 @@ Alignment alignPositions(const std::vector<Eigen::Vector3d>& estimate, const std
   if (kind == AlignmentKind::kNone) return alignment;
   const std::size_t needed = kind == AlignmentKind::kPositionYaw ? 2 : 3;
   if (estimate.size() < needed)
-    throw std::invalid_argument(
-        fmt::format("{} alignment needs at least {} associated poses, got {}", toString(kind), needed, estimate.size()));
+    throw std::invalid_argument(fmt::format("{} alignment needs at least {} associated poses, got {}", toString(kind),
+                                            needed, estimate.size()));
   const Eigen::Matrix3Xd est = toMatrix(estimate);
   const Eigen::Matrix3Xd gt = toMatrix(ground_truth);
   if (kind == AlignmentKind::kPositionYaw) return alignPositionYaw(est, gt);

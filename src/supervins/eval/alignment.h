@@ -26,9 +26,7 @@ struct Alignment {
   double scale = 1.0;
 
   Eigen::Vector3d apply(const Eigen::Vector3d& p_est) const { return scale * rotation * p_est + translation; }
-  Eigen::Quaterniond apply(const Eigen::Quaterniond& q_est) const {
-    return Eigen::Quaterniond(rotation) * q_est;
-  }
+  Eigen::Quaterniond apply(const Eigen::Quaterniond& q_est) const { return Eigen::Quaterniond(rotation) * q_est; }
 };
 
 /// Least-squares alignment of corresponding positions (same length, >= 3 for SE(3)/Sim(3),

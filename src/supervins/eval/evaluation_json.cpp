@@ -15,11 +15,12 @@ std::string rpeDescription(const RpeOptions& rpe) {
 }  // namespace
 
 nlohmann::json toJson(const ErrorStatistics& s) {
-  return {{"count", s.count}, {"rmse", s.rmse}, {"mean", s.mean}, {"median", s.median}, {"std", s.std},
-          {"min", s.min},     {"max", s.max},   {"sse", s.sse}};
+  return {{"count", s.count}, {"rmse", s.rmse}, {"mean", s.mean}, {"median", s.median},
+          {"std", s.std},     {"min", s.min},   {"max", s.max},   {"sse", s.sse}};
 }
 
-nlohmann::json toJson(const EvaluationResult& result, const EvaluationOptions& options, const EvaluationLabels& labels) {
+nlohmann::json toJson(const EvaluationResult& result, const EvaluationOptions& options,
+                      const EvaluationLabels& labels) {
   nlohmann::json j;
   j["ground_truth"] = {{"name", labels.ground_truth_name}, {"poses", result.ground_truth_poses}};
   j["estimate"] = {{"name", labels.estimate_name}, {"poses", result.estimate_poses}};
@@ -31,9 +32,10 @@ nlohmann::json toJson(const EvaluationResult& result, const EvaluationOptions& o
   j["alignment"] = {{"kind", toString(a.kind)},
                     {"scale", a.scale},
                     {"translation", {a.translation.x(), a.translation.y(), a.translation.z()}},
-                    {"rotation", {{a.rotation(0, 0), a.rotation(0, 1), a.rotation(0, 2)},
-                                  {a.rotation(1, 0), a.rotation(1, 1), a.rotation(1, 2)},
-                                  {a.rotation(2, 0), a.rotation(2, 1), a.rotation(2, 2)}}}};
+                    {"rotation",
+                     {{a.rotation(0, 0), a.rotation(0, 1), a.rotation(0, 2)},
+                      {a.rotation(1, 0), a.rotation(1, 1), a.rotation(1, 2)},
+                      {a.rotation(2, 0), a.rotation(2, 1), a.rotation(2, 2)}}}};
   j["ground_truth_path_length_m"] = result.ground_truth_path_length_m;
   j["ate"] = {{"translation_m", toJson(result.ate_translation)}, {"rotation_deg", toJson(result.ate_rotation)}};
   nlohmann::json rpe = {{"delta", options.rpe.delta},
@@ -69,8 +71,8 @@ std::string formatEvaluationTable(const EvaluationResult& result, const Evaluati
   out += fmt::format("alignment {}", toString(result.alignment.kind));
   if (result.alignment.kind == AlignmentKind::kSim3) out += fmt::format(" (scale {:.6f})", result.alignment.scale);
   out += "\n";
-  out += fmt::format("  {:<18} {:>10} {:>10} {:>10} {:>10} {:>10} {:>10}\n", "", "rmse", "mean", "median", "std",
-                     "min", "max");
+  out += fmt::format("  {:<18} {:>10} {:>10} {:>10} {:>10} {:>10} {:>10}\n", "", "rmse", "mean", "median", "std", "min",
+                     "max");
   out += fmt::format("ATE ({} poses)\n", result.ate_translation.count);
   row("translation [m]", result.ate_translation);
   row("rotation [deg]", result.ate_rotation);

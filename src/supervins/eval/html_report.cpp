@@ -44,8 +44,7 @@ std::string errorOverTime(const EvaluationResult& r) {
   }
   plot.addLine(t, e, kErrorColor, "error", 1.2);
   plot.addHorizontalLine(r.ate_translation.rmse, kEstimateColor, fmt::format("rmse {:.4f} m", r.ate_translation.rmse));
-  plot.addHorizontalLine(r.ate_translation.median, "#2ca02c",
-                         fmt::format("median {:.4f} m", r.ate_translation.median));
+  plot.addHorizontalLine(r.ate_translation.median, "#2ca02c", fmt::format("median {:.4f} m", r.ate_translation.median));
   return plot.render();
 }
 
@@ -91,7 +90,8 @@ std::string statisticsRow(const std::string& name, const ErrorStatistics& s) {
 std::string renderHtmlReport(const EvaluationResult& r, const EvaluationOptions& options,
                              const EvaluationLabels& labels) {
   std::string html =
-      "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n<title>SuperVINS trajectory evaluation</title>\n"
+      "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n<title>SuperVINS trajectory "
+      "evaluation</title>\n"
       "<style>body{font-family:sans-serif;max-width:1340px;margin:24px auto;color:#222}"
       "table{border-collapse:collapse;margin:12px 0}td,th{border:1px solid #ccc;padding:4px 10px;text-align:right}"
       "th{background:#f4f4f4}.figs{display:flex;flex-wrap:wrap;gap:12px}.figs svg{border:1px solid #ddd}"
@@ -113,7 +113,8 @@ std::string renderHtmlReport(const EvaluationResult& r, const EvaluationOptions&
   html += statisticsRow("ATE translation [m]", r.ate_translation);
   html += statisticsRow("ATE rotation [deg]", r.ate_rotation);
   if (r.rpe_translation) {
-    const std::string delta = fmt::format("{} {}", options.rpe.delta, options.rpe.unit == RpeUnit::kMeters ? "m" : "frames");
+    const std::string delta =
+        fmt::format("{} {}", options.rpe.delta, options.rpe.unit == RpeUnit::kMeters ? "m" : "frames");
     html += statisticsRow("RPE translation [m] / " + delta, *r.rpe_translation);
     html += statisticsRow("RPE rotation [deg] / " + delta, *r.rpe_rotation);
   }

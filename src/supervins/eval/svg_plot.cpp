@@ -62,18 +62,31 @@ std::string escapeXml(const std::string& text) {
   out.reserve(text.size());
   for (const char c : text) {
     switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += c;
+      case '&':
+        out += "&amp;";
+        break;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      default:
+        out += c;
     }
   }
   return out;
 }
 
 SvgPlot::SvgPlot(std::string title, std::string x_label, std::string y_label, int width, int height)
-    : title_(std::move(title)), x_label_(std::move(x_label)), y_label_(std::move(y_label)), width_(width), height_(height) {}
+    : title_(std::move(title)),
+      x_label_(std::move(x_label)),
+      y_label_(std::move(y_label)),
+      width_(width),
+      height_(height) {}
 
 void SvgPlot::addLine(const std::vector<double>& x, const std::vector<double>& y, const std::string& color,
                       const std::string& label, double stroke_width, const std::string& dash) {
@@ -122,7 +135,9 @@ std::string SvgPlot::render() const {
         yr.include(0.0);
         for (const double v : s.y) yr.include(v);
         break;
-      case Series::Kind::kHorizontal: yr.include(s.y.front()); break;
+      case Series::Kind::kHorizontal:
+        yr.include(s.y.front());
+        break;
     }
   }
   xr.pad();
@@ -237,15 +252,16 @@ std::string SvgPlot::render() const {
   for (const auto& s : series_) {
     if (s.label.empty()) continue;
     if (s.kind == Series::Kind::kBars) {
-      svg += fmt::format("<rect x=\"{:.1f}\" y=\"{:.1f}\" width=\"18\" height=\"8\" fill=\"{}\" fill-opacity=\"0.6\"/>\n",
-                         lx, ly - 8, s.color);
+      svg +=
+          fmt::format("<rect x=\"{:.1f}\" y=\"{:.1f}\" width=\"18\" height=\"8\" fill=\"{}\" fill-opacity=\"0.6\"/>\n",
+                      lx, ly - 8, s.color);
     } else if (s.kind == Series::Kind::kMarker) {
       svg += fmt::format("<circle cx=\"{:.1f}\" cy=\"{:.1f}\" r=\"4\" fill=\"{}\"/>\n", lx + 9, ly - 4, s.color);
     } else {
-      svg += fmt::format("<line x1=\"{0:.1f}\" y1=\"{1:.1f}\" x2=\"{2:.1f}\" y2=\"{1:.1f}\" stroke=\"{3}\" "
-                         "stroke-width=\"2\"{4}/>\n",
-                         lx, ly - 4, lx + 18, s.color,
-                         s.dash.empty() ? "" : fmt::format(" stroke-dasharray=\"{}\"", s.dash));
+      svg += fmt::format(
+          "<line x1=\"{0:.1f}\" y1=\"{1:.1f}\" x2=\"{2:.1f}\" y2=\"{1:.1f}\" stroke=\"{3}\" "
+          "stroke-width=\"2\"{4}/>\n",
+          lx, ly - 4, lx + 18, s.color, s.dash.empty() ? "" : fmt::format(" stroke-dasharray=\"{}\"", s.dash));
     }
     svg += fmt::format("<text x=\"{:.1f}\" y=\"{:.1f}\">{}</text>\n", lx + 24, ly, escapeXml(s.label));
     ly += 16;

@@ -13,7 +13,7 @@ struct SyntheticDriftOptions {
   double duration_s = 60.0;
   double rate_hz = 20.0;
   std::uint32_t seed = 1;
-  double position_noise_m = 0.01;         ///< white noise per pose
+  double position_noise_m = 0.01;             ///< white noise per pose
   double position_drift_m_per_sqrt_s = 0.02;  ///< random-walk drift density
   double yaw_drift_deg_per_sqrt_s = 0.1;
   /// The estimate's world frame is offset by this yaw and translation from ground truth.

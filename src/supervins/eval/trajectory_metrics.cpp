@@ -53,7 +53,8 @@ RelativeErrors relativeErrors(const Trajectory& ground_truth, const Trajectory& 
   if (options.unit == RpeUnit::kMeters) {
     ids = idsByPath(options.pairs_from_ground_truth ? ground_truth : estimate, options.delta);
   } else {
-    if (options.delta != std::floor(options.delta)) throw std::invalid_argument("RPE delta in frames must be an integer");
+    if (options.delta != std::floor(options.delta))
+      throw std::invalid_argument("RPE delta in frames must be an integer");
     ids = idsByFrames(estimate.size(), static_cast<std::size_t>(options.delta));
   }
   RelativeErrors errors;
@@ -64,8 +65,7 @@ RelativeErrors relativeErrors(const Trajectory& ground_truth, const Trajectory& 
     const Eigen::Isometry3d est_rel = estimate[i].isometry().inverse() * estimate[j].isometry();
     const Eigen::Isometry3d error = gt_rel.inverse() * est_rel;
     errors.translation_m.push_back(error.translation().norm());
-    errors.rotation_deg.push_back(
-        so3::log(Eigen::Quaterniond(error.rotation())).norm() * kRadToDeg);
+    errors.rotation_deg.push_back(so3::log(Eigen::Quaterniond(error.rotation())).norm() * kRadToDeg);
     errors.first_index.push_back(i);
     errors.second_index.push_back(j);
   }

@@ -14,7 +14,8 @@ void writeFileAtomically(const std::filesystem::path& path, const std::function<
   const auto parent = path.parent_path();
   if (!parent.empty()) {
     std::filesystem::create_directories(parent, ec);
-    if (ec) throw InputError(path.string(), 0, fmt::format("cannot create folder {}: {}", parent.string(), ec.message()));
+    if (ec)
+      throw InputError(path.string(), 0, fmt::format("cannot create folder {}: {}", parent.string(), ec.message()));
   }
   auto tmp = path;
   tmp += ".tmp";

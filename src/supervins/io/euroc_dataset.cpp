@@ -4,9 +4,9 @@
 #include <cstdlib>
 
 #include <fmt/format.h>
+#include <spdlog/spdlog.h>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
-#include <spdlog/spdlog.h>
 
 #include "supervins/common/error.h"
 #include "supervins/common/text_file.h"
@@ -51,7 +51,8 @@ std::vector<ListedImage> readImageList(const fs::path& sensor_folder) {
     rows.expectFields(2);
     const TimestampNs t = rows.integer(0);
     if (!first && t == previous) rows.fail(fmt::format("duplicate time stamp {}", t));
-    if (!first && t < previous) rows.fail(fmt::format("time stamp {} is earlier than the previous line's {}", t, previous));
+    if (!first && t < previous)
+      rows.fail(fmt::format("time stamp {} is earlier than the previous line's {}", t, previous));
     previous = t;
     first = false;
     const std::string name(rows.field(1));
@@ -64,8 +65,7 @@ std::vector<ListedImage> readImageList(const fs::path& sensor_folder) {
     }
     images.push_back({t, path});
   }
-  if (missing > 0)
-    spdlog::warn("{}: {} listed frames have no image file in data/; skipped", rows.path(), missing);
+  if (missing > 0) spdlog::warn("{}: {} listed frames have no image file in data/; skipped", rows.path(), missing);
   return images;
 }
 

@@ -39,7 +39,8 @@ Eigen::Isometry3d readSensorExtrinsics(const std::filesystem::path& path);
 
 void writeCameraSensorYaml(const std::filesystem::path& path, const CameraCalibration& calibration,
                            const std::string& comment);
-void writeImuSensorYaml(const std::filesystem::path& path, const ImuCalibration& calibration, const std::string& comment);
+void writeImuSensorYaml(const std::filesystem::path& path, const ImuCalibration& calibration,
+                        const std::string& comment);
 void writeExtrinsicsOnlyYaml(const std::filesystem::path& path, const Eigen::Isometry3d& T_B_S,
                              const std::string& sensor_type, const std::string& comment);
 

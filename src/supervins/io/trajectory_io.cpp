@@ -100,8 +100,8 @@ std::vector<GroundTruthState> readEurocStates(const std::filesystem::path& path)
         ++repeated;
         continue;
       }
-      rows.fail(fmt::format("time stamp {} ns is earlier than the previous line's {} ns", s.pose.t,
-                            states.back().pose.t));
+      rows.fail(
+          fmt::format("time stamp {} ns is earlier than the previous line's {} ns", s.pose.t, states.back().pose.t));
     }
     states.push_back(s);
   }
@@ -140,8 +140,7 @@ Trajectory readKitti(const std::filesystem::path& path, const std::optional<std:
     while (time_rows.next()) {
       time_rows.expectFields(1);
       stamps.push_back(time_rows.seconds(0));
-      if (stamps.size() > 1 && stamps.back() <= stamps[stamps.size() - 2])
-        time_rows.fail("time stamps must increase");
+      if (stamps.size() > 1 && stamps.back() <= stamps[stamps.size() - 2]) time_rows.fail("time stamps must increase");
     }
   }
   TextRowReader rows(path);
@@ -159,8 +158,7 @@ Trajectory readKitti(const std::filesystem::path& path, const std::optional<std:
     StampedPose pose;
     const std::size_t index = trajectory.size();
     if (times) {
-      if (index >= stamps.size())
-        rows.fail(fmt::format("more poses than time stamps in {}", times->string()));
+      if (index >= stamps.size()) rows.fail(fmt::format("more poses than time stamps in {}", times->string()));
       pose.t = stamps[index];
     } else {
       pose.t = static_cast<TimestampNs>(index) * kNsPerSecond;
@@ -184,15 +182,18 @@ TrajectoryFormat detectTrajectoryFormat(const std::filesystem::path& path) {
   if (fields == 12) return TrajectoryFormat::kKitti;
   if (fields == 17 || (fields == 8 && is_csv)) return TrajectoryFormat::kEurocCsv;
   if (fields == 8) return TrajectoryFormat::kTum;
-  probe.fail(fmt::format("cannot tell the trajectory format: {} fields (TUM has 8, KITTI 12, EuRoC CSV 8 or 17)",
-                         fields));
+  probe.fail(
+      fmt::format("cannot tell the trajectory format: {} fields (TUM has 8, KITTI 12, EuRoC CSV 8 or 17)", fields));
 }
 
 Trajectory readTrajectory(const std::filesystem::path& path) {
   switch (detectTrajectoryFormat(path)) {
-    case TrajectoryFormat::kKitti: return readKitti(path);
-    case TrajectoryFormat::kEurocCsv: return readEurocTrajectory(path);
-    case TrajectoryFormat::kTum: break;
+    case TrajectoryFormat::kKitti:
+      return readKitti(path);
+    case TrajectoryFormat::kEurocCsv:
+      return readEurocTrajectory(path);
+    case TrajectoryFormat::kTum:
+      break;
   }
   return readTum(path);
 }
