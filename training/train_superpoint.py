@@ -1,0 +1,141 @@
+#!/usr/bin/python3
+"""Stage 3: joint SuperPoint training — detector and descriptor on homography pairs.
+
+    LD_PRELOAD=/usr/lib/x86_64-linux-gnu/libtcmalloc_minimal.so.4 \\
+    /usr/bin/python3 training/train_superpoint.py --labels training/data/ha_*.npz \\
+        --init training/runs/magicpoint/model.pt [--steps N] [--device cuda]
+
+Each sample is a training crop with its homographic-adaptation keypoints (stage 2) and a warp of
+it by a random homography (half of them the small inter-frame motion of VIO, half wide view
+changes); both views are degraded independently with the project's conditions (low light with
+shot/read noise, motion and defocus blur, gamma, contrast), so that the detector fires at the
+same places and the descriptors agree across a dark, blurred view and a clean one.
+Loss: the detector cross-entropy on both views (the warped labels in view 1; cells that do not
+see the source are ignored) + an InfoNCE descriptor loss in both directions
+(supervins_training.losses.descriptor_nce). Starts from the MagicPoint weights; resumable.
+"""
+
+import argparse
+import os
+import sys
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import supervins_models as sm  # noqa: E402
+from supervins_training import common, homographies, losses, photometric  # noqa: E402
+
+
+def make_pair(image: np.ndarray, kmap: np.ndarray, rng: np.random.Generator, degrade_p: float):
+    h, w = image.shape
+    r = homographies.VIO_MOTION if rng.uniform() < 0.5 else homographies.WIDE
+    H = homographies.sample_homography(rng, w, h, r)
+    img0 = image.astype(np.float32)
+    img1 = homographies.warp_image(img0, H, w, h, border_value=float(rng.uniform(0, 255)))
+    seen1 = homographies.valid_mask(H, w, h, w, h, erode=0)
+    ys, xs = np.nonzero(kmap)
+    pts1 = homographies.warp_points(np.stack([xs, ys], 1).astype(np.float64), H)
+    p = np.round(pts1).astype(int)
+    inside = (p[:, 0] >= 0) & (p[:, 0] < w) & (p[:, 1] >= 0) & (p[:, 1] < h)
+    kmap1 = np.zeros_like(kmap)
+    kmap1[p[inside, 1], p[inside, 0]] = True
+    out = []
+    for img in (img0, img1):
+        if rng.uniform() < degrade_p:
+            img = photometric.degrade(img, photometric.random_degradation(rng), rng)
+        out.append(img / 255.0)
+    # A cell counts for the detector loss of view 1 only if all its pixels see the source.
+    cells1 = seen1.reshape(h // 8, 8, w // 8, 8).min(axis=(1, 3)).astype(bool)
+    # Where the centres of view-0 cells land in view 1 (and back), for the descriptor loss.
+    ch, cw = h // 8, w // 8
+    centres = losses.cell_centres(ch, cw, "cpu").numpy().astype(np.float64)
+    p01 = homographies.warp_points(centres, H)
+    p10 = homographies.warp_points(centres, np.linalg.inv(H))
+    margin = 4
+
+    def inside_view(q):
+        return (q[:, 0] >= margin) & (q[:, 0] < w - margin) & (q[:, 1] >= margin) & (q[:, 1] < h - margin)
+
+    return (out[0], out[1], kmap, kmap1, cells1, p01, inside_view(p01), p10, inside_view(p10) & seen1.reshape(
+        ch, 8, cw, 8)[:, 3, :, 3].reshape(-1).astype(bool))
+
+
+def batch(data, rng, size, degrade_p):
+    idx = rng.integers(0, len(data["images"]), size)
+    items = [make_pair(data["images"][i], data["keypoints"][i], rng, degrade_p) for i in idx]
+    cols = list(zip(*items))
+    t = [torch.from_numpy(np.stack(c)) for c in cols]
+    img0, img1 = t[0].float()[:, None], t[1].float()[:, None]
+    return img0, img1, t[2], t[3], t[4], t[5].float(), t[6], t[7].float(), t[8]
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    common.add_common_args(parser, "superpoint")
+    parser.add_argument("--labels", required=True, help="stage 2 output (.npz)")
+    parser.add_argument("--init", default=os.path.join(common.RUNS_DIR, "magicpoint", "model.pt"))
+    parser.add_argument("--steps", type=int, default=2000)
+    parser.add_argument("--batch", type=int, default=4, help="pairs per step")
+    parser.add_argument("--lr", type=float, default=5e-4)
+    parser.add_argument("--descriptor-weight", type=float, default=1.0)
+    parser.add_argument("--degrade-p", type=float, default=0.7)
+    parser.add_argument("--checkpoint-every", type=int, default=100)
+    args = parser.parse_args()
+    device = common.setup(args)
+    ckpt_path = os.path.join(args.run_dir, "checkpoint.pt")
+
+    model = sm.SuperPoint(widths=common.SUPERPOINT_WIDTHS, descriptor_dim=common.SUPERPOINT_DESCRIPTOR_DIM)
+    model = model.to(device).to(memory_format=torch.channels_last)
+    opt = torch.optim.Adam(model.parameters(), lr=args.lr)
+    sched = torch.optim.lr_scheduler.OneCycleLR(opt, max_lr=args.lr, total_steps=args.steps,
+                                                pct_start=max(0.05, 3.0 / args.steps))
+    start = 0
+    state = common.load_checkpoint(ckpt_path, args.fresh)
+    if state is not None:
+        model.load_state_dict(state["model"])
+        opt.load_state_dict(state["optimizer"])
+        sched.load_state_dict(state["scheduler"])
+        start = state["step"]
+    else:
+        init = torch.load(args.init, map_location="cpu")
+        # The descriptor head keeps its random initialisation (MagicPoint never trained it).
+        model.load_state_dict({k: v for k, v in init.items() if not k.startswith("convD")}, strict=False)
+    progress = common.Progress(args.steps, start, os.path.join(args.run_dir, "log.txt"))
+    progress.message(f"superpoint: steps {start}..{args.steps}, {args.batch} pairs/step, device {device}, "
+                     f"bf16 {not args.no_bf16}")
+    data = dict(np.load(args.labels))
+    progress.message(f"superpoint: {len(data['images'])} crops, {data['keypoints'].sum() / len(data['images']):.0f} "
+                     "labelled keypoints per crop")
+
+    model.train()
+    for step in range(start, args.steps):
+        rng = np.random.default_rng([args.seed, step])
+        img0, img1, k0, k1, cells1, p01, v01, p10, v10 = [x.to(device) for x in batch(data, rng, args.batch,
+                                                                                       args.degrade_p)]
+        images = torch.cat([img0, img1]).to(memory_format=torch.channels_last)
+        with common.autocast(device, not args.no_bf16):
+            heads = model.forward_heads(images)
+        b = img0.shape[0]
+        logits = heads["logits"].float()
+        desc = F.normalize(heads["descriptors_raw"].float(), p=2, dim=1)
+        det = losses.detector_loss(logits[:b], losses.cell_labels(k0)) + losses.detector_loss(
+            logits[b:], losses.cell_labels(k1), cells1)
+        des = losses.descriptor_nce(desc[:b], desc[b:], p01, v01) + losses.descriptor_nce(desc[b:], desc[:b], p10, v10)
+        loss = det + args.descriptor_weight * des
+        opt.zero_grad(set_to_none=True)
+        loss.backward()
+        opt.step()
+        sched.step()
+        progress.update(step, {"loss": float(loss), "det": float(det), "desc": float(des)})
+        if (step + 1) % args.checkpoint_every == 0 or step + 1 == args.steps:
+            common.save_checkpoint(ckpt_path, {"model": model.state_dict(), "optimizer": opt.state_dict(),
+                                               "scheduler": sched.state_dict(), "step": step + 1})
+    torch.save(model.state_dict(), os.path.join(args.run_dir, "model.pt"))
+    progress.message(f"superpoint: done, weights in {os.path.join(args.run_dir, 'model.pt')}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
