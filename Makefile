@@ -4,7 +4,7 @@ BUILD ?= build
 JOBS ?= $(shell nproc)
 CMAKE_FLAGS ?=
 
-.PHONY: deps configure build test demo clean format
+.PHONY: deps configure build test demo clean format train-models
 
 deps:
 	./scripts/install_deps.sh
@@ -26,3 +26,8 @@ format:
 
 clean:
 	rm -rf $(BUILD)
+
+# The project's own SuperPoint + LightGlue weights from nothing (models/, see models/MODEL_CARD.md).
+# CPU by default; DEVICE=cuda for a GPU. Resumable: run it again after an interruption.
+train-models: deps
+	./training/train_models.sh

@@ -16,7 +16,7 @@ PACKAGES=(
   python3 python3-numpy python3-torch python3-opencv python3-onnx python3-yaml
   libtcmalloc-minimal4
   # real photographs for simulator textures and detector training
-  plasma-workspace-wallpapers gimp-data
+  plasma-workspace-wallpapers gimp-data mate-backgrounds
 )
 
 missing=()
