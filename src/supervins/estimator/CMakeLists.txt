@@ -1,3 +1,4 @@
 supervins_module(estimator
-  SOURCES estimator_config.cpp sliding_window_estimator.cpp
-  DEPS supervins::common supervins::io Ceres::ceres opencv_core opencv_calib3d)
+  SOURCES estimator_config.cpp pose_manifold.cpp imu_factor.cpp reprojection_factors.cpp marginalization.cpp
+    sliding_window_estimator.cpp
+  DEPS supervins::common supervins::io supervins::imu Ceres::ceres opencv_core opencv_calib3d)

@@ -1,0 +1,242 @@
+#include "supervins/estimator/marginalization.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <unordered_map>
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
+
+#include "supervins/common/so3.h"
+
+namespace supervins {
+
+namespace {
+using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+}  // namespace
+
+// ---- MarginalizationPrior ------------------------------------------------------------------
+
+bool MarginalizationPrior::contains(const double* block) const {
+  return std::find(blocks_.begin(), blocks_.end(), block) != blocks_.end();
+}
+
+void MarginalizationPrior::remapBlocks(const std::function<double*(double*)>& map) {
+  for (double*& b : blocks_) b = map(b);
+}
+
+void MarginalizationPrior::evaluate(double const* const* values, double* residual, double** jacobians) const {
+  const int n = tangent_dim_;
+  Eigen::VectorXd dx(n);
+  // Per pose block, d Log(q0^-1 q Exp(d)) / d d = Jr^-1(Log(q0^-1 q)).
+  std::vector<Eigen::Matrix3d> log_jacobians(blocks_.size(), Eigen::Matrix3d::Identity());
+  for (std::size_t k = 0; k < blocks_.size(); ++k) {
+    const int off = tangent_offsets_[k];
+    const int size = sizes_[k];
+    const Eigen::Map<const Eigen::VectorXd> x(values[k], size);
+    if (size == 7) {
+      dx.segment<3>(off) = x.head<3>() - x0_[k].head<3>();
+      const Eigen::Quaterniond q0(x0_[k][6], x0_[k][3], x0_[k][4], x0_[k][5]);
+      const Eigen::Quaterniond q(x[6], x[3], x[4], x[5]);
+      const Eigen::Vector3d dtheta = so3::log(Eigen::Quaterniond(q0.conjugate() * q));
+      dx.segment<3>(off + 3) = dtheta;
+      log_jacobians[k] = so3::rightJacobianInverse(dtheta);
+    } else {
+      dx.segment(off, size) = x - x0_[k];
+    }
+  }
+  Eigen::Map<Eigen::VectorXd>{residual, n} = r0_ + J_ * dx;
+  if (jacobians == nullptr) return;
+  for (std::size_t k = 0; k < blocks_.size(); ++k) {
+    if (jacobians[k] == nullptr) continue;
+    const int off = tangent_offsets_[k];
+    const int size = sizes_[k];
+    Eigen::Map<RowMatrix> Jk(jacobians[k], n, size);
+    if (size == 7) {
+      Jk.leftCols<3>() = J_.middleCols<3>(off);
+      Jk.middleCols<3>(3) = J_.middleCols<3>(off + 3) * log_jacobians[k];
+      Jk.col(6).setZero();
+    } else {
+      Jk = J_.middleCols(off, size);
+    }
+  }
+}
+
+MarginalizationFactor::MarginalizationFactor(const MarginalizationPrior* prior) : prior_(prior) {
+  set_num_residuals(prior->tangentDimension());
+  for (int s : prior->blockSizes()) mutable_parameter_block_sizes()->push_back(s);
+}
+
+bool MarginalizationFactor::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
+  prior_->evaluate(parameters, residuals, jacobians);
+  return true;
+}
+
+// ---- Marginalizer --------------------------------------------------------------------------
+
+void Marginalizer::clear() { factors_.clear(); }
+
+void Marginalizer::addFactor(std::unique_ptr<ceres::CostFunction> cost, std::unique_ptr<ceres::LossFunction> loss,
+                             std::vector<double*> blocks, std::vector<int> drop) {
+  if (static_cast<std::size_t>(cost->parameter_block_sizes().size()) != blocks.size()) {
+    throw std::logic_error("Marginalizer::addFactor: block count does not match the cost function");
+  }
+  factors_.push_back(Factor{std::move(cost), std::move(loss), std::move(blocks), std::move(drop)});
+}
+
+MarginalizationPrior Marginalizer::marginalize(double eigen_threshold) {
+  // 1. The blocks, and which of them go.
+  struct BlockInfo {
+    int size = 0;
+    bool dropped = false;
+    bool independent_scalar = true;  // dropped, size 1 and never in a factor with another such block
+    int offset = 0;                  // tangent offset in the full system
+  };
+  std::unordered_map<double*, int> index;
+  std::vector<double*> order;
+  std::vector<BlockInfo> info;
+  for (const Factor& f : factors_) {
+    const auto& sizes = f.cost->parameter_block_sizes();
+    for (std::size_t k = 0; k < f.blocks.size(); ++k) {
+      auto [it, inserted] = index.try_emplace(f.blocks[k], static_cast<int>(order.size()));
+      if (inserted) {
+        order.push_back(f.blocks[k]);
+        info.push_back(BlockInfo{sizes[k]});
+      }
+    }
+    for (int d : f.drop) info[index[f.blocks[d]]].dropped = true;
+  }
+  for (const Factor& f : factors_) {
+    int dropped_scalars = 0;
+    for (double* b : f.blocks) {
+      const BlockInfo& bi = info[index[b]];
+      if (bi.dropped && bi.size == 1) ++dropped_scalars;
+    }
+    if (dropped_scalars > 1) {
+      for (double* b : f.blocks) info[index[b]].independent_scalar = false;
+    }
+  }
+  // Order: independent dropped scalars (D), other dropped blocks (E), kept blocks (K).
+  int nd = 0, ne = 0, nk = 0;
+  for (BlockInfo& bi : info) {
+    if (!(bi.dropped && bi.size == 1)) bi.independent_scalar = false;
+  }
+  for (BlockInfo& bi : info) {
+    if (bi.independent_scalar) bi.offset = nd++;
+  }
+  for (BlockInfo& bi : info) {
+    if (bi.dropped && !bi.independent_scalar) {
+      bi.offset = nd + ne;
+      ne += tangentSizeOf(bi.size);
+    }
+  }
+  std::vector<int> kept;
+  for (std::size_t k = 0; k < info.size(); ++k) {
+    if (!info[k].dropped) {
+      info[k].offset = nd + ne + nk;
+      nk += tangentSizeOf(info[k].size);
+      kept.push_back(static_cast<int>(k));
+    }
+  }
+  const int N = nd + ne + nk;
+  dropped_dim_ = nd + ne;
+
+  // 2. Linearise every factor (robust loss applied as Ceres' corrector does) into H, b.
+  H_full_.setZero(N, N);
+  b_full_.setZero(N);
+  for (const Factor& f : factors_) {
+    const int m = f.cost->num_residuals();
+    const auto& sizes = f.cost->parameter_block_sizes();
+    residual_buffer_.resize(m);
+    if (jacobian_buffers_.size() < f.blocks.size()) jacobian_buffers_.resize(f.blocks.size());
+    std::vector<double*> jac_ptrs(f.blocks.size());
+    for (std::size_t k = 0; k < f.blocks.size(); ++k) {
+      jacobian_buffers_[k].resize(static_cast<std::size_t>(m * sizes[k]));
+      jac_ptrs[k] = jacobian_buffers_[k].data();
+    }
+    if (!f.cost->Evaluate(f.blocks.data(), residual_buffer_.data(), jac_ptrs.data())) continue;
+    Eigen::Map<Eigen::VectorXd> r(residual_buffer_.data(), m);
+    double sqrt_rho1 = 1.0, alpha_sq_norm = 0.0, residual_scaling = 1.0;
+    if (f.loss) {
+      const double sq = r.squaredNorm();
+      double rho[3];
+      f.loss->Evaluate(sq, rho);
+      sqrt_rho1 = std::sqrt(rho[1]);
+      if (sq == 0.0 || rho[2] <= 0.0) {
+        residual_scaling = sqrt_rho1;
+      } else {
+        const double D = 1.0 + 2.0 * sq * rho[2] / rho[1];
+        const double alpha = 1.0 - std::sqrt(D);
+        residual_scaling = sqrt_rho1 / (1.0 - alpha);
+        alpha_sq_norm = alpha / sq;
+      }
+    }
+    std::vector<Eigen::MatrixXd> J(f.blocks.size());
+    for (std::size_t k = 0; k < f.blocks.size(); ++k) {
+      const Eigen::Map<const RowMatrix> Jk(jac_ptrs[k], m, sizes[k]);
+      J[k] = Jk.leftCols(tangentSizeOf(sizes[k]));
+      if (f.loss) J[k] = sqrt_rho1 * (J[k] - alpha_sq_norm * r * (r.transpose() * J[k]));
+    }
+    const Eigen::VectorXd rs = residual_scaling * r;
+    for (std::size_t a = 0; a < f.blocks.size(); ++a) {
+      const BlockInfo& ia = info[index[f.blocks[a]]];
+      const int ta = tangentSizeOf(ia.size);
+      b_full_.segment(ia.offset, ta) += J[a].transpose() * rs;
+      for (std::size_t c = 0; c < f.blocks.size(); ++c) {
+        const BlockInfo& ic = info[index[f.blocks[c]]];
+        H_full_.block(ia.offset, ic.offset, ta, tangentSizeOf(ic.size)) += J[a].transpose() * J[c];
+      }
+    }
+  }
+
+  // 3. Schur complement. The independent scalars (inverse depths) form a diagonal block and go
+  // first at O(nd * nr^2); the rest (a frame's pose and speed-bias) by a pseudo-inverse.
+  const int nr = ne + nk;
+  Eigen::MatrixXd Hrr = H_full_.bottomRightCorner(nr, nr);
+  Eigen::VectorXd br = b_full_.tail(nr);
+  if (nd > 0) {
+    const Eigen::VectorXd d = H_full_.topLeftCorner(nd, nd).diagonal();
+    Eigen::VectorXd d_inv(nd);
+    for (int i = 0; i < nd; ++i) d_inv[i] = d[i] > eigen_threshold ? 1.0 / d[i] : 0.0;
+    const Eigen::MatrixXd Hdr = H_full_.topRightCorner(nd, nr);
+    const Eigen::MatrixXd W = d_inv.asDiagonal() * Hdr;  // D^-1 H_dr
+    Hrr.noalias() -= Hdr.transpose() * W;
+    const Eigen::VectorXd bd = b_full_.head(nd);
+    br.noalias() -= W.transpose() * bd;
+  }
+  Eigen::MatrixXd Hkk = Hrr.bottomRightCorner(nk, nk);
+  Eigen::VectorXd bk = br.tail(nk);
+  if (ne > 0) {
+    const Eigen::MatrixXd Hee = 0.5 * (Hrr.topLeftCorner(ne, ne) + Hrr.topLeftCorner(ne, ne).transpose());
+    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(Hee);
+    const Eigen::VectorXd inv = (es.eigenvalues().array() > eigen_threshold).select(es.eigenvalues().array().inverse(), 0.0);
+    const Eigen::MatrixXd Hee_inv = es.eigenvectors() * inv.asDiagonal() * es.eigenvectors().transpose();
+    const Eigen::MatrixXd Hke = Hrr.bottomLeftCorner(nk, ne);
+    Hkk.noalias() -= Hke * Hee_inv * Hke.transpose();
+    const Eigen::VectorXd be = br.head(ne);
+    const Eigen::VectorXd y = Hee_inv * be;
+    bk.noalias() -= Hke * y;
+  }
+
+  // 4. Factor H* = J^T J and b* = J^T r0 through its eigen-decomposition.
+  MarginalizationPrior prior;
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(0.5 * (Hkk + Hkk.transpose()));
+  const Eigen::ArrayXd lambda = es.eigenvalues().array();
+  const Eigen::ArrayXd s = (lambda > eigen_threshold).select(lambda, 0.0);
+  const Eigen::ArrayXd s_sqrt = s.sqrt();
+  const Eigen::ArrayXd s_inv_sqrt = (lambda > eigen_threshold).select(lambda.sqrt().inverse(), 0.0);
+  prior.J_ = s_sqrt.matrix().asDiagonal() * es.eigenvectors().transpose();
+  prior.r0_ = s_inv_sqrt.matrix().asDiagonal() * es.eigenvectors().transpose() * bk;
+  prior.tangent_dim_ = nk;
+  for (int k : kept) {
+    prior.blocks_.push_back(order[k]);
+    prior.sizes_.push_back(info[k].size);
+    prior.tangent_offsets_.push_back(info[k].offset - nd - ne);
+    prior.x0_.push_back(Eigen::Map<const Eigen::VectorXd>(order[k], info[k].size));
+  }
+  factors_.clear();
+  return prior;
+}
+
+}  // namespace supervins

@@ -1,0 +1,107 @@
+#pragma once
+// Marginalisation into a prior (VINS-Fusion's MarginalizationInfo, re-cut): the factors that
+// touch the states leaving the window are linearised once, their Gauss-Newton system
+// H dx = -b is reduced to the remaining states by the Schur complement, and the result is
+// stored as a linear residual r(dx) = r0 + J dx with J^T J = H*, J^T r0 = b*, around the
+// linearisation point x0, which stays fixed from then on (first-estimate Jacobians).
+//
+// Parameter blocks are raw pointers into the estimator's state; blocks of size 7 are poses
+// (PoseManifold, tangent size 6), all others are Euclidean. Factors must follow PoseManifold's
+// lifted-Jacobian convention.
+
+#include <functional>
+#include <memory>
+#include <vector>
+
+#include <ceres/cost_function.h>
+#include <ceres/loss_function.h>
+
+#include <Eigen/Core>
+
+namespace supervins {
+
+/// The linear prior left by a marginalisation.
+class MarginalizationPrior {
+ public:
+  bool empty() const { return blocks_.empty(); }
+  const std::vector<double*>& blocks() const { return blocks_; }
+  const std::vector<int>& blockSizes() const { return sizes_; }
+  bool contains(const double* block) const;
+  int tangentDimension() const { return tangent_dim_; }
+  const Eigen::MatrixXd& jacobian() const { return J_; }
+  const Eigen::VectorXd& residual0() const { return r0_; }
+  /// The reduced information H* = J^T J and gradient b* = J^T r0 at x0.
+  Eigen::MatrixXd information() const { return J_.transpose() * J_; }
+  Eigen::VectorXd gradient() const { return J_.transpose() * r0_; }
+
+  /// Points the prior at new storage for its blocks (when the window slides, the state of slot
+  /// k moves to slot k - 1). `map` returns the new address of each block.
+  void remapBlocks(const std::function<double*(double*)>& map);
+
+  /// The prior's residual and tangent Jacobian (rows = tangentDimension()) at the values
+  /// `values[k]` of its blocks; the pose columns include the exact d Log / d theta.
+  void evaluate(double const* const* values, double* residual, double** jacobians) const;
+
+ private:
+  friend class Marginalizer;
+  std::vector<double*> blocks_;
+  std::vector<int> sizes_;
+  std::vector<int> tangent_offsets_;
+  std::vector<Eigen::VectorXd> x0_;
+  int tangent_dim_ = 0;
+  Eigen::MatrixXd J_;
+  Eigen::VectorXd r0_;
+};
+
+/// The prior as a Ceres factor over its blocks (values from the current problem).
+class MarginalizationFactor final : public ceres::CostFunction {
+ public:
+  /// `prior` must outlive the factor.
+  explicit MarginalizationFactor(const MarginalizationPrior* prior);
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+
+ private:
+  const MarginalizationPrior* prior_;
+};
+
+class Marginalizer {
+ public:
+  /// Starts a new marginalisation (keeps buffers).
+  void clear();
+
+  /// A factor that touches the states being marginalised. `drop` lists the indices (into
+  /// `blocks`) of the blocks to marginalise; a block dropped by any factor is dropped everywhere.
+  void addFactor(std::unique_ptr<ceres::CostFunction> cost, std::unique_ptr<ceres::LossFunction> loss,
+                 std::vector<double*> blocks, std::vector<int> drop);
+
+  /// Linearises every factor at the current values of its blocks and returns the prior on the
+  /// kept blocks. Eigenvalues of the reduced system below `eigen_threshold` are treated as
+  /// zero (the pseudo-inverse VINS-Fusion uses for weakly observed directions).
+  MarginalizationPrior marginalize(double eigen_threshold = 1e-8);
+
+  /// The dense system of the last marginalize() before reduction, in its block order (dropped
+  /// blocks first): for tests.
+  const Eigen::MatrixXd& fullInformation() const { return H_full_; }
+  const Eigen::VectorXd& fullGradient() const { return b_full_; }
+  int droppedDimension() const { return dropped_dim_; }
+
+ private:
+  struct Factor {
+    std::unique_ptr<ceres::CostFunction> cost;
+    std::unique_ptr<ceres::LossFunction> loss;
+    std::vector<double*> blocks;
+    std::vector<int> drop;
+  };
+  std::vector<Factor> factors_;
+  // Buffers reused across calls (their pages stay touched).
+  Eigen::MatrixXd H_full_;
+  Eigen::VectorXd b_full_;
+  int dropped_dim_ = 0;
+  std::vector<double> residual_buffer_;
+  std::vector<std::vector<double>> jacobian_buffers_;
+};
+
+/// Tangent size of a parameter block of `size` doubles (7 = pose -> 6).
+inline int tangentSizeOf(int size) { return size == 7 ? 6 : size; }
+
+}  // namespace supervins
