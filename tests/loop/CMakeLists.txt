@@ -1,3 +1,4 @@
 supervins_test(test_loop
-  SOURCES synthetic_descriptors.cpp test_kmeans.cpp test_vocabulary.cpp
-  DEPS supervins::loop)
+  SOURCES synthetic_descriptors.cpp synthetic_scene.cpp
+    test_kmeans.cpp test_vocabulary.cpp test_pose_graph.cpp test_loop_detection.cpp test_geometric_verifier.cpp
+  DEPS supervins::loop GTest::gmock)

@@ -5,4 +5,6 @@ supervins_module(loop
   SOURCES
     binary_file.cpp quantized_descriptor.cpp kmeans.cpp bow_vector.cpp training_set.cpp
     vocabulary.cpp vocabulary_io.cpp vocabulary_trainer.cpp
+    keyframe_database.cpp loop_detector.cpp loop_keyframe.cpp keyframe_matcher.cpp geometric_verifier.cpp
+    pose_graph.cpp map_file.cpp loop_closure.cpp
   DEPS supervins::common supervins::io Ceres::ceres opencv_core opencv_calib3d opencv_features2d ZLIB::ZLIB)

@@ -5,6 +5,7 @@
 // Euler convention (as VINS-Fusion): R = Rz(yaw) * Ry(pitch) * Rx(roll), world z up.
 
 #include <cmath>
+#include <numbers>
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -16,8 +17,8 @@ namespace supervins::loop {
 template <typename T>
 T normalizeAngle(const T& angle) {
   using std::floor;
-  const T two_pi = T(2.0 * M_PI);
-  return angle - two_pi * floor((angle + T(M_PI)) / two_pi);
+  const T pi = T(std::numbers::pi);
+  return angle - T(2.0) * pi * floor((angle + pi) / (T(2.0) * pi));
 }
 
 struct YawPitchRoll {

@@ -1,0 +1,117 @@
+#include "supervins/loop/geometric_verifier.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include <fmt/format.h>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core/eigen.hpp>
+
+#include "supervins/loop/four_dof.h"
+
+namespace supervins::loop {
+
+VerificationOutcome GeometricVerifier::verify(const LoopKeyframe& query, const LoopKeyframe& candidate,
+                                              const std::vector<KeyframeMatch>& matches,
+                                              const Eigen::Matrix3d& R_world_query_vio,
+                                              const Eigen::Matrix3d& R_world_candidate_vio) const {
+  VerificationOutcome outcome;
+  std::vector<cv::Point3f> object;
+  std::vector<cv::Point2f> image;
+  std::vector<KeyframeMatch> used;
+  for (const KeyframeMatch& m : matches) {
+    if (!candidate.hasPoint(m.candidate)) continue;
+    const Eigen::Vector3f& p = candidate.points_body[m.candidate];
+    const Eigen::Vector2d& x = query.normalized[m.query];
+    object.emplace_back(p.x(), p.y(), p.z());
+    image.emplace_back(static_cast<float>(x.x()), static_cast<float>(x.y()));
+    used.push_back(m);
+  }
+  outcome.matches = static_cast<int>(used.size());
+  // PnP needs 4 points at least; below the inlier minimum it cannot pass anyway.
+  if (outcome.matches < std::max(config_.min_inliers, 4)) {
+    outcome.rejection = fmt::format("{} matches with 3D points < {}", outcome.matches, config_.min_inliers);
+    return outcome;
+  }
+
+  // Normalised image coordinates: identity intrinsics, no distortion.
+  const cv::Matx33d K = cv::Matx33d::eye();
+  cv::Mat rvec, tvec;
+  std::vector<int> inliers;
+  const double threshold = config_.reprojection_threshold_px / config_.focal_length_px;
+  const bool solved = cv::solvePnPRansac(object, image, K, cv::noArray(), rvec, tvec, false, config_.ransac_iterations,
+                                         static_cast<float>(threshold), config_.ransac_confidence, inliers,
+                                         cv::SOLVEPNP_EPNP);
+  outcome.inliers = static_cast<int>(inliers.size());
+  if (!solved || outcome.inliers < config_.min_inliers) {
+    outcome.rejection = fmt::format("{} PnP inliers < {}", outcome.inliers, config_.min_inliers);
+    return outcome;
+  }
+  // EPnP on a minimal sample is not least-squares optimal: refine on the inliers, then count
+  // the inliers again with the refined pose (twice: the set can grow as the pose improves).
+  std::vector<cv::Point3f> inlier_object;
+  std::vector<cv::Point2f> inlier_image;
+  std::vector<cv::Point2f> projected;
+  for (int round = 0; round < 2; ++round) {
+    inlier_object.clear();
+    inlier_image.clear();
+    for (const int i : inliers) {
+      inlier_object.push_back(object[static_cast<std::size_t>(i)]);
+      inlier_image.push_back(image[static_cast<std::size_t>(i)]);
+    }
+    cv::solvePnPRefineLM(inlier_object, inlier_image, K, cv::noArray(), rvec, tvec);
+    cv::projectPoints(object, rvec, tvec, K, cv::noArray(), projected);
+    std::vector<int> refined;
+    for (std::size_t i = 0; i < object.size(); ++i) {
+      const cv::Point2f d = projected[i] - image[i];
+      if (d.dot(d) <= threshold * threshold) refined.push_back(static_cast<int>(i));
+    }
+    if (refined.size() < inliers.size()) break;  // keep the RANSAC set rather than shrink
+    inliers = std::move(refined);
+  }
+  outcome.inliers = static_cast<int>(inliers.size());
+
+  cv::Mat R_cv;
+  cv::Rodrigues(rvec, R_cv);
+  Eigen::Matrix3d R_cam_candidate;
+  Eigen::Vector3d t_cam_candidate;
+  cv::cv2eigen(R_cv, R_cam_candidate);
+  cv::cv2eigen(tvec, t_cam_candidate);
+  Eigen::Isometry3d T_querycam_candidate = Eigen::Isometry3d::Identity();
+  T_querycam_candidate.linear() = R_cam_candidate;
+  T_querycam_candidate.translation() = t_cam_candidate;
+  const Eigen::Isometry3d T_candidate_query = T_querycam_candidate.inverse() * query.T_body_cam.inverse();
+  if (!T_candidate_query.matrix().allFinite()) {
+    outcome.rejection = "PnP gave a non-finite pose";
+    return outcome;
+  }
+
+  // Gates. Gravity: the query's orientation implied by PnP (through the candidate's VIO
+  // orientation) must tilt like the VIO says; yaw drift is common to both and cancels.
+  const Eigen::Matrix3d R_world_query_pnp = R_world_candidate_vio * T_candidate_query.linear();
+  const Eigen::Vector3d g_vio = R_world_query_vio.transpose() * Eigen::Vector3d::UnitZ();
+  const Eigen::Vector3d g_pnp = R_world_query_pnp.transpose() * Eigen::Vector3d::UnitZ();
+  const double gravity_error_deg = std::acos(std::clamp(g_vio.dot(g_pnp), -1.0, 1.0)) * 180.0 / std::numbers::pi;
+  const double relative_yaw_deg =
+      std::abs(normalizeAngle(yawPitchRoll(R_world_query_pnp).yaw - yawPitchRoll(R_world_candidate_vio).yaw)) * 180.0 / std::numbers::pi;
+  const double distance = T_candidate_query.translation().norm();
+  if (gravity_error_deg > config_.max_gravity_error_deg) {
+    outcome.rejection = fmt::format("gravity disagrees by {:.1f} deg", gravity_error_deg);
+  } else if (relative_yaw_deg > config_.max_relative_yaw_deg) {
+    outcome.rejection = fmt::format("relative yaw {:.1f} deg", relative_yaw_deg);
+  } else if (distance > config_.max_relative_distance_m) {
+    outcome.rejection = fmt::format("relative distance {:.1f} m", distance);
+  }
+  if (!outcome.rejection.empty()) return outcome;
+
+  VerifiedLoop loop;
+  loop.T_candidate_query = T_candidate_query;
+  loop.matches = outcome.matches;
+  loop.inliers = outcome.inliers;
+  for (const int i : inliers) loop.inlier_matches.push_back(used[static_cast<std::size_t>(i)]);
+  outcome.loop = std::move(loop);
+  return outcome;
+}
+
+}  // namespace supervins::loop

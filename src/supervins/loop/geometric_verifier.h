@@ -1,0 +1,69 @@
+#pragma once
+// Geometric verification of a loop candidate: PnP RANSAC of the query's features (normalised
+// image points) against the candidate's 3D points (its body frame), through the putative
+// matches. Accepted when enough matches are inliers and the resulting relative pose is
+// plausible: gravity (roll/pitch) agrees with the VIO, and yaw and distance stay within what a
+// revisit can be (VINS-Fusion's gates). The result is the relative pose T_candidate_query of
+// the two bodies, which becomes a loop edge of the pose graph.
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "supervins/loop/keyframe_matcher.h"
+#include "supervins/loop/loop_keyframe.h"
+
+namespace supervins::loop {
+
+struct GeometricVerifierConfig {
+  /// Focal length of the camera in pixels (the pipeline sets it from the calibration); turns
+  /// the pixel threshold into one on the normalised plane.
+  double focal_length_px = 460.0;
+  /// PnP RANSAC inlier threshold, pixels.
+  double reprojection_threshold_px = 3.0;
+  /// Minimum inliers to accept (VINS-Fusion's MIN_LOOP_NUM is 25).
+  int min_inliers = 25;
+  int ransac_iterations = 200;
+  double ransac_confidence = 0.999;
+  /// Largest angle between gravity in the query body as the VIO sees it and as PnP implies.
+  double max_gravity_error_deg = 10.0;
+  /// Largest relative yaw / distance between the two bodies (VINS-Fusion: 30 deg, 20 m).
+  double max_relative_yaw_deg = 30.0;
+  double max_relative_distance_m = 20.0;
+};
+
+struct VerifiedLoop {
+  /// Pose of the query body in the candidate body frame.
+  Eigen::Isometry3d T_candidate_query = Eigen::Isometry3d::Identity();
+  int matches = 0;  ///< putative matches whose candidate feature has a 3D point
+  int inliers = 0;
+  std::vector<KeyframeMatch> inlier_matches;
+};
+
+struct VerificationOutcome {
+  std::optional<VerifiedLoop> loop;
+  /// Why it was rejected ("12 inliers < 25"), empty when accepted.
+  std::string rejection;
+  int matches = 0;
+  int inliers = 0;
+};
+
+class GeometricVerifier {
+ public:
+  explicit GeometricVerifier(GeometricVerifierConfig config = {}) : config_(config) {}
+
+  /// `R_world_query_vio` and `R_world_candidate_vio` are the VIO orientations of the two
+  /// bodies (for the gravity and yaw gates; their yaw drift cancels in the relative yaw).
+  VerificationOutcome verify(const LoopKeyframe& query, const LoopKeyframe& candidate,
+                             const std::vector<KeyframeMatch>& matches, const Eigen::Matrix3d& R_world_query_vio,
+                             const Eigen::Matrix3d& R_world_candidate_vio) const;
+
+  const GeometricVerifierConfig& config() const { return config_; }
+
+ private:
+  GeometricVerifierConfig config_;
+};
+
+}  // namespace supervins::loop

@@ -1,0 +1,55 @@
+#pragma once
+// Putative feature correspondences between a query keyframe and a loop candidate, the input of
+// geometric verification. An interface, so that LightGlue (lightglue_keyframe_matcher.h) and
+// plain descriptor matching are interchangeable.
+
+#include <cstdint>
+#include <vector>
+
+#include "supervins/loop/bow_vector.h"
+#include "supervins/loop/loop_keyframe.h"
+
+namespace supervins::loop {
+
+struct KeyframeMatch {
+  std::uint32_t query = 0;      ///< feature index in the query keyframe
+  std::uint32_t candidate = 0;  ///< feature index in the candidate keyframe
+};
+
+class KeyframeMatcher {
+ public:
+  virtual ~KeyframeMatcher() = default;
+  /// Replaces `matches`. The direct indices come from the same vocabulary level.
+  virtual void match(const LoopKeyframe& query, const FeatureVector& query_direct, const LoopKeyframe& candidate,
+                     const FeatureVector& candidate_direct, std::vector<KeyframeMatch>& matches) = 0;
+};
+
+struct NearestNeighbourMatcherConfig {
+  /// Lowe's ratio: best distance < ratio * second best (L2 distances).
+  float ratio = 0.8f;
+  /// Compare only features that fell in the same vocabulary node (the direct index, as DBoW
+  /// does): ~k^level fewer comparisons. Off: all pairs.
+  bool use_direct_index = true;
+};
+
+/// Mutual nearest neighbours in descriptor space that pass the ratio test.
+class NearestNeighbourMatcher final : public KeyframeMatcher {
+ public:
+  explicit NearestNeighbourMatcher(NearestNeighbourMatcherConfig config = {}) : config_(config) {}
+  void match(const LoopKeyframe& query, const FeatureVector& query_direct, const LoopKeyframe& candidate,
+             const FeatureVector& candidate_direct, std::vector<KeyframeMatch>& matches) override;
+
+ private:
+  struct Best {
+    float d1 = 0, d2 = 0;
+    std::int32_t index = -1;
+  };
+  void matchGroup(const LoopKeyframe& query, const std::uint32_t* q, std::size_t nq, const LoopKeyframe& candidate,
+                  const std::uint32_t* c, std::size_t nc, std::vector<KeyframeMatch>& matches);
+
+  NearestNeighbourMatcherConfig config_;
+  std::vector<Best> query_best_, candidate_best_;  // reused scratch
+  std::vector<std::uint32_t> all_query_, all_candidate_;
+};
+
+}  // namespace supervins::loop

@@ -1,0 +1,358 @@
+#include "supervins/loop/pose_graph.h"
+
+#include <algorithm>
+#include <limits>
+#include <memory>
+#include <numbers>
+
+#include <ceres/autodiff_cost_function.h>
+#include <fmt/format.h>
+#include <ceres/loss_function.h>
+#include <ceres/problem.h>
+#include <ceres/solver.h>
+
+#include "supervins/loop/angle_manifold.h"
+
+namespace supervins::loop {
+
+namespace {
+
+constexpr double kDegToRad = std::numbers::pi / 180.0;
+
+// VINS-Fusion's FourDOFError, whitened: the relative position in node i's frame (its yaw from
+// the variables, its pitch and roll from the VIO) and the relative yaw, against the measured.
+struct FourDofResidual {
+  FourDofResidual(const PoseGraphEdge& edge, double pitch_i, double roll_i, double sigma_t, double sigma_yaw)
+      : measured_position(edge.relative_position),
+        measured_yaw(edge.relative_yaw),
+        pitch(pitch_i),
+        roll(roll_i),
+        inv_sigma_t(1.0 / sigma_t),
+        inv_sigma_yaw(1.0 / sigma_yaw) {}
+
+  template <typename T>
+  bool operator()(const T* yaw_i, const T* p_i, const T* yaw_j, const T* p_j, T* residual) const {
+    const Eigen::Matrix<T, 3, 3> R_i = rotationFromYawPitchRoll(yaw_i[0], T(pitch), T(roll));
+    const Eigen::Matrix<T, 3, 1> d(p_j[0] - p_i[0], p_j[1] - p_i[1], p_j[2] - p_i[2]);
+    const Eigen::Matrix<T, 3, 1> relative = R_i.transpose() * d;
+    for (int k = 0; k < 3; ++k) residual[k] = (relative[k] - T(measured_position[k])) * T(inv_sigma_t);
+    residual[3] = normalizeAngle(yaw_j[0] - yaw_i[0] - T(measured_yaw)) * T(inv_sigma_yaw);
+    return true;
+  }
+
+  Eigen::Vector3d measured_position;
+  double measured_yaw;
+  double pitch, roll;
+  double inv_sigma_t, inv_sigma_yaw;
+};
+
+PoseGraphEdge relativeEdge(NodeIndex i, NodeIndex j, const Eigen::Isometry3d& T_w_i, const Eigen::Isometry3d& T_i_j,
+                           bool loop) {
+  PoseGraphEdge e;
+  e.from = i;
+  e.to = j;
+  e.loop = loop;
+  e.relative_position = T_i_j.translation();
+  const Eigen::Matrix3d R_w_j = T_w_i.linear() * T_i_j.linear();
+  e.relative_yaw = normalizeAngle(yawPitchRoll(R_w_j).yaw - yawPitchRoll(T_w_i.linear()).yaw);
+  return e;
+}
+
+}  // namespace
+
+Eigen::Isometry3d PoseGraphNode::pose() const {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = rotationFromYawPitchRoll(yaw, pitch, roll);
+  T.translation() = position;
+  return T;
+}
+
+NodeIndex PoseGraph::addNode(TimestampNs t, int session, const Eigen::Isometry3d& T_world_body_vio, bool fixed) {
+  const auto index = static_cast<NodeIndex>(nodes_.size());
+  PoseGraphNode node;
+  node.t = t;
+  node.session = session;
+  node.fixed = fixed;
+  node.T_world_body_vio = T_world_body_vio;
+  const YawPitchRoll vio = yawPitchRoll(T_world_body_vio.linear());
+  node.pitch = vio.pitch;
+  node.roll = vio.roll;
+  const Eigen::Isometry3d corrected = fixed ? T_world_body_vio : drift(session).apply(T_world_body_vio);
+  node.position = corrected.translation();
+  node.yaw = yawPitchRoll(corrected.linear()).yaw;
+  nodes_.push_back(node);
+  if (static_cast<std::size_t>(session) >= drift_.size()) drift_.resize(static_cast<std::size_t>(session) + 1);
+
+  // Sequential edges: the VIO's relative pose to the previous keyframes of the session.
+  int added = 0;
+  for (NodeIndex i = index; i-- > 0 && added < config_.sequential_edges;) {
+    if (nodes_[i].session != session) continue;
+    const Eigen::Isometry3d& T_w_i = nodes_[i].T_world_body_vio;
+    edges_.push_back(relativeEdge(i, index, T_w_i, T_w_i.inverse() * T_world_body_vio, false));
+    ++added;
+  }
+  return index;
+}
+
+std::optional<std::string> PoseGraph::implausibleLoop(NodeIndex candidate, NodeIndex query,
+                                                     const Eigen::Isometry3d& T_candidate_query) const {
+  const PoseGraphNode& c = nodes_[candidate];
+  const PoseGraphNode& q = nodes_[query];
+  // The loop's drift is measured from the last place the query's session was tied down: the
+  // candidate itself within one session, otherwise the session's latest loop before `query`.
+  NodeIndex reference = candidate;
+  if (c.session != q.session) {
+    if (!sessionAnchored(q.session)) return std::nullopt;  // relocalisation
+    reference = query;  // no earlier loop: only the minimum allowance
+    for (const PoseGraphEdge& e : edges_) {
+      if (!e.loop || e.rejected || e.to >= query || nodes_[e.to].session != q.session) continue;
+      reference = reference == query ? e.to : std::max(reference, e.to);
+    }
+  }
+  double travelled = 0.0;
+  const NodeIndex from = std::min(reference, query);
+  NodeIndex previous = from;
+  for (NodeIndex i = from + 1; i <= std::max(reference, query); ++i) {
+    if (nodes_[i].session != q.session) continue;
+    travelled += (nodes_[i].T_world_body_vio.translation() - nodes_[previous].T_world_body_vio.translation()).norm();
+    previous = i;
+  }
+  const Eigen::Isometry3d measured = c.pose() * T_candidate_query;
+  const Eigen::Isometry3d estimated = q.pose();
+  const double correction_m = (measured.translation() - estimated.translation()).norm();
+  const double correction_yaw_deg =
+      std::abs(normalizeAngle(yawPitchRoll(measured.linear()).yaw - yawPitchRoll(estimated.linear()).yaw)) / kDegToRad;
+  const double allowed_m = config_.min_drift_allowance_m + config_.max_drift_fraction * travelled;
+  if (correction_m > allowed_m) {
+    return fmt::format("it would need {:.2f} m of drift over {:.1f} m travelled (at most {:.2f} m)", correction_m,
+                       travelled, allowed_m);
+  }
+  if (correction_yaw_deg > config_.max_drift_yaw_deg) {
+    return fmt::format("it would need {:.1f} deg of yaw drift (at most {:.1f})", correction_yaw_deg,
+                       config_.max_drift_yaw_deg);
+  }
+  return std::nullopt;
+}
+
+void PoseGraph::addLoopEdge(NodeIndex candidate, NodeIndex query, const Eigen::Isometry3d& T_candidate_query) {
+  edges_.push_back(relativeEdge(candidate, query, nodes_[candidate].pose(), T_candidate_query, true));
+}
+
+std::size_t PoseGraph::loopEdgeCount() const {
+  return static_cast<std::size_t>(
+      std::count_if(edges_.begin(), edges_.end(), [](const PoseGraphEdge& e) { return e.loop && !e.rejected; }));
+}
+
+FourDofTransform PoseGraph::drift(int session) const {
+  if (session < 0 || static_cast<std::size_t>(session) >= drift_.size()) return {};
+  return drift_[static_cast<std::size_t>(session)];
+}
+
+bool PoseGraph::sessionAnchored(int session) const {
+  for (const PoseGraphEdge& e : edges_) {
+    if (!e.loop || e.rejected) continue;
+    const PoseGraphNode& a = nodes_[e.from];
+    const PoseGraphNode& b = nodes_[e.to];
+    if ((a.session == session && !a.fixed && b.fixed) || (b.session == session && !b.fixed && a.fixed)) return true;
+  }
+  return false;
+}
+
+PoseGraphSummary PoseGraph::optimize() {
+  PoseGraphSummary summary;
+  // Where the VIO and the previous optimisation put the nodes: every solve starts from here.
+  std::vector<std::pair<Eigen::Vector3d, double>> start(nodes_.size());
+  for (std::size_t i = 0; i < nodes_.size(); ++i) start[i] = {nodes_[i].position, nodes_[i].yaw};
+  const auto restart = [&] {
+    for (std::size_t i = 0; i < nodes_.size(); ++i) {
+      nodes_[i].position = start[i].first;
+      nodes_[i].yaw = start[i].second;
+    }
+  };
+  while (loopEdgeCount() > 0 && solve(summary)) {
+    if (worstSequentialResidual() <= config_.sequential_residual_gate ||
+        summary.rejected_loops >= config_.max_rejected_loops) {
+      break;
+    }
+    // A loop bent the graph: find the one whose absence explains the rest best.
+    PoseGraphEdge* culprit = nullptr;
+    double best_cost = std::numeric_limits<double>::infinity();
+    for (PoseGraphEdge& e : edges_) {
+      if (!e.loop || e.rejected) continue;
+      e.rejected = true;
+      restart();
+      PoseGraphSummary trial;
+      if (loopEdgeCount() == 0 || !solve(trial)) trial.final_cost = 0.0;
+      if (trial.final_cost < best_cost) {
+        best_cost = trial.final_cost;
+        culprit = &e;
+      }
+      e.rejected = false;
+    }
+    if (culprit == nullptr) break;
+    culprit->rejected = true;
+    ++summary.rejected_loops;
+    restart();
+  }
+  if (summary.optimised) updateDrifts();
+  return summary;
+}
+
+double PoseGraph::worstSequentialResidual() const {
+  const double sigma_yaw = config_.yaw_sigma_deg * kDegToRad;
+  double worst = 0.0;
+  for (const PoseGraphEdge& e : edges_) {
+    if (e.loop) continue;
+    const Eigen::Isometry3d T_i = nodes_[e.from].pose();
+    const PoseGraphEdge now = relativeEdge(e.from, e.to, T_i, T_i.inverse() * nodes_[e.to].pose(), false);
+    worst = std::max({worst, (now.relative_position - e.relative_position).norm() / config_.translation_sigma_m,
+                      std::abs(normalizeAngle(now.relative_yaw - e.relative_yaw)) / sigma_yaw});
+  }
+  return worst;
+}
+
+bool PoseGraph::solve(PoseGraphSummary& summary) {
+  const std::size_t n = nodes_.size();
+  summary.variable_nodes = 0;
+  summary.residuals = 0;
+
+  // Per session: the first node that may move, and whether that node holds the gauge.
+  const std::size_t sessions = drift_.size();
+  constexpr NodeIndex kNone = std::numeric_limits<NodeIndex>::max();
+  std::vector<NodeIndex> first_variable(sessions, kNone);
+  std::vector<bool> gauge_node(sessions, false);
+  for (std::size_t s = 0; s < sessions; ++s) {
+    const int session = static_cast<int>(s);
+    if (sessionAnchored(session)) {
+      for (NodeIndex i = 0; i < n; ++i) {
+        if (nodes_[i].session == session && !nodes_[i].fixed) {
+          first_variable[s] = i;
+          break;
+        }
+      }
+      continue;
+    }
+    for (const PoseGraphEdge& e : edges_) {
+      if (e.loop && !e.rejected && nodes_[e.from].session == session && nodes_[e.to].session == session && !nodes_[e.from].fixed) {
+        first_variable[s] = std::min({first_variable[s], e.from, e.to});
+        gauge_node[s] = true;
+      }
+    }
+  }
+  const auto variable = [&](NodeIndex i) {
+    const PoseGraphNode& node = nodes_[i];
+    const auto s = static_cast<std::size_t>(node.session);
+    if (node.fixed || s >= first_variable.size() || first_variable[s] == kNone || i < first_variable[s]) return false;
+    return !(gauge_node[s] && i == first_variable[s]);
+  };
+
+  std::vector<double> yaw(n);
+  std::vector<Eigen::Vector3d> position(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    yaw[i] = nodes_[i].yaw;
+    position[i] = nodes_[i].position;
+  }
+  ceres::Problem::Options problem_options;
+  problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  ceres::Problem problem(problem_options);
+  AngleManifold angle_manifold;
+  std::vector<bool> in_problem(n, false);
+  const auto addBlocks = [&](NodeIndex i) {
+    if (in_problem[i]) return;
+    in_problem[i] = true;
+    problem.AddParameterBlock(&yaw[i], 1, &angle_manifold);
+    problem.AddParameterBlock(position[i].data(), 3);
+    if (!variable(i)) {
+      problem.SetParameterBlockConstant(&yaw[i]);
+      problem.SetParameterBlockConstant(position[i].data());
+    } else {
+      ++summary.variable_nodes;
+    }
+  };
+  for (const PoseGraphEdge& e : edges_) {
+    if (e.rejected || (!variable(e.from) && !variable(e.to))) continue;
+    addBlocks(e.from);
+    addBlocks(e.to);
+    auto* cost = new ceres::AutoDiffCostFunction<FourDofResidual, 4, 1, 3, 1, 3>(
+        new FourDofResidual(e, nodes_[e.from].pitch, nodes_[e.from].roll,
+                            e.loop ? config_.loop_translation_sigma_m : config_.translation_sigma_m,
+                            (e.loop ? config_.loop_yaw_sigma_deg : config_.yaw_sigma_deg) * kDegToRad));
+    problem.AddResidualBlock(cost, nullptr, &yaw[e.from], position[e.from].data(), &yaw[e.to],
+                             position[e.to].data());
+    ++summary.residuals;
+  }
+  if (summary.variable_nodes == 0) return false;
+
+  ceres::Solver::Options options;
+  options.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
+  options.max_num_iterations = config_.max_iterations;
+  options.num_threads = 1;  // the other core runs the VIO
+  options.logging_type = ceres::SILENT;
+  ceres::Solver::Summary solver_summary;
+  ceres::Solve(options, &problem, &solver_summary);
+  summary.optimised = true;
+  summary.iterations += static_cast<int>(solver_summary.iterations.size());
+  summary.initial_cost = solver_summary.initial_cost;
+  summary.final_cost = solver_summary.final_cost;
+  summary.converged = solver_summary.termination_type == ceres::CONVERGENCE;
+
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!in_problem[i]) continue;
+    nodes_[i].yaw = normalizeAngle(yaw[i]);
+    nodes_[i].position = position[i];
+  }
+  return true;
+}
+
+void PoseGraph::updateDrifts() {
+  std::vector<bool> seen(drift_.size(), false);
+  for (std::size_t i = nodes_.size(); i-- > 0;) {
+    const auto s = static_cast<std::size_t>(nodes_[i].session);
+    if (seen[s]) continue;
+    seen[s] = true;
+    drift_[s] = FourDofTransform::between(nodes_[i].T_world_body_vio, nodes_[i].pose());
+  }
+}
+
+void PoseGraph::adopt(const PoseGraph& optimised) {
+  const std::size_t known = std::min(optimised.nodes_.size(), nodes_.size());
+  for (std::size_t i = 0; i < known; ++i) {
+    nodes_[i].yaw = optimised.nodes_[i].yaw;
+    nodes_[i].position = optimised.nodes_[i].position;
+  }
+  for (std::size_t s = 0; s < std::min(drift_.size(), optimised.drift_.size()); ++s) drift_[s] = optimised.drift_[s];
+  for (std::size_t i = known; i < nodes_.size(); ++i) {
+    PoseGraphNode& node = nodes_[i];
+    if (node.fixed) continue;
+    const Eigen::Isometry3d corrected = drift(node.session).apply(node.T_world_body_vio);
+    node.position = corrected.translation();
+    node.yaw = yawPitchRoll(corrected.linear()).yaw;
+  }
+}
+
+void PoseGraph::transformSession(int session, const FourDofTransform& correction) {
+  for (PoseGraphNode& node : nodes_) {
+    if (node.session != session || node.fixed) continue;
+    const Eigen::Isometry3d moved = correction.apply(node.pose());
+    node.position = moved.translation();
+    node.yaw = yawPitchRoll(moved.linear()).yaw;
+  }
+  if (static_cast<std::size_t>(session) >= drift_.size()) drift_.resize(static_cast<std::size_t>(session) + 1);
+  FourDofTransform& d = drift_[static_cast<std::size_t>(session)];
+  d.translation = yawRotation(correction.yaw) * d.translation + correction.translation;
+  d.yaw = normalizeAngle(d.yaw + correction.yaw);
+}
+
+PoseGraph PoseGraph::fromParts(PoseGraphConfig config, std::vector<PoseGraphNode> nodes, std::vector<PoseGraphEdge> edges) {
+  PoseGraph graph(config);
+  graph.nodes_ = std::move(nodes);
+  graph.edges_ = std::move(edges);
+  int max_session = 0;
+  for (const auto& node : graph.nodes_) max_session = std::max(max_session, node.session);
+  graph.drift_.resize(static_cast<std::size_t>(max_session) + 1);
+  graph.updateDrifts();
+  return graph;
+}
+
+}  // namespace supervins::loop

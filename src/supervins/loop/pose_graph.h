@@ -1,0 +1,152 @@
+#pragma once
+// The 4-DoF pose graph (x, y, z, yaw) of VINS-Fusion: one node per keyframe, sequential edges
+// to the previous few keyframes of the same session (their relative pose as the VIO measured
+// it) and loop edges (the relative pose geometric verification measured). Roll and pitch stay
+// at the VIO's values. A plain value type, optimised synchronously; loop_closure.h runs it in a
+// thread on a copy and merges the result back with `adopt`.
+//
+// What is optimised (as VINS-Fusion): a session whose loops are all within itself keeps every
+// keyframe before its earliest looped keyframe as it is, and holds that keyframe fixed (the
+// gauge). A session linked by a loop to a fixed map is free from its first keyframe: the map
+// holds the gauge.
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "supervins/common/time.h"
+#include "supervins/loop/four_dof.h"
+
+namespace supervins::loop {
+
+using NodeIndex = std::uint32_t;
+
+struct PoseGraphConfig {
+  /// Each keyframe gets a sequential edge to this many predecessors (VINS-Fusion: 4).
+  int sequential_edges = 4;
+  /// Standard deviations that whiten the sequential residuals (VINS-Fusion weighs 10 deg of
+  /// yaw like 1 m; these keep that ratio).
+  double translation_sigma_m = 0.1;
+  double yaw_sigma_deg = 1.0;
+  /// Loop residuals are 10x tighter. A loop measures the accumulated drift at once, while the
+  /// errors of the sequential edges are correlated (bias-driven drift), so white noise per
+  /// edge underrates the loop: with equal weights, 4 sequential edges per keyframe keep ~20 %
+  /// of the drift of a 120-keyframe loop uncorrected (tests/loop/test_pose_graph.cpp).
+  double loop_translation_sigma_m = 0.01;
+  double loop_yaw_sigma_deg = 0.1;
+  /// A wrong loop that passed verification bends the graph: after a solve, a sequential edge
+  /// whose whitened residual exceeds this (5 sigma: 0.5 m or 5 deg off the VIO's relative
+  /// pose between two nearby keyframes) means a loop forced it. Then each loop edge is left
+  /// out in turn and the one whose removal leaves the lowest cost is switched off, up to
+  /// `max_rejected_loops` times per optimisation. (No robust loss instead: with one loop per
+  /// revisit, a Huber kernel would leave part of the drift uncorrected.)
+  double sequential_residual_gate = 5.0;
+  int max_rejected_loops = 3;
+  /// A new loop must be explainable by VIO drift: the correction it asks for may be at most
+  /// this much plus `max_drift_fraction` of the distance travelled since the keyframe it
+  /// relates to (VIO drifts ~1 % of distance; 10 % leaves a wide margin), and at most
+  /// `max_drift_yaw_deg` of yaw. The first loop into a map is exempt (it relocalises).
+  double min_drift_allowance_m = 0.5;
+  double max_drift_fraction = 0.1;
+  double max_drift_yaw_deg = 10.0;
+  int max_iterations = 50;
+};
+
+struct PoseGraphNode {
+  TimestampNs t = 0;
+  int session = 1;
+  /// Keyframes of a loaded map: never moved.
+  bool fixed = false;
+  /// As the VIO estimated it when the keyframe was made; never changes.
+  Eigen::Isometry3d T_world_body_vio = Eigen::Isometry3d::Identity();
+  /// Current estimate: position and yaw are the variables, pitch and roll the VIO's.
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();
+  double yaw = 0.0;
+  double pitch = 0.0;
+  double roll = 0.0;
+
+  Eigen::Isometry3d pose() const;
+};
+
+struct PoseGraphEdge {
+  NodeIndex from = 0;  ///< i: the relative pose is expressed in its frame
+  NodeIndex to = 0;    ///< j
+  /// R_i^T (p_j - p_i) with R_i = ypr(yaw_i, pitch_i, roll_i), and yaw_j - yaw_i.
+  Eigen::Vector3d relative_position = Eigen::Vector3d::Zero();
+  double relative_yaw = 0.0;
+  bool loop = false;
+  /// Switched off when the optimisation found it inconsistent with the other loops.
+  bool rejected = false;
+};
+
+struct PoseGraphSummary {
+  bool optimised = false;  ///< false when there was nothing to do (no loop edge)
+  int variable_nodes = 0;
+  int residuals = 0;
+  int iterations = 0;
+  int rejected_loops = 0;  ///< loop edges switched off by this optimisation
+  double initial_cost = 0.0;
+  double final_cost = 0.0;
+  bool converged = false;
+};
+
+class PoseGraph {
+ public:
+  explicit PoseGraph(PoseGraphConfig config = {}) : config_(config) {}
+
+  /// Adds a keyframe with its VIO pose; its estimate starts at the session's current drift
+  /// correction applied to the VIO pose. Connects it to its predecessors in the session.
+  NodeIndex addNode(TimestampNs t, int session, const Eigen::Isometry3d& T_world_body_vio, bool fixed = false);
+  /// Why a loop edge (the pose of `query` in the frame of `candidate`) cannot be drift, or
+  /// nothing when it is plausible (see PoseGraphConfig).
+  std::optional<std::string> implausibleLoop(NodeIndex candidate, NodeIndex query,
+                                             const Eigen::Isometry3d& T_candidate_query) const;
+  /// A loop edge: the pose of `query` in the frame of `candidate` (e.g. from PnP). Adds it
+  /// unconditionally; callers check implausibleLoop first.
+  void addLoopEdge(NodeIndex candidate, NodeIndex query, const Eigen::Isometry3d& T_candidate_query);
+
+  /// Solves the graph (synchronously) and updates the estimates and the drift corrections.
+  PoseGraphSummary optimize();
+
+  /// Takes the estimates of `optimised` (a copy of this graph, optimised while this one kept
+  /// growing): nodes it knows are copied, nodes added since are moved by its new drift.
+  void adopt(const PoseGraph& optimised);
+
+  /// Moves a whole session by `correction` (relocalisation into a map), drift included.
+  void transformSession(int session, const FourDofTransform& correction);
+  /// Whether a session is linked to a fixed node by a loop edge.
+  bool sessionAnchored(int session) const;
+
+  std::size_t size() const { return nodes_.size(); }
+  const PoseGraphNode& node(NodeIndex i) const { return nodes_[i]; }
+  const std::vector<PoseGraphNode>& nodes() const { return nodes_; }
+  const std::vector<PoseGraphEdge>& edges() const { return edges_; }
+  /// Loop edges in use (not rejected).
+  std::size_t loopEdgeCount() const;
+  /// Corrected pose of a keyframe.
+  Eigen::Isometry3d pose(NodeIndex i) const { return nodes_[i].pose(); }
+  /// Correction that maps the session's VIO poses to corrected ones (identity before a loop).
+  FourDofTransform drift(int session) const;
+  const PoseGraphConfig& config() const { return config_; }
+
+  /// For map files: rebuild a graph from stored nodes, edges and drifts.
+  static PoseGraph fromParts(PoseGraphConfig config, std::vector<PoseGraphNode> nodes, std::vector<PoseGraphEdge> edges);
+
+ private:
+  void updateDrifts();
+  /// One Ceres solve over the active edges; returns false when nothing can move.
+  bool solve(PoseGraphSummary& summary);
+  /// Largest whitened residual of a sequential edge at the current estimates.
+  double worstSequentialResidual() const;
+
+  PoseGraphConfig config_;
+  std::vector<PoseGraphNode> nodes_;
+  std::vector<PoseGraphEdge> edges_;
+  /// Per session (index = session id).
+  std::vector<FourDofTransform> drift_;
+};
+
+}  // namespace supervins::loop

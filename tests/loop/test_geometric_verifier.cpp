@@ -1,0 +1,135 @@
+// Geometric verification: PnP RANSAC recovers the relative pose of two keyframes from matches
+// with outliers, and refuses random matches, too few matches and poses whose gravity
+// disagrees with the VIO.
+
+#include <numbers>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "supervins/common/error.h"
+#include "supervins/loop/geometric_verifier.h"
+#include "supervins/loop/loop_keyframe.h"
+#include "synthetic_scene.h"
+
+namespace supervins::loop {
+namespace {
+
+struct Pair {
+  LoopKeyframe candidate, query;
+  std::vector<KeyframeMatch> matches;
+  int correct = 0;  ///< matches whose partner is the true one
+  Eigen::Isometry3d T_candidate_query_true;
+  Eigen::Matrix3d R_candidate, R_query;
+};
+
+// Two keyframes 0.6 m and 8 deg apart looking at the same wall; `outliers` of the matches are
+// wrong (a random partner).
+Pair makePair(double outlier_fraction, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  const synthetic::Scene scene = synthetic::cylinderScene(1500, 12.0, 32, rng);
+  const Eigen::Isometry3d T_c = synthetic::circlePose(3.0, 0.3);
+  const Eigen::Isometry3d T_q = synthetic::circlePose(3.2, 0.3 + 8.0 * std::numbers::pi / 180.0);
+  const synthetic::CameraModel camera;
+  synthetic::ObservationNoise noise;
+  std::vector<int> c_landmarks, q_landmarks;
+  const LoopKeyframeInput c_in = synthetic::observe(scene, 0, T_c, T_c, camera, noise, rng, &c_landmarks);
+  const LoopKeyframeInput q_in = synthetic::observe(scene, 1, T_q, T_q, camera, noise, rng, &q_landmarks);
+  Pair pair;
+  pair.candidate = makeLoopKeyframe(c_in, 32);
+  pair.query = makeLoopKeyframe(q_in, 32);
+  pair.T_candidate_query_true = T_c.inverse() * T_q;
+  pair.R_candidate = T_c.linear();
+  pair.R_query = T_q.linear();
+  // True correspondences: the same landmark.
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::uniform_int_distribution<std::uint32_t> any(0, static_cast<std::uint32_t>(pair.candidate.size() - 1));
+  for (std::uint32_t i = 0; i < q_landmarks.size(); ++i) {
+    for (std::uint32_t j = 0; j < c_landmarks.size(); ++j) {
+      if (q_landmarks[i] == c_landmarks[j]) {
+        const std::uint32_t partner = u(rng) < outlier_fraction ? any(rng) : j;
+        pair.matches.push_back({i, partner});
+        pair.correct += partner == j ? 1 : 0;
+        break;
+      }
+    }
+  }
+  return pair;
+}
+
+TEST(GeometricVerifier, RecoversTheRelativePoseDespiteOutliers) {
+  const Pair pair = makePair(0.4, 3);
+  ASSERT_GT(pair.matches.size(), 150u);
+  GeometricVerifierConfig config;
+  config.focal_length_px = synthetic::CameraModel{}.focal_px;
+  const GeometricVerifier verifier(config);
+  const VerificationOutcome outcome = verifier.verify(pair.query, pair.candidate, pair.matches, pair.R_query, pair.R_candidate);
+  ASSERT_TRUE(outcome.loop) << outcome.rejection;
+  // RANSAC must keep nearly all right matches: their reprojection error (0.5 px pixel noise,
+  // ~0.7 px from 2 cm point noise at 9 m, ~0.9 px together) is 3.5 sigma inside 3 px, so
+  // fewer than 2 % fall outside. A wrong partner reprojects
+  // within 3 px of its feature with probability ~1e-4 (a 3 px disc in a 640x480 image), so
+  // hardly any wrong match gets in.
+  EXPECT_GE(outcome.inliers, static_cast<int>(0.95 * pair.correct));
+  EXPECT_LE(outcome.inliers, pair.correct + 2);
+  // 0.5 px pixel noise and 2 cm point noise at ~9 m: a few cm and a few tenths of a degree.
+  const Eigen::Isometry3d error = pair.T_candidate_query_true.inverse() * outcome.loop->T_candidate_query;
+  EXPECT_LT(error.translation().norm(), 0.05);
+  EXPECT_LT(Eigen::AngleAxisd(error.linear()).angle() * 180.0 / std::numbers::pi, 0.3);
+  EXPECT_EQ(outcome.loop->inlier_matches.size(), static_cast<std::size_t>(outcome.inliers));
+}
+
+TEST(GeometricVerifier, RefusesRandomMatches) {
+  const Pair pair = makePair(1.0, 4);
+  const GeometricVerifier verifier;
+  const VerificationOutcome outcome = verifier.verify(pair.query, pair.candidate, pair.matches, pair.R_query, pair.R_candidate);
+  EXPECT_FALSE(outcome.loop);
+  EXPECT_NE(outcome.rejection.find("PnP inliers"), std::string::npos) << outcome.rejection;
+}
+
+TEST(GeometricVerifier, RefusesTooFewMatchesWithPoints) {
+  Pair pair = makePair(0.0, 5);
+  pair.matches.resize(20);
+  const GeometricVerifier verifier;
+  const VerificationOutcome outcome = verifier.verify(pair.query, pair.candidate, pair.matches, pair.R_query, pair.R_candidate);
+  EXPECT_FALSE(outcome.loop);
+  EXPECT_NE(outcome.rejection.find("20 matches with 3D points < 25"), std::string::npos) << outcome.rejection;
+}
+
+TEST(GeometricVerifier, RefusesWhenGravityDisagreesWithTheVio) {
+  const Pair pair = makePair(0.0, 6);
+  const GeometricVerifier verifier;
+  // The VIO says the query body is rolled by 20 deg; PnP says it is level.
+  const Eigen::Matrix3d tilted = pair.R_query * Eigen::AngleAxisd(20.0 * std::numbers::pi / 180.0, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  const VerificationOutcome outcome = verifier.verify(pair.query, pair.candidate, pair.matches, tilted, pair.R_candidate);
+  EXPECT_FALSE(outcome.loop);
+  EXPECT_NE(outcome.rejection.find("gravity"), std::string::npos) << outcome.rejection;
+  // A yaw offset of the VIO (drift) is fine: it cancels.
+  const Eigen::Matrix3d drifted = yawRotation(0.5) * pair.R_query;
+  EXPECT_TRUE(verifier.verify(pair.query, pair.candidate, pair.matches, drifted, yawRotation(0.5) * pair.R_candidate).loop);
+}
+
+TEST(LoopKeyframe, BadInputIsRefusedWithWhatIsWrong) {
+  std::mt19937_64 rng(1);
+  const synthetic::Scene scene = synthetic::cylinderScene(500, 12.0, 32, rng);
+  const Eigen::Isometry3d T = synthetic::circlePose(3.0, 0.0);
+  LoopKeyframeInput input = synthetic::observe(scene, 0, T, T, {}, {}, rng);
+  ASSERT_GT(input.normalized.size(), 10u);
+  EXPECT_NO_THROW(makeLoopKeyframe(input, 32));
+  EXPECT_THROW(makeLoopKeyframe(input, 64), InputError);
+  LoopKeyframeInput short_points = input;
+  short_points.points_world.pop_back();
+  EXPECT_THROW(makeLoopKeyframe(short_points, 32), InputError);
+  LoopKeyframeInput nan = input;
+  nan.descriptors(3, 3) = std::numeric_limits<float>::quiet_NaN();
+  EXPECT_THROW(makeLoopKeyframe(nan, 32), InputError);
+  // Points move into the body frame; unknown points stay unknown.
+  input.points_world[0] = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+  const LoopKeyframe kf = makeLoopKeyframe(input, 32);
+  EXPECT_FALSE(kf.hasPoint(0));
+  EXPECT_TRUE(kf.hasPoint(1));
+  EXPECT_LT((kf.points_body[1].cast<double>() - T.inverse() * input.points_world[1]).norm(), 1e-5);
+}
+
+}  // namespace
+}  // namespace supervins::loop

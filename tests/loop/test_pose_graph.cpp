@@ -1,0 +1,216 @@
+// 4-DoF pose graph: one loop edge corrects a drifting loop, roll and pitch are left alone, the
+// yaw manifold wraps, fixed map nodes stay put, and merging an optimised copy moves the
+// keyframes added meanwhile.
+
+#include <cmath>
+#include <numbers>
+
+#include <ceres/manifold_test_utils.h>
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "supervins/loop/angle_manifold.h"
+#include "supervins/loop/pose_graph.h"
+#include "synthetic_scene.h"
+
+namespace supervins::loop {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+
+// A circle of radius 5 m over 60 s, a keyframe every 0.5 s, slightly tilted bodies (roll and
+// pitch must survive), and a VIO drifting 0.1 deg/s in yaw and 1 cm/s in position.
+struct DriftingCircle {
+  Trajectory truth, vio;
+  explicit DriftingCircle(int keyframes = 121) {
+    for (int k = 0; k < keyframes; ++k) {
+      const double t = 0.5 * k;
+      Eigen::Isometry3d T = synthetic::circlePose(5.0, 2.0 * kPi * t / 60.0);
+      T.linear() = T.linear() * Eigen::AngleAxisd(0.05, Eigen::Vector3d::UnitX()).toRotationMatrix() *
+                   Eigen::AngleAxisd(-0.03, Eigen::Vector3d::UnitY()).toRotationMatrix();
+      const Eigen::Isometry3d V =
+          synthetic::driftAt(t, 0.1 * kPi / 180.0, Eigen::Vector3d(0.01, -0.006, 0.002)).apply(T);
+      truth.push_back(stamped(static_cast<TimestampNs>(t * 1e9), T));
+      vio.push_back(stamped(static_cast<TimestampNs>(t * 1e9), V));
+    }
+  }
+  static StampedPose stamped(TimestampNs t, const Eigen::Isometry3d& T) {
+    StampedPose p;
+    p.t = t;
+    p.p = T.translation();
+    p.q = Eigen::Quaterniond(T.linear());
+    return p;
+  }
+};
+
+Trajectory graphTrajectory(const PoseGraph& graph) {
+  Trajectory out;
+  for (NodeIndex i = 0; i < graph.size(); ++i) out.push_back(DriftingCircle::stamped(graph.node(i).t, graph.pose(i)));
+  return out;
+}
+
+TEST(PoseGraph, OneLoopEdgeCorrectsADriftingLoop) {
+  const DriftingCircle circle;
+  PoseGraph graph;
+  for (const StampedPose& p : circle.vio) graph.addNode(p.t, 1, p.isometry());
+  // The loop: last keyframe (back at the start) seen from the first, as PnP would measure it.
+  const NodeIndex last = static_cast<NodeIndex>(circle.vio.size() - 1);
+  graph.addLoopEdge(0, last, circle.truth[0].isometry().inverse() * circle.truth[last].isometry());
+  const double before = synthetic::positionRmse(graphTrajectory(graph), circle.truth);
+  const double end_before = (graph.pose(last).translation() - circle.truth[last].p).norm();
+  const PoseGraphSummary summary = graph.optimize();
+  ASSERT_TRUE(summary.optimised);
+  EXPECT_TRUE(summary.converged);
+  EXPECT_EQ(summary.variable_nodes, static_cast<int>(circle.vio.size()) - 1);  // node 0 holds the gauge
+  const double after = synthetic::positionRmse(graphTrajectory(graph), circle.truth);
+  const double end_after = (graph.pose(last).translation() - circle.truth[last].p).norm();
+  // The drift is ~0.7 m at the end of the lap. The loop edge pins the end to the start; what
+  // is left is how the sequential edges share the drift out (linear in time, like the drift,
+  // except for the lever arm of the yaw error), so we ask for a 3x smaller error overall and a
+  // 20x smaller one at the loop.
+  EXPECT_GT(end_before, 0.5);
+  EXPECT_LT(after, before / 3.0) << "rmse before " << before << " after " << after;
+  EXPECT_LT(end_after, end_before / 20.0) << "end error before " << end_before << " after " << end_after;
+  // Roll and pitch are the VIO's, untouched.
+  for (NodeIndex i = 0; i <= last; ++i) {
+    const YawPitchRoll vio = yawPitchRoll(circle.vio[i].isometry().linear());
+    const YawPitchRoll now = yawPitchRoll(graph.pose(i).linear());
+    EXPECT_NEAR(now.pitch, vio.pitch, 1e-12);
+    EXPECT_NEAR(now.roll, vio.roll, 1e-12);
+  }
+  // The drift correction maps the last VIO pose onto its corrected pose.
+  const Eigen::Isometry3d mapped = graph.drift(1).apply(circle.vio[last].isometry());
+  EXPECT_LT((mapped.translation() - graph.pose(last).translation()).norm(), 1e-9);
+}
+
+Eigen::Isometry3d truthBetween(const DriftingCircle& circle, NodeIndex i, NodeIndex j) {
+  return circle.truth[i].isometry().inverse() * circle.truth[j].isometry();
+}
+
+TEST(PoseGraph, ALoopThatDriftCannotExplainIsImplausible) {
+  const DriftingCircle circle;
+  PoseGraph graph;
+  for (const StampedPose& p : circle.vio) graph.addNode(p.t, 1, p.isometry());
+  // The true loop asks for ~0.7 m over ~31 m travelled: within 0.5 m + 10 %.
+  EXPECT_FALSE(graph.implausibleLoop(0, 120, truthBetween(circle, 0, 120)));
+  // Perceptual aliasing: keyframe 60 (the far side, 10 m away) "recognised" as keyframe 10.
+  const auto reason = graph.implausibleLoop(10, 60, Eigen::Isometry3d::Identity());
+  ASSERT_TRUE(reason);
+  EXPECT_NE(reason->find("m of drift over"), std::string::npos) << *reason;
+  // A yaw jump of 30 deg is no drift either.
+  Eigen::Isometry3d turned = truthBetween(circle, 0, 120);
+  turned.linear() = turned.linear() * yawRotation(30.0 * kPi / 180.0);
+  EXPECT_TRUE(graph.implausibleLoop(0, 120, turned));
+}
+
+TEST(PoseGraph, AWrongLoopThatDisagreesWithTheOthersIsSwitchedOff) {
+  const DriftingCircle circle;
+  PoseGraph graph;
+  for (const StampedPose& p : circle.vio) graph.addNode(p.t, 1, p.isometry());
+  for (const NodeIndex k : {0u, 4u, 6u}) graph.addLoopEdge(k, 120 - k, truthBetween(circle, k, 120 - k));
+  // Plausible on its own (1.5 m over ~29 m), but 1.5 m off what the three others say.
+  Eigen::Isometry3d wrong = truthBetween(circle, 2, 118);
+  wrong.translation().x() += 1.5;
+  EXPECT_FALSE(graph.implausibleLoop(2, 118, wrong));
+  graph.addLoopEdge(2, 118, wrong);
+  const PoseGraphSummary summary = graph.optimize();
+  ASSERT_TRUE(summary.optimised);
+  EXPECT_EQ(summary.rejected_loops, 1);
+  EXPECT_TRUE(graph.edges().back().rejected);
+  EXPECT_EQ(graph.loopEdgeCount(), 3u);
+  EXPECT_LT((graph.pose(120).translation() - circle.truth[120].p).norm(), 0.03);
+}
+
+TEST(PoseGraph, WithoutALoopNothingMoves) {
+  const DriftingCircle circle(30);
+  PoseGraph graph;
+  for (const StampedPose& p : circle.vio) graph.addNode(p.t, 1, p.isometry());
+  EXPECT_FALSE(graph.optimize().optimised);
+  for (NodeIndex i = 0; i < graph.size(); ++i) EXPECT_TRUE(graph.pose(i).isApprox(circle.vio[i].isometry(), 1e-12));
+  // Each keyframe is tied to up to 4 predecessors: 0+1+2+3 + 4*(n-4) sequential edges.
+  EXPECT_EQ(graph.edges().size(), static_cast<std::size_t>(6 + 4 * (30 - 4)));
+}
+
+TEST(PoseGraph, SequentialEdgesHoldTheVioRelativePoses) {
+  const DriftingCircle circle(10);
+  PoseGraph graph;
+  for (const StampedPose& p : circle.vio) graph.addNode(p.t, 1, p.isometry());
+  for (const PoseGraphEdge& e : graph.edges()) {
+    const Eigen::Isometry3d T_ij = circle.vio[e.from].isometry().inverse() * circle.vio[e.to].isometry();
+    EXPECT_LT((e.relative_position - T_ij.translation()).norm(), 1e-12);
+    const double yaw_ij = yawPitchRoll(circle.vio[e.to].isometry().linear()).yaw -
+                          yawPitchRoll(circle.vio[e.from].isometry().linear()).yaw;
+    EXPECT_NEAR(e.relative_yaw, normalizeAngle(yaw_ij), 1e-12);
+  }
+}
+
+TEST(PoseGraph, FixedMapNodesHoldTheGaugeAndStayPut) {
+  // Session 0: a fixed map (the truth). Session 1: the same circle, seen by a VIO that started
+  // in another frame and drifts; loop edges to the map at the start and the end.
+  const DriftingCircle circle(60);
+  PoseGraph graph;
+  for (const StampedPose& p : circle.truth) graph.addNode(p.t, 0, p.isometry(), true);
+  FourDofTransform offset;
+  offset.yaw = 0.4;
+  offset.translation = Eigen::Vector3d(2.0, -1.0, 0.3);
+  for (const StampedPose& p : circle.vio) graph.addNode(p.t + 100'000'000'000, 1, offset.apply(p.isometry()));
+  const NodeIndex run0 = 60;
+  EXPECT_FALSE(graph.sessionAnchored(1));
+  for (const NodeIndex k : {0u, 59u}) graph.addLoopEdge(k, run0 + k, Eigen::Isometry3d::Identity());
+  EXPECT_TRUE(graph.sessionAnchored(1));
+  // Relocalise first (as the stage does), then optimise.
+  graph.transformSession(1, FourDofTransform::between(graph.pose(run0), graph.pose(0)));
+  const PoseGraphSummary summary = graph.optimize();
+  ASSERT_TRUE(summary.optimised);
+  EXPECT_EQ(summary.variable_nodes, 60);
+  for (NodeIndex i = 0; i < 60; ++i) EXPECT_TRUE(graph.pose(i).isApprox(circle.truth[i].isometry(), 1e-12));
+  // Both ends of the run now sit on the map.
+  EXPECT_LT((graph.pose(run0).translation() - circle.truth[0].p).norm(), 0.02);
+  EXPECT_LT((graph.pose(run0 + 59).translation() - circle.truth[59].p).norm(), 0.02);
+}
+
+TEST(PoseGraph, AdoptMovesKeyframesAddedDuringTheOptimisation) {
+  const DriftingCircle circle;
+  PoseGraph graph;
+  const std::size_t n = circle.vio.size();
+  for (std::size_t k = 0; k + 10 < n; ++k) graph.addNode(circle.vio[k].t, 1, circle.vio[k].isometry());
+  graph.addLoopEdge(0, static_cast<NodeIndex>(n - 11),
+                    circle.truth[0].isometry().inverse() * circle.truth[n - 11].isometry());
+  PoseGraph snapshot = graph;
+  // Ten more keyframes arrive while the copy is optimised.
+  for (std::size_t k = n - 10; k < n; ++k) graph.addNode(circle.vio[k].t, 1, circle.vio[k].isometry());
+  snapshot.optimize();
+  graph.adopt(snapshot);
+  for (NodeIndex i = 0; i < snapshot.size(); ++i) EXPECT_TRUE(graph.pose(i).isApprox(snapshot.pose(i), 1e-12));
+  for (std::size_t k = n - 10; k < n; ++k) {
+    const Eigen::Isometry3d expected = snapshot.drift(1).apply(circle.vio[k].isometry());
+    EXPECT_LT((graph.pose(static_cast<NodeIndex>(k)).translation() - expected.translation()).norm(), 1e-9);
+  }
+}
+
+TEST(AngleManifold, WrapsAndPassesCeresChecks) {
+  const AngleManifold manifold;
+  double x = kPi - 0.1;
+  double delta = 0.3;
+  double y = 0.0;
+  manifold.Plus(&x, &delta, &y);
+  EXPECT_NEAR(y, -kPi + 0.2, 1e-12);
+  double back = 0.0;
+  manifold.Minus(&y, &x, &back);
+  EXPECT_NEAR(back, 0.3, 1e-12);
+  // Ceres' own consistency checks (Plus/Minus inverse, Jacobians) at a few points.
+  for (const double point : {0.0, 1.0, -3.0, 3.1}) {
+    const Eigen::VectorXd xv = Eigen::VectorXd::Constant(1, point);
+    const Eigen::VectorXd dv = Eigen::VectorXd::Constant(1, 0.01);
+    const Eigen::VectorXd yv = Eigen::VectorXd::Constant(1, normalizeAngle(point + 0.2));
+    EXPECT_THAT(manifold, ceres::XPlusZeroIsXAt(xv, 1e-12));
+    EXPECT_THAT(manifold, ceres::XMinusXIsZeroAt(xv, 1e-12));
+    EXPECT_THAT(manifold, ceres::MinusPlusIsIdentityAt(xv, dv, 1e-12));
+    EXPECT_THAT(manifold, ceres::PlusMinusIsIdentityAt(xv, yv, 1e-12));
+    EXPECT_THAT(manifold, ceres::HasCorrectPlusJacobianAt(xv, 1e-9));
+    EXPECT_THAT(manifold, ceres::HasCorrectMinusJacobianAt(xv, 1e-9));
+  }
+}
+
+}  // namespace
+}  // namespace supervins::loop
