@@ -21,6 +21,7 @@ int main(int argc, char** argv) {
   app.parse_complete_callback([&] { spdlog::set_level(spdlog::level::from_str(log_level)); });
 
   supervins::app::registerDatasetInfoCommand(app);
+  supervins::app::registerFeaturesCommand(app);
   supervins::app::registerEvalCommand(app);
   supervins::app::registerDemoTrajectoryCommand(app);
 

@@ -7,6 +7,7 @@
 namespace supervins::app {
 
 void registerDatasetInfoCommand(CLI::App& app);
+void registerFeaturesCommand(CLI::App& app);
 void registerEvalCommand(CLI::App& app);
 void registerDemoTrajectoryCommand(CLI::App& app);
 
