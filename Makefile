@@ -4,7 +4,7 @@ BUILD ?= build
 JOBS ?= $(shell nproc)
 CMAKE_FLAGS ?=
 
-.PHONY: deps configure build test demo clean format train-models
+.PHONY: deps configure build test demo clean format train-models bench-nn
 
 deps:
 	./scripts/install_deps.sh
@@ -31,3 +31,8 @@ clean:
 # CPU by default; DEVICE=cuda for a GPU. Resumable: run it again after an interruption.
 train-models: deps
 	./training/train_models.sh
+
+# Neural inference benchmarks (docs/benchmarks.md, "Neural inference").
+bench-nn: configure
+	cmake --build $(BUILD) --target bench_nn -j$(JOBS)
+	./$(BUILD)/bin/bench_nn --benchmark_min_time=2

@@ -14,6 +14,8 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev
   # Python side: training, weight conversion, parity references (Debian's interpreter only)
   python3 python3-numpy python3-torch python3-opencv python3-onnx python3-yaml
+  # ONNX Runtime test oracle of the nn parity tests (npm onnxruntime-node, installed by CMake when npm exists)
+  nodejs
   libtcmalloc-minimal4
   # real photographs for simulator textures and detector training
   plasma-workspace-wallpapers gimp-data mate-backgrounds

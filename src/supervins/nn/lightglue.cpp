@@ -43,6 +43,10 @@ LightGlueConfig LightGlueConfig::fromWeights(const std::filesystem::path& weight
   config.num_heads = config.descriptor_dim / static_cast<int>(2 * wr.shape[0]);
   config.input_dim = file.has("input_proj.weight") ? static_cast<int>(file.entry("input_proj.weight").shape.back())
                                                    : config.descriptor_dim;
+  // Files without the confidence heads (e.g. an export truncated to its first layers) can only
+  // run at full depth and width.
+  if (config.n_layers > 1 && !file.has("token_confidence.0.token.0.weight")) config.depth_confidence = -1;
+  if (config.n_layers > 1 && !file.has("log_assignment.0.matchability.weight")) config.width_confidence = -1;
   return config;
 }
 

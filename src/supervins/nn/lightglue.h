@@ -36,7 +36,8 @@ struct LightGlueConfig {
   float width_confidence = 0.99f;  ///< prune points with matchability below 1 - this; <= 0 disables
   int pruning_min_keypoints = -1;  ///< prune only while an image has more points than this (official CPU: -1)
 
-  /// Dimensions, heads and layers read from a weights file, thresholds at their defaults.
+  /// Dimensions, heads and layers read from a weights file, thresholds at their defaults;
+  /// adaptive depth/width are switched off when the file lacks the heads they need.
   static LightGlueConfig fromWeights(const std::filesystem::path& weights);
 };
 

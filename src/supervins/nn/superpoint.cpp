@@ -1,6 +1,7 @@
 #include "supervins/nn/superpoint.h"
 
 #include <algorithm>
+#include <chrono>
 #include <numeric>
 
 #include <fmt/format.h>
@@ -110,7 +111,10 @@ void SuperPoint::detectAndDescribe(const cv::Mat& gray, Features& out) {
     }
     std::fill(dst + w, dst + wp, dst[w - 1]);
   }
+  const auto t0 = std::chrono::steady_clock::now();
   graph_.run();
+  const auto t1 = std::chrono::steady_clock::now();
+  network_ms_ = std::chrono::duration<double, std::milli>(t1 - t0).count();
 
   // Dense detector probabilities and their suppression.
   const int hc = hp / 8, wc = wp / 8;
@@ -159,6 +163,7 @@ void SuperPoint::detectAndDescribe(const cv::Mat& gray, Features& out) {
     gridSampleBilinear(desc_map, hc, wc, dim, gx, gy, true, d);
   }
   l2NormalizeRows(out.descriptors.data(), static_cast<std::int64_t>(n), dim);
+  postprocess_ms_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t1).count();
 }
 
 }  // namespace supervins::nn

@@ -59,6 +59,9 @@ class SuperPoint {
   int cellsWide() const { return graph_.width(desc_out_); }
   /// Convolution GFLOP of one frame at the current size.
   double convGflop() const { return graph_.convFlops() * 1e-9; }
+  /// Wall time of the last call: the convolutional network, and the rest (NMS, sampling).
+  double lastNetworkMs() const { return network_ms_; }
+  double lastPostprocessMs() const { return postprocess_ms_; }
   /// Storage (re)allocations so far; constant in steady state.
   std::size_t bufferAllocations() const;
 
@@ -77,6 +80,7 @@ class SuperPoint {
   Tensor sampled_;
   std::vector<std::int64_t> candidates_;
   std::size_t graph_builds_ = 0;
+  double network_ms_ = 0, postprocess_ms_ = 0;
 };
 
 }  // namespace supervins::nn
