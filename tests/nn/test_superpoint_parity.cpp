@@ -9,6 +9,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <set>
+#include <utility>
 
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
@@ -99,20 +101,36 @@ TEST_F(SuperPointParity, LightVariantWithTopKMatchesPyTorch) {
 
 TEST_F(SuperPointParity, Bf16ConvolutionsStayWithin1e2OfPyTorch) {
   // bf16 keeps 8 mantissa bits (relative rounding 2^-9 = 2e-3 per operand); the bound
-  // for the bf16 path is 1e-2 on the parity measures. Dense maps are compared with the same
-  // floors as in fp32 (1e-3 of the largest probability; 1e-3 for descriptor components).
+  // for the bf16 path is 1e-2. Dense probabilities use the fp32 test's floor (1e-3 of the
+  // largest); dense descriptor components a floor of a tenth of a typical unit-vector component
+  // (0.1 / sqrt(D)), since bf16 rounding is relative to the operands, not to each tiny output.
   // Keypoints can move where two neighbouring scores are closer than the bf16 error, so the
-  // sets are compared by overlap instead of identity.
+  // sets are compared by overlap (positions in common) instead of identity.
   const auto dir = supervins::test::scratchDir("case");
   test::makeCase("superpoint", dir, "--height 120 --width 160 --seed 4");
   SuperPointConfig config;
   config.precision = Precision::kBf16;
-  const auto r = runCase(dir, config);
-  EXPECT_LE(r.dense_scores, 1e-2);
-  EXPECT_LE(r.dense_descriptors, 1e-2);
-  EXPECT_GE(static_cast<double>(std::min(r.actual_count, r.expected_count)) /
-                static_cast<double>(std::max(r.actual_count, r.expected_count)),
-            0.95);
+  const auto expected = SafetensorsFile::open(dir / "expected.safetensors");
+  SuperPoint net(dir / "weights.safetensors", config);
+  const cv::Mat image = cv::imread((dir / "image.png").string(), cv::IMREAD_GRAYSCALE);
+  const Features f = net.detectAndDescribe(image);
+  const auto dense = expected.floats("dense_scores");
+  const double score_error = test::maxRelativeError({net.denseScores(), dense.size()}, dense,
+                                                    1e-3 * *std::max_element(dense.begin(), dense.end()));
+  const auto ddesc = expected.floats("dense_descriptors");
+  const double desc_error =
+      test::maxRelativeError({net.denseDescriptors(), ddesc.size()}, ddesc, 0.1 / std::sqrt(256.0));
+  const auto kp = expected.floats("keypoints");
+  std::set<std::pair<float, float>> reference;
+  for (std::size_t i = 0; i + 1 < kp.size(); i += 2) reference.insert({kp[i], kp[i + 1]});
+  std::size_t common = 0;
+  for (const auto& k : f.keypoints) common += reference.count({k.x(), k.y()});
+  const double overlap = static_cast<double>(common) / static_cast<double>(std::max(reference.size(), f.size()));
+  std::printf("bf16: max relative error dense scores %.2e, dense descriptors %.2e; keypoint overlap %.3f (%zu/%zu)\n",
+              score_error, desc_error, overlap, common, reference.size());
+  EXPECT_LE(score_error, 1e-2);
+  EXPECT_LE(desc_error, 1e-2);
+  EXPECT_GE(overlap, 0.95);
 }
 
 TEST_F(SuperPointParity, WidthsAreReadFromTheWeights) {

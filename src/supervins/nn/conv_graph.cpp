@@ -48,7 +48,8 @@ ConvGraph::Value ConvGraph::input(int channels, int height, int width) {
   return add(n);
 }
 
-ConvGraph::Value ConvGraph::conv(Value in, const ConvWeights& weights, int stride, int padding, Activation activation) {
+ConvGraph::Value ConvGraph::conv(Value in, const ConvWeights& weights, int stride, int padding, Activation activation,
+                                 bool fp32) {
   const Node& src = nodes_.at(static_cast<std::size_t>(in));
   if (weights.in_channels != src.c) throw std::invalid_argument("ConvGraph::conv: channel mismatch");
   Node n;
@@ -59,6 +60,7 @@ ConvGraph::Value ConvGraph::conv(Value in, const ConvWeights& weights, int strid
   n.stride = stride;
   n.padding = padding;
   n.activation = activation;
+  n.fp32 = fp32;
   n.c = weights.out_channels;
   n.h = (src.h + 2 * padding - weights.kernel) / stride + 1;
   n.w = (src.w + 2 * padding - weights.kernel) / stride + 1;
@@ -137,9 +139,12 @@ void ConvGraph::build() {
       case Op::kConv: {
         const ConvWeights& w = *n.weights;
         const memory& src = values_[static_cast<std::size_t>(n.a)];
-        const memory::desc wdesc({w.out_channels, w.in_channels, w.kernel, w.kernel}, act, tag::any);
+        const dt type = n.fp32 ? dt::f32 : act;
+        const memory::desc wdesc({w.out_channels, w.in_channels, w.kernel, w.kernel}, type, tag::any);
         const memory::desc bdesc({w.out_channels}, dt::f32, tag::x);
-        const memory::desc ddesc(dims, act, tag::any);
+        // Outputs are written in f32 even on the bf16 path: the heads' results are not rounded
+        // to 8 mantissa bits (consumers of an output get a reorder back to bf16).
+        const memory::desc ddesc(dims, n.is_output ? dt::f32 : type, tag::any);
         dnnl::primitive_attr attr;
         if (n.activation != Activation::kNone) {
           dnnl::post_ops ops;
@@ -152,7 +157,7 @@ void ConvGraph::build() {
         // The source layout is the convolution's choice too (the 1-channel first layer prefers
         // plain NCHW, the others a blocked layout); a reorder bridges when the producer differs.
         const memory::desc sdesc = src.get_desc();
-        const memory::desc any_src(sdesc.dims(), act, tag::any);
+        const memory::desc any_src(sdesc.dims(), type, tag::any);
         dnnl::convolution_forward::desc desc(dnnl::prop_kind::forward_inference, dnnl::algorithm::convolution_direct,
                                              any_src, wdesc, bdesc, ddesc, {n.stride, n.stride}, {n.padding, n.padding},
                                              {n.padding, n.padding});

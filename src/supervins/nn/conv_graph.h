@@ -46,7 +46,8 @@ class ConvGraph {
 
   /// A float NCHW input of the given size (batch 1).
   Value input(int channels, int height, int width);
-  Value conv(Value in, const ConvWeights& weights, int stride, int padding, Activation activation);
+  /// `fp32` forces full precision for this layer on the bf16 path (accuracy-critical heads).
+  Value conv(Value in, const ConvWeights& weights, int stride, int padding, Activation activation, bool fp32 = false);
   Value maxPool(Value in, int kernel, int stride);
   Value avgPool(Value in, int kernel, int stride);
   Value add(Value a, Value b);
@@ -80,6 +81,7 @@ class ConvGraph {
     int kernel = 1, stride = 1, padding = 0;
     Activation activation = Activation::kNone;
     bool is_output = false;
+    bool fp32 = false;
   };
   struct Step {
     dnnl::primitive primitive;

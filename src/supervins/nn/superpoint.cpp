@@ -71,7 +71,10 @@ void SuperPoint::prepare(int height, int width) {
   x = graph_.conv(x, L(6), 1, 1, Activation::kRelu);
   x = graph_.conv(x, L(7), 1, 1, Activation::kRelu);
   logits_out_ = graph_.conv(graph_.conv(x, L(8), 1, 1, Activation::kRelu), L(9), 1, 0, Activation::kNone);
-  desc_out_ = graph_.conv(graph_.conv(x, L(10), 1, 1, Activation::kRelu), L(11), 1, 0, Activation::kNone);
+  // The descriptor head (5 % of the FLOPs) stays fp32 on the bf16 path: 256-d unit vectors
+  // compared by dot products are where 8-bit mantissas show (max relative error 1.8e-2 in bf16,
+  // against 1e-2 allowed; tests/nn/test_superpoint_parity.cpp).
+  desc_out_ = graph_.conv(graph_.conv(x, L(10), 1, 1, Activation::kRelu, true), L(11), 1, 0, Activation::kNone, true);
   graph_.output(logits_out_);
   graph_.output(desc_out_);
   graph_.build();
