@@ -83,8 +83,8 @@ void run(const FeaturesOptions& o) {
   fmt::print("{}: {} and {} keypoints ({:.0f} ms for both, first call included)\n", o.extractor, f[0].size(),
              f[1].size(), extract_ms);
   if (!o.matcher_weights.empty())
-    fmt::print("lightglue: {} matches above {:.2f}, {} layers ({:.0f} ms)\n", matches.matches.size(),
-               o.match_threshold, matches.stop_layer, match_ms);
+    fmt::print("lightglue: {} matches above {:.2f}, {} layers ({:.0f} ms)\n", matches.matches.size(), o.match_threshold,
+               matches.stop_layer, match_ms);
 
   // Side by side in colour; keypoints in blue, matches as lines coloured by score.
   cv::Mat colour[2];
@@ -105,9 +105,10 @@ void run(const FeaturesOptions& o) {
              cv::LINE_AA);
   }
   cv::rectangle(canvas, cv::Rect(0, 0, std::min(canvas.cols, 560), 32), cv::Scalar(0, 0, 0), cv::FILLED);
-  cv::putText(canvas, fmt::format("{} + {}: {} / {} keypoints, {} matches", o.extractor,
-                                  o.matcher_weights.empty() ? "no matcher" : "LightGlue", f[0].size(), f[1].size(),
-                                  matches.matches.size()),
+  cv::putText(canvas,
+              fmt::format("{} + {}: {} / {} keypoints, {} matches", o.extractor,
+                          o.matcher_weights.empty() ? "no matcher" : "LightGlue", f[0].size(), f[1].size(),
+                          matches.matches.size()),
               cv::Point(10, 22), cv::FONT_HERSHEY_SIMPLEX, 0.6, cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
   std::vector<unsigned char> png;
   if (!cv::imencode(".png", canvas, png)) throw InputError(o.out, 0, "cannot encode the picture");
@@ -120,14 +121,16 @@ void run(const FeaturesOptions& o) {
 }  // namespace
 
 void registerFeaturesCommand(CLI::App& app) {
-  auto* cmd = app.add_subcommand("features", "Detect, describe and match two images with the learned networks; draw it");
+  auto* cmd =
+      app.add_subcommand("features", "Detect, describe and match two images with the learned networks; draw it");
   auto o = std::make_shared<FeaturesOptions>();
   cmd->add_option("--image", o->images, "An image (give two)")->required()->expected(2);
   cmd->add_option("--extractor", o->extractor, "superpoint or xfeat")
       ->check(CLI::IsMember({"superpoint", "xfeat"}))
       ->capture_default_str();
   cmd->add_option("--weights", o->weights, "Extractor weights (.safetensors)")->required()->check(CLI::ExistingFile);
-  cmd->add_option("--matcher-weights", o->matcher_weights, "LightGlue weights (.safetensors); omit to draw keypoints only")
+  cmd->add_option("--matcher-weights", o->matcher_weights,
+                  "LightGlue weights (.safetensors); omit to draw keypoints only")
       ->check(CLI::ExistingFile);
   cmd->add_option("--out", o->out, "Output picture (.png)")->required();
   cmd->add_option("--max-keypoints", o->max_keypoints, "Keypoints per image")->capture_default_str();

@@ -44,8 +44,12 @@ void* operator new(std::size_t size) {
   if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
   throw std::bad_alloc();
 }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete(void* p) noexcept {
+  std::free(p);
+}
+void operator delete(void* p, std::size_t) noexcept {
+  std::free(p);
+}
 
 namespace {
 
@@ -90,7 +94,12 @@ const Peak& peak() {
       const std::unordered_map<int, dnnl::memory> args{{DNNL_ARG_SRC, ma}, {DNNL_ARG_WEIGHTS, mb}, {DNNL_ARG_DST, mc}};
       double best = 1e9;
       for (int r = 0; r < 5; ++r)
-        best = std::min(best, secondsOf([&] { mm.execute(stream, args); stream.wait(); }, 3));
+        best = std::min(best, secondsOf(
+                                  [&] {
+                                    mm.execute(stream, args);
+                                    stream.wait();
+                                  },
+                                  3));
       (type == dt::f32 ? result.fp32 : result.bf16) = 2.0 * n * n * n / best * 1e-9;
     }
     return result;
@@ -122,7 +131,8 @@ fs::path randomSuperPoint() {
     TensorToWrite w{std::string(names[i]) + ".weight", {out[i], in[i], k, k}, {}, {}};
     for (int j = 0; j < out[i] * in[i] * k * k; ++j) w.f32.push_back(dist(rng));
     t.push_back(w);
-    t.push_back({std::string(names[i]) + ".bias", {out[i]}, std::vector<float>(static_cast<std::size_t>(out[i]), 0.01f), {}});
+    t.push_back(
+        {std::string(names[i]) + ".bias", {out[i]}, std::vector<float>(static_cast<std::size_t>(out[i]), 0.01f), {}});
   }
   writeSafetensors(path, t);
   return path;
@@ -201,7 +211,8 @@ fs::path randomLightGlue() {
     t.push_back({name + ".bias", {2 * d}, std::vector<float>(2 * d, 0.f), {}});
   };
   for (int i = 0; i < 9; ++i) {
-    const std::string s = fmt::format("transformers.{}.self_attn.", i), c = fmt::format("transformers.{}.cross_attn.", i);
+    const std::string s = fmt::format("transformers.{}.self_attn.", i),
+                      c = fmt::format("transformers.{}.cross_attn.", i);
     lin(s + "Wqkv", 3 * d, d);
     lin(s + "out_proj", d, d);
     lin(s + "ffn.0", 2 * d, 2 * d);
@@ -286,10 +297,11 @@ void BM_LighterGlueL3RealFrames(benchmark::State& state) {
   const fs::path xf = fs::temp_directory_path() / "supervins_bench_xfeat.safetensors";
   const fs::path weights = sharedDir() / "weights/xfeat_lightglue_onnx";
   if (!fs::exists(lg) || !fs::exists(xf)) {
-    const std::string script = (fs::path(__FILE__).parent_path().parent_path().parent_path() / "training/onnx_to_safetensors.py").string();
-    const std::string cmd = "/usr/bin/python3 " + script + " " + (weights / "lighterglue_L3.onnx").string() + " " + lg.string() +
-                            " >/dev/null && /usr/bin/python3 " + script + " " + (weights / "xfeat_1024_640x360.onnx").string() +
-                            " " + xf.string() + " >/dev/null";
+    const std::string script =
+        (fs::path(__FILE__).parent_path().parent_path().parent_path() / "training/onnx_to_safetensors.py").string();
+    const std::string cmd = "/usr/bin/python3 " + script + " " + (weights / "lighterglue_L3.onnx").string() + " " +
+                            lg.string() + " >/dev/null && /usr/bin/python3 " + script + " " +
+                            (weights / "xfeat_1024_640x360.onnx").string() + " " + xf.string() + " >/dev/null";
     if (std::system(cmd.c_str()) != 0) {
       state.SkipWithError("needs ../shared/weights and python3-onnx");
       return;
@@ -340,8 +352,14 @@ void BM_LightGlueAdaptive(benchmark::State& state) {
   state.SetLabel(fmt::format("{} on V1_01 frames 20/21", adaptive ? "adaptive" : "full depth"));
 }
 BENCHMARK(BM_LightGlueAdaptive)
-    ->Args({256, 0})->Args({256, 1})->Args({512, 0})->Args({512, 1})->Args({1024, 0})->Args({1024, 1})
-    ->Unit(benchmark::kMillisecond)->UseRealTime();
+    ->Args({256, 0})
+    ->Args({256, 1})
+    ->Args({512, 0})
+    ->Args({512, 1})
+    ->Args({1024, 0})
+    ->Args({1024, 1})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 void BM_XFeat(benchmark::State& state) {
   const fs::path xf = fs::temp_directory_path() / "supervins_bench_xfeat.safetensors";
@@ -358,7 +376,8 @@ void BM_XFeat(benchmark::State& state) {
   xfeat.detectAndDescribe(image, f);
   const long allocs0 = g_allocations.load();
   for (auto _ : state) xfeat.detectAndDescribe(image, f);
-  state.counters["allocs/frame"] = static_cast<double>(g_allocations.load() - allocs0) / static_cast<double>(state.iterations());
+  state.counters["allocs/frame"] =
+      static_cast<double>(g_allocations.load() - allocs0) / static_cast<double>(state.iterations());
   state.counters["conv_GFLOP"] = xfeat.convGflop();
   state.SetLabel(fmt::format("752x480 (network at 736x480), {} keypoints", f.size()));
 }

@@ -16,7 +16,9 @@ Precision parsePrecision(const std::string& text) {
   throw std::invalid_argument("precision must be fp32 or bf16, not '" + text + "'");
 }
 
-std::string toString(Precision precision) { return precision == Precision::kBf16 ? "bf16" : "fp32"; }
+std::string toString(Precision precision) {
+  return precision == Precision::kBf16 ? "bf16" : "fp32";
+}
 
 ConvGraph::ConvGraph(Precision precision)
     : precision_(precision), engine_(dnnl::engine::kind::cpu, 0), stream_(engine_) {}
@@ -111,7 +113,9 @@ ConvGraph::Value ConvGraph::resizeBilinear(Value in, int height, int width) {
   return add(n);
 }
 
-void ConvGraph::output(Value v) { nodes_.at(static_cast<std::size_t>(v)).is_output = true; }
+void ConvGraph::output(Value v) {
+  nodes_.at(static_cast<std::size_t>(v)).is_output = true;
+}
 
 void ConvGraph::build() {
   const dt act = precision_ == Precision::kBf16 ? dt::bf16 : dt::f32;
@@ -148,10 +152,10 @@ void ConvGraph::build() {
         dnnl::primitive_attr attr;
         if (n.activation != Activation::kNone) {
           dnnl::post_ops ops;
-          ops.append_eltwise(1.f,
-                             n.activation == Activation::kRelu ? dnnl::algorithm::eltwise_relu
-                                                               : dnnl::algorithm::eltwise_logistic,
-                             0.f, 0.f);
+          ops.append_eltwise(
+              1.f,
+              n.activation == Activation::kRelu ? dnnl::algorithm::eltwise_relu : dnnl::algorithm::eltwise_logistic,
+              0.f, 0.f);
           attr.set_post_ops(ops);
         }
         // The source layout is the convolution's choice too (the 1-channel first layer prefers
@@ -171,20 +175,21 @@ void ConvGraph::build() {
         memory user_w({{w.out_channels, w.in_channels, w.kernel, w.kernel}, dt::f32, tag::oihw}, engine_,
                       const_cast<float*>(w.weight.data()));
         memory wmem(pd.weights_desc(), engine_);
-        weight_reorders.push_back(
-            {dnnl::reorder(dnnl::reorder::primitive_desc(user_w, wmem)), {{DNNL_ARG_FROM, user_w}, {DNNL_ARG_TO, wmem}}});
+        weight_reorders.push_back({dnnl::reorder(dnnl::reorder::primitive_desc(user_w, wmem)),
+                                   {{DNNL_ARG_FROM, user_w}, {DNNL_ARG_TO, wmem}}});
         memory bmem(bdesc, engine_, const_cast<float*>(w.bias.data()));
         values_[i] = memory(pd.dst_desc(), engine_);
-        steps_.push_back({dnnl::convolution_forward(pd),
-                          {{DNNL_ARG_SRC, conv_src}, {DNNL_ARG_WEIGHTS, wmem}, {DNNL_ARG_BIAS, bmem},
-                           {DNNL_ARG_DST, values_[i]}}});
+        steps_.push_back(
+            {dnnl::convolution_forward(pd),
+             {{DNNL_ARG_SRC, conv_src}, {DNNL_ARG_WEIGHTS, wmem}, {DNNL_ARG_BIAS, bmem}, {DNNL_ARG_DST, values_[i]}}});
         break;
       }
       case Op::kMaxPool:
       case Op::kAvgPool: {
         const memory& src = values_[static_cast<std::size_t>(n.a)];
         const memory::desc ddesc(dims, act, tag::any);
-        const auto alg = n.op == Op::kMaxPool ? dnnl::algorithm::pooling_max : dnnl::algorithm::pooling_avg_include_padding;
+        const auto alg =
+            n.op == Op::kMaxPool ? dnnl::algorithm::pooling_max : dnnl::algorithm::pooling_avg_include_padding;
         dnnl::pooling_v2_forward::desc desc(dnnl::prop_kind::forward_inference, alg, src.get_desc(), ddesc,
                                             {n.stride, n.stride}, {n.kernel, n.kernel}, {0, 0}, {0, 0}, {0, 0});
         dnnl::pooling_v2_forward::primitive_desc pd(desc, engine_);

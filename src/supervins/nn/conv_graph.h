@@ -94,9 +94,9 @@ class ConvGraph {
   dnnl::engine engine_;
   dnnl::stream stream_;
   std::vector<Node> nodes_;
-  std::vector<dnnl::memory> values_;      ///< per node, in the layout its producer chose
-  std::vector<dnnl::memory> user_inputs_; ///< per input node: plain NCHW f32
-  std::vector<dnnl::memory> user_outputs_;///< per output node: plain NHWC f32
+  std::vector<dnnl::memory> values_;        ///< per node, in the layout its producer chose
+  std::vector<dnnl::memory> user_inputs_;   ///< per input node: plain NCHW f32
+  std::vector<dnnl::memory> user_outputs_;  ///< per output node: plain NHWC f32
   std::vector<Step> steps_;
   bool built_ = false;
   double conv_flops_ = 0;

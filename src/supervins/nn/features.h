@@ -16,12 +16,13 @@ struct Features {
   std::vector<float> scores;               ///< detector confidence, descending
   std::vector<float> descriptors;          ///< keypoints.size() x descriptor_dim, row-major
   int descriptor_dim = 0;
-  int image_width = 0;   ///< size of the image the keypoints refer to
+  int image_width = 0;  ///< size of the image the keypoints refer to
   int image_height = 0;
 
   std::size_t size() const { return keypoints.size(); }
   std::span<const float> descriptor(std::size_t i) const {
-    return {descriptors.data() + i * static_cast<std::size_t>(descriptor_dim), static_cast<std::size_t>(descriptor_dim)};
+    return {descriptors.data() + i * static_cast<std::size_t>(descriptor_dim),
+            static_cast<std::size_t>(descriptor_dim)};
   }
   void clear() {
     keypoints.clear();

@@ -17,7 +17,9 @@ namespace {
 /// Point counts are rounded up to this so that the matmul primitive cache stays small; padded
 /// rows are kept finite (zeroed storage, softmax weights of 0) and never reach the outputs.
 constexpr int kRowBucket = 64;
-int padRows(int n) { return std::max(kRowBucket, (n + kRowBucket - 1) / kRowBucket * kRowBucket); }
+int padRows(int n) {
+  return std::max(kRowBucket, (n + kRowBucket - 1) / kRowBucket * kRowBucket);
+}
 
 using RowMatrix = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 using MatrixMap = Eigen::Map<RowMatrix, 0, Eigen::OuterStride<>>;
@@ -34,12 +36,15 @@ LightGlueConfig LightGlueConfig::fromWeights(const std::filesystem::path& weight
   const auto file = SafetensorsFile::open(weights);
   LightGlueConfig config;
   config.n_layers = layerCount(file);
-  if (config.n_layers == 0) throw InputError(weights.string(), 0, "missing tensor 'transformers.0.self_attn.Wqkv.weight'");
+  if (config.n_layers == 0)
+    throw InputError(weights.string(), 0, "missing tensor 'transformers.0.self_attn.Wqkv.weight'");
   const auto& out_proj = file.entry("transformers.0.self_attn.out_proj.weight");
-  if (out_proj.shape.size() != 2) throw InputError(weights.string(), 0, "tensor 'transformers.0.self_attn.out_proj.weight' is not 2-d");
+  if (out_proj.shape.size() != 2)
+    throw InputError(weights.string(), 0, "tensor 'transformers.0.self_attn.out_proj.weight' is not 2-d");
   config.descriptor_dim = static_cast<int>(out_proj.shape[0]);
   const auto& wr = file.entry("posenc.Wr.weight");
-  if (wr.shape.size() != 2 || wr.shape[0] == 0) throw InputError(weights.string(), 0, "tensor 'posenc.Wr.weight' is not [head_dim/2, 2]");
+  if (wr.shape.size() != 2 || wr.shape[0] == 0)
+    throw InputError(weights.string(), 0, "tensor 'posenc.Wr.weight' is not [head_dim/2, 2]");
   config.num_heads = config.descriptor_dim / static_cast<int>(2 * wr.shape[0]);
   config.input_dim = file.has("input_proj.weight") ? static_cast<int>(file.entry("input_proj.weight").shape.back())
                                                    : config.descriptor_dim;
@@ -65,7 +70,8 @@ LightGlue::LightGlue(const std::filesystem::path& weights, const LightGlueConfig
   layers_.resize(static_cast<std::size_t>(config.n_layers));
   for (int i = 0; i < config.n_layers; ++i) {
     auto& l = layers_[static_cast<std::size_t>(i)];
-    const std::string s = fmt::format("transformers.{}.self_attn.", i), c = fmt::format("transformers.{}.cross_attn.", i);
+    const std::string s = fmt::format("transformers.{}.self_attn.", i),
+                      c = fmt::format("transformers.{}.cross_attn.", i);
     l.wqkv = loadLinear(file, s + "Wqkv", 3 * d, d);
     l.out_proj = loadLinear(file, s + "out_proj", d, d);
     l.self_ffn0 = loadLinear(file, s + "ffn.0", 2 * d, 2 * d);
@@ -100,8 +106,8 @@ std::size_t LightGlue::bufferAllocations() const {
   std::size_t n = sim_.allocations() + attn01_.allocations() + attn10_.allocations() + mdesc0_.allocations() +
                   mdesc1_.allocations() + log_assignment_.allocations() + z0_.allocations() + z1_.allocations();
   for (const auto& s : state_) {
-    for (const Tensor* t : {&s.input, &s.x, &s.cos, &s.sin, &s.cat, &s.hidden, &s.qkv, &s.q, &s.k, &s.v, &s.context, &s.token,
-                            &s.matchability})
+    for (const Tensor* t : {&s.input, &s.x, &s.cos, &s.sin, &s.cat, &s.hidden, &s.qkv, &s.q, &s.k, &s.v, &s.context,
+                            &s.token, &s.matchability})
       n += t->allocations();
   }
   return n + gemm_.cachedPrimitives();
@@ -231,7 +237,8 @@ void LightGlue::prune(int layer, ImageState& s, std::vector<int>& index, bool ha
   for (int r = 0; r < s.n; ++r) {
     const float z = Eigen::Map<const Eigen::RowVectorXf>(s.x.data() + static_cast<std::int64_t>(r) * d, d).dot(w) +
                     lw.matchability.bias[0];
-    const bool keep = sigmoid(z) > min_matchability || (have_token && s.token[static_cast<std::size_t>(r)] <= threshold);
+    const bool keep =
+        sigmoid(z) > min_matchability || (have_token && s.token[static_cast<std::size_t>(r)] <= threshold);
     if (!keep) continue;
     if (kept != r) {
       std::memcpy(s.x.data() + static_cast<std::int64_t>(kept) * d, s.x.data() + static_cast<std::int64_t>(r) * d,
@@ -262,9 +269,13 @@ void LightGlue::assignment(const LayerWeights& lw) {
   last_flops_ += 2.0 * n0 * n1 * d;
   const Eigen::Map<const Eigen::VectorXf> w(lw.matchability.weight.data(), d);
   for (int r = 0; r < n0; ++r)
-    z0_[static_cast<std::size_t>(r)] = Eigen::Map<const Eigen::RowVectorXf>(s0.x.data() + static_cast<std::int64_t>(r) * d, d).dot(w) + lw.matchability.bias[0];
+    z0_[static_cast<std::size_t>(r)] =
+        Eigen::Map<const Eigen::RowVectorXf>(s0.x.data() + static_cast<std::int64_t>(r) * d, d).dot(w) +
+        lw.matchability.bias[0];
   for (int r = 0; r < n1; ++r)
-    z1_[static_cast<std::size_t>(r)] = Eigen::Map<const Eigen::RowVectorXf>(s1.x.data() + static_cast<std::int64_t>(r) * d, d).dot(w) + lw.matchability.bias[0];
+    z1_[static_cast<std::size_t>(r)] =
+        Eigen::Map<const Eigen::RowVectorXf>(s1.x.data() + static_cast<std::int64_t>(r) * d, d).dot(w) +
+        lw.matchability.bias[0];
 
   log_assignment_.resize({n0 + 1, n1 + 1});
   float* la = log_assignment_.data();
@@ -335,7 +346,8 @@ void LightGlue::match(std::span<const Eigen::Vector2f> keypoints0, const float* 
       float* c = s.cos.data() + static_cast<std::int64_t>(r) * head_dim_;
       float* sn = s.sin.data() + static_cast<std::int64_t>(r) * head_dim_;
       for (int j = 0; j < head_dim_ / 2; ++j) {
-        const float proj = k.x() * posenc_[static_cast<std::size_t>(2 * j)] + k.y() * posenc_[static_cast<std::size_t>(2 * j + 1)];
+        const float proj =
+            k.x() * posenc_[static_cast<std::size_t>(2 * j)] + k.y() * posenc_[static_cast<std::size_t>(2 * j + 1)];
         c[2 * j] = c[2 * j + 1] = std::cos(proj);
         sn[2 * j] = sn[2 * j + 1] = std::sin(proj);
       }
@@ -358,8 +370,9 @@ void LightGlue::match(std::span<const Eigen::Vector2f> keypoints0, const float* 
       for (ImageState& s : state_) {
         const Eigen::Map<const Eigen::VectorXf> w(lw.token.weight.data(), d);
         for (int r = 0; r < s.n; ++r) {
-          const float t = sigmoid(Eigen::Map<const Eigen::RowVectorXf>(s.x.data() + static_cast<std::int64_t>(r) * d, d).dot(w) +
-                                  lw.token.bias[0]);
+          const float t =
+              sigmoid(Eigen::Map<const Eigen::RowVectorXf>(s.x.data() + static_cast<std::int64_t>(r) * d, d).dot(w) +
+                      lw.token.bias[0]);
           s.token[static_cast<std::size_t>(r)] = t;
           if (t < threshold) ++unconfident;
         }

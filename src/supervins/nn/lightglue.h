@@ -49,7 +49,7 @@ struct Match {
 
 struct MatchResult {
   std::vector<Match> matches;
-  int stop_layer = 0;  ///< layers run (1-based), < n_layers when adaptive depth exited early
+  int stop_layer = 0;        ///< layers run (1-based), < n_layers when adaptive depth exited early
   int kept0 = 0, kept1 = 0;  ///< points left after pruning
 };
 
@@ -69,7 +69,9 @@ class LightGlue {
   /// Log-assignment of the last call, (kept0 + 1) x (kept1 + 1) row-major, dustbins last.
   std::span<const float> logAssignment() const { return {log_assignment_.data(), log_assignment_.size()}; }
   /// Input indices of the points that survived pruning in the last call.
-  std::span<const int> keptIndices(int image) const { return image == 0 ? std::span<const int>(index_[0]) : std::span<const int>(index_[1]); }
+  std::span<const int> keptIndices(int image) const {
+    return image == 0 ? std::span<const int>(index_[0]) : std::span<const int>(index_[1]);
+  }
   /// GFLOP of the matrix products of the last call.
   double lastGflop() const { return last_flops_ * 1e-9; }
   std::size_t bufferAllocations() const;
@@ -97,8 +99,7 @@ class LightGlue {
     int n = 0;
   };
 
-  void linear(const float* x, std::int64_t rows, std::int64_t ldx, const LinearWeights& w, float* y,
-              std::int64_t ldy);
+  void linear(const float* x, std::int64_t rows, std::int64_t ldx, const LinearWeights& w, float* y, std::int64_t ldy);
   void selfBlock(const LayerWeights& lw, ImageState& s);
   void crossBlock(const LayerWeights& lw);
   void ffn(const LinearWeights& w0, const std::vector<float>& gamma, const std::vector<float>& beta,

@@ -12,7 +12,9 @@ using dt = dnnl::memory::data_type;
 
 std::size_t Matmul::KeyHash::operator()(const Key& k) const {
   std::size_t h = 0;
-  const auto mix = [&h](std::uint64_t v) { h ^= std::hash<std::uint64_t>{}(v) + 0x9e3779b97f4a7c15ULL + (h << 6) + (h >> 2); };
+  const auto mix = [&h](std::uint64_t v) {
+    h ^= std::hash<std::uint64_t>{}(v) + 0x9e3779b97f4a7c15ULL + (h << 6) + (h >> 2);
+  };
   mix(static_cast<std::uint64_t>(k.m));
   mix(static_cast<std::uint64_t>(k.n));
   mix(static_cast<std::uint64_t>(k.k));

@@ -22,9 +22,9 @@ struct DTypeInfo {
   std::size_t size;
 };
 constexpr DTypeInfo kDTypes[] = {
-    {"F32", DType::kF32, 4}, {"F16", DType::kF16, 2}, {"BF16", DType::kBF16, 2}, {"F64", DType::kF64, 8},
-    {"I64", DType::kI64, 8}, {"I32", DType::kI32, 4}, {"I8", DType::kI8, 1},     {"U8", DType::kU8, 1},
-    {"BOOL", DType::kBool, 1},
+    {"F32", DType::kF32, 4}, {"F16", DType::kF16, 2}, {"BF16", DType::kBF16, 2},
+    {"F64", DType::kF64, 8}, {"I64", DType::kI64, 8}, {"I32", DType::kI32, 4},
+    {"I8", DType::kI8, 1},   {"U8", DType::kU8, 1},   {"BOOL", DType::kBool, 1},
 };
 
 std::size_t elementCount(const std::vector<std::int64_t>& shape) {
@@ -89,13 +89,12 @@ SafetensorsFile SafetensorsFile::open(const std::filesystem::path& path) {
     const auto bad = [&](const std::string& what) {
       return InputError(file, 0, fmt::format("tensor '{}': {}", name, what));
     };
-    if (!value.is_object() || !value.contains("dtype") || !value.contains("shape") ||
-        !value.contains("data_offsets"))
+    if (!value.is_object() || !value.contains("dtype") || !value.contains("shape") || !value.contains("data_offsets"))
       throw bad("header entry lacks dtype, shape or data_offsets");
     Entry entry;
     const auto dtype = value["dtype"].is_string() ? value["dtype"].get<std::string>() : std::string("?");
-    const auto* info = std::find_if(std::begin(kDTypes), std::end(kDTypes),
-                                    [&](const DTypeInfo& d) { return dtype == d.name; });
+    const auto* info =
+        std::find_if(std::begin(kDTypes), std::end(kDTypes), [&](const DTypeInfo& d) { return dtype == d.name; });
     if (info == std::end(kDTypes)) throw bad(fmt::format("unknown dtype '{}'", dtype));
     entry.dtype = info->dtype;
     if (!value["shape"].is_array()) throw bad("shape is not a list");
@@ -115,8 +114,7 @@ SafetensorsFile SafetensorsFile::open(const std::filesystem::path& path) {
                             entry.end, result.data_.size()));
     }
     if (entry.end - entry.begin != elementCount(entry.shape) * info->size) {
-      throw bad(fmt::format("{} bytes for shape {} of {}", entry.end - entry.begin, shapeToString(entry.shape),
-                            dtype));
+      throw bad(fmt::format("{} bytes for shape {} of {}", entry.end - entry.begin, shapeToString(entry.shape), dtype));
     }
     result.entries_.emplace(name, std::move(entry));
   }
@@ -138,9 +136,9 @@ const SafetensorsFile::Entry& SafetensorsFile::entry(const std::string& name) co
 std::vector<float> SafetensorsFile::floats(const std::string& name) const {
   const Entry& e = entry(name);
   if (e.dtype != DType::kF32) {
-    throw InputError(path_.string(), 0,
-                     fmt::format("tensor '{}': dtype {}, expected F32 (convert the weights to float32)", name,
-                                 dtypeName(e.dtype)));
+    throw InputError(
+        path_.string(), 0,
+        fmt::format("tensor '{}': dtype {}, expected F32 (convert the weights to float32)", name, dtypeName(e.dtype)));
   }
   std::vector<float> out(elementCount(e.shape));
   if (!out.empty()) std::memcpy(out.data(), data_.data() + e.begin, out.size() * sizeof(float));
@@ -150,9 +148,9 @@ std::vector<float> SafetensorsFile::floats(const std::string& name) const {
 std::vector<float> SafetensorsFile::floats(const std::string& name, std::span<const std::int64_t> expected) const {
   const Entry& e = entry(name);
   if (!std::equal(e.shape.begin(), e.shape.end(), expected.begin(), expected.end())) {
-    throw InputError(path_.string(), 0,
-                     fmt::format("tensor '{}': shape {}, expected {}", name, shapeToString(e.shape),
-                                 shapeToString(expected)));
+    throw InputError(
+        path_.string(), 0,
+        fmt::format("tensor '{}': shape {}, expected {}", name, shapeToString(e.shape), shapeToString(expected)));
   }
   return floats(name);
 }
@@ -189,7 +187,8 @@ void writeSafetensors(const std::filesystem::path& path, const std::vector<Tenso
       throw std::invalid_argument(fmt::format("writeSafetensors: tensor '{}' has {} values for shape {}", t->name,
                                               count, shapeToString(t->shape)));
     const std::size_t bytes = count * (integer ? 8 : 4);
-    header[t->name] = {{"dtype", integer ? "I64" : "F32"}, {"shape", t->shape}, {"data_offsets", {offset, offset + bytes}}};
+    header[t->name] = {
+        {"dtype", integer ? "I64" : "F32"}, {"shape", t->shape}, {"data_offsets", {offset, offset + bytes}}};
     offset += bytes;
   }
   if (!metadata.empty()) header["__metadata__"] = metadata;

@@ -59,9 +59,9 @@ class SafetensorsFile {
 struct TensorToWrite {
   std::string name;
   std::vector<std::int64_t> shape;
-  std::vector<float> f32;          ///< used when i64 is empty
+  std::vector<float> f32;         ///< used when i64 is empty
   std::vector<std::int64_t> i64;  ///< set for integer tensors
-  bool integer = false;            ///< I64 even when empty
+  bool integer = false;           ///< I64 even when empty
 };
 
 /// Writes a safetensors file atomically (names sorted, 8-byte aligned header).

@@ -9,8 +9,8 @@
 namespace supervins::nn {
 
 namespace {
-using RowBlock = Eigen::Map<Eigen::Array<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>, 0,
-                            Eigen::OuterStride<>>;
+using RowBlock =
+    Eigen::Map<Eigen::Array<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>, 0, Eigen::OuterStride<>>;
 using Row = Eigen::Map<Eigen::Array<float, 1, Eigen::Dynamic>>;
 using ConstRow = Eigen::Map<const Eigen::Array<float, 1, Eigen::Dynamic>>;
 }  // namespace
@@ -61,8 +61,7 @@ void logSoftmaxRows(const float* x, std::int64_t rows, int cols, std::int64_t ld
   }
 }
 
-void logSoftmaxColumns(const float* x, std::int64_t rows, int cols, std::int64_t ld, float* out,
-                       std::int64_t ld_out) {
+void logSoftmaxColumns(const float* x, std::int64_t rows, int cols, std::int64_t ld, float* out, std::int64_t ld_out) {
   const Eigen::Map<const Eigen::Array<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>, 0, Eigen::OuterStride<>>
       m(x, rows, cols, Eigen::OuterStride<>(ld));
   RowBlock o(out, rows, cols, Eigen::OuterStride<>(ld_out));
@@ -73,8 +72,12 @@ void logSoftmaxColumns(const float* x, std::int64_t rows, int cols, std::int64_t
   for (std::int64_t r = 0; r < rows; ++r) o.row(r) = m.row(r) - offset;
 }
 
-float logSigmoid(float x) { return std::min(x, 0.f) - std::log1p(std::exp(-std::abs(x))); }
-float sigmoid(float x) { return 1.f / (1.f + std::exp(-x)); }
+float logSigmoid(float x) {
+  return std::min(x, 0.f) - std::log1p(std::exp(-std::abs(x)));
+}
+float sigmoid(float x) {
+  return 1.f / (1.f + std::exp(-x));
+}
 
 void applyRotary(float* t, std::int64_t rows, int dim, std::int64_t ld, const float* cos, const float* sin,
                  std::int64_t ld_enc) {

@@ -18,8 +18,7 @@ void softmaxRows(float* x, std::int64_t rows, int cols, int padded_cols, std::in
 void softmaxColumns(float* x, std::int64_t rows, int cols, std::int64_t ld);
 /// log-softmax over rows (`out` may alias nothing; `x` unchanged) and over columns.
 void logSoftmaxRows(const float* x, std::int64_t rows, int cols, std::int64_t ld, float* out, std::int64_t ld_out);
-void logSoftmaxColumns(const float* x, std::int64_t rows, int cols, std::int64_t ld, float* out,
-                       std::int64_t ld_out);
+void logSoftmaxColumns(const float* x, std::int64_t rows, int cols, std::int64_t ld, float* out, std::int64_t ld_out);
 /// log(sigmoid(x)), computed stably as min(x, 0) - log1p(exp(-|x|)).
 float logSigmoid(float x);
 float sigmoid(float x);

@@ -137,8 +137,7 @@ void SuperPoint::detectAndDescribe(const cv::Mat& gray, Features& out) {
       if (row[x] > config_.keypoint_threshold) candidates_.push_back(static_cast<std::int64_t>(y) * wp + x);
   }
   const float* s = nms_.data();
-  std::stable_sort(candidates_.begin(), candidates_.end(),
-                   [s](std::int64_t a, std::int64_t c) { return s[a] > s[c]; });
+  std::stable_sort(candidates_.begin(), candidates_.end(), [s](std::int64_t a, std::int64_t c) { return s[a] > s[c]; });
   if (config_.max_keypoints >= 0 && candidates_.size() > static_cast<std::size_t>(config_.max_keypoints))
     candidates_.resize(static_cast<std::size_t>(config_.max_keypoints));
 

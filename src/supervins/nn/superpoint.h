@@ -29,10 +29,10 @@ struct SuperPointConfig {
   /// SuperPoint is {64, 64, 128, 128, 256}; a lighter variant only changes these.
   std::array<int, 5> widths{64, 64, 128, 128, 256};
   int descriptor_dim = 256;
-  int nms_radius = 4;                 ///< suppression window is (2r+1)^2 pixels
-  float keypoint_threshold = 0.0005f; ///< minimum detector probability
-  int remove_borders = 4;             ///< drop keypoints closer than this (px) to the border
-  int max_keypoints = -1;             ///< keep the best k by score; -1 keeps all
+  int nms_radius = 4;                  ///< suppression window is (2r+1)^2 pixels
+  float keypoint_threshold = 0.0005f;  ///< minimum detector probability
+  int remove_borders = 4;              ///< drop keypoints closer than this (px) to the border
+  int max_keypoints = -1;              ///< keep the best k by score; -1 keeps all
   Precision precision = Precision::kFp32;
 
   /// The official configuration with widths and descriptor size read from a weights file.

@@ -11,7 +11,9 @@
 
 namespace supervins::nn {
 
-void Tensor::AlignedFree::operator()(float* p) const { std::free(p); }
+void Tensor::AlignedFree::operator()(float* p) const {
+  std::free(p);
+}
 
 void Tensor::reserve(std::size_t elements) {
   if (elements <= capacity_) return;
@@ -47,7 +49,9 @@ void Tensor::setZero() {
   if (size_ > 0) std::memset(data_.get(), 0, size_ * sizeof(float));
 }
 
-std::string Tensor::shapeString() const { return shapeToString(shape()); }
+std::string Tensor::shapeString() const {
+  return shapeToString(shape());
+}
 
 std::string shapeToString(std::span<const std::int64_t> shape) {
   return fmt::format("[{}]", fmt::join(shape, ", "));

@@ -22,14 +22,14 @@ struct LayerSpec {
   int in, out, kernel, stride, padding;
 };
 constexpr LayerSpec kBasic[] = {
-    {"block1.0", 1, 4, 3, 1, 1},     {"block1.1", 4, 8, 3, 2, 1},     {"block1.2", 8, 8, 3, 1, 1},
-    {"block1.3", 8, 24, 3, 2, 1},    {"block2.0", 24, 24, 3, 1, 1},   {"block2.1", 24, 24, 3, 1, 1},
-    {"block3.0", 24, 64, 3, 2, 1},   {"block3.1", 64, 64, 3, 1, 1},   {"block3.2", 64, 64, 1, 1, 0},
-    {"block4.0", 64, 64, 3, 2, 1},   {"block4.1", 64, 64, 3, 1, 1},   {"block4.2", 64, 64, 3, 1, 1},
-    {"block5.0", 64, 128, 3, 2, 1},  {"block5.1", 128, 128, 3, 1, 1}, {"block5.2", 128, 128, 3, 1, 1},
-    {"block5.3", 128, 64, 1, 1, 0},  {"block_fusion.0", 64, 64, 3, 1, 1}, {"block_fusion.1", 64, 64, 3, 1, 1},
-    {"heatmap_head.0", 64, 64, 1, 1, 0}, {"heatmap_head.1", 64, 64, 1, 1, 0},
-    {"keypoint_head.0", 64, 64, 1, 1, 0}, {"keypoint_head.1", 64, 64, 1, 1, 0}, {"keypoint_head.2", 64, 64, 1, 1, 0},
+    {"block1.0", 1, 4, 3, 1, 1},          {"block1.1", 4, 8, 3, 2, 1},          {"block1.2", 8, 8, 3, 1, 1},
+    {"block1.3", 8, 24, 3, 2, 1},         {"block2.0", 24, 24, 3, 1, 1},        {"block2.1", 24, 24, 3, 1, 1},
+    {"block3.0", 24, 64, 3, 2, 1},        {"block3.1", 64, 64, 3, 1, 1},        {"block3.2", 64, 64, 1, 1, 0},
+    {"block4.0", 64, 64, 3, 2, 1},        {"block4.1", 64, 64, 3, 1, 1},        {"block4.2", 64, 64, 3, 1, 1},
+    {"block5.0", 64, 128, 3, 2, 1},       {"block5.1", 128, 128, 3, 1, 1},      {"block5.2", 128, 128, 3, 1, 1},
+    {"block5.3", 128, 64, 1, 1, 0},       {"block_fusion.0", 64, 64, 3, 1, 1},  {"block_fusion.1", 64, 64, 3, 1, 1},
+    {"heatmap_head.0", 64, 64, 1, 1, 0},  {"heatmap_head.1", 64, 64, 1, 1, 0},  {"keypoint_head.0", 64, 64, 1, 1, 0},
+    {"keypoint_head.1", 64, 64, 1, 1, 0}, {"keypoint_head.2", 64, 64, 1, 1, 0},
 };
 constexpr int kBasicCount = static_cast<int>(sizeof(kBasic) / sizeof(kBasic[0]));
 // Plain convs after the BasicLayers: skip1.1, block_fusion.2, heatmap_head.2, keypoint_head.3.
@@ -165,8 +165,9 @@ void XFeat::detectAndDescribe(const cv::Mat& gray, Features& out) {
   }
   order_.resize(candidates_.size());
   std::iota(order_.begin(), order_.end(), 0);
-  std::stable_sort(order_.begin(), order_.end(),
-                   [&](std::int64_t a, std::int64_t b) { return candidate_scores_[static_cast<std::size_t>(a)] > candidate_scores_[static_cast<std::size_t>(b)]; });
+  std::stable_sort(order_.begin(), order_.end(), [&](std::int64_t a, std::int64_t b) {
+    return candidate_scores_[static_cast<std::size_t>(a)] > candidate_scores_[static_cast<std::size_t>(b)];
+  });
   std::size_t count = std::min(order_.size(), static_cast<std::size_t>(std::max(0, config_.max_keypoints)));
   while (count > 0 && !(candidate_scores_[static_cast<std::size_t>(order_[count - 1])] > 0.f)) --count;
 

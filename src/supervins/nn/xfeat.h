@@ -22,8 +22,8 @@
 namespace supervins::nn {
 
 struct XFeatConfig {
-  int max_keypoints = 4096;          ///< official default top_k
-  float detection_threshold = 0.05f; ///< official default
+  int max_keypoints = 4096;           ///< official default top_k
+  float detection_threshold = 0.05f;  ///< official default
   Precision precision = Precision::kFp32;
 };
 
