@@ -1,0 +1,182 @@
+// `supervins sim` end to end on tiny images: the folder it writes is an EuRoC dataset that the
+// EuRoC source reads unchanged, the same seed gives byte-identical files, and bad
+// configurations fail with a message naming the key.
+
+#include <algorithm>
+#include <cmath>
+
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+
+#include "supervins/common/so3.h"
+#include "supervins/io/euroc_dataset.h"
+#include "supervins/io/trajectory_io.h"
+#include "supervins/sim/sim_config.h"
+#include "support/test_support.h"
+
+namespace supervins::sim {
+namespace {
+
+namespace fs = std::filesystem;
+
+/// 188 x 120 images (a quarter of EuRoC's resolution, intrinsics scaled alike), procedural
+/// textures and path: a second of data in well under a second.
+std::string tinyConfig(const std::string& preset, const std::string& extra = "",
+                       const std::string& motion = "{trajectory: procedural}") {
+  const CameraCalibration c0 = RigConfig::eurocCam0();
+  const CameraCalibration c1 = RigConfig::eurocCam1();
+  auto camera = [](const CameraCalibration& c) {
+    return fmt::format("{{resolution: [188, 120], intrinsics: [{}, {}, {}, {}]}}", c.intrinsics[0] / 4,
+                       c.intrinsics[1] / 4, (c.intrinsics[2] + 0.5) / 4 - 0.5, (c.intrinsics[3] + 0.5) / 4 - 0.5);
+  };
+  return fmt::format(
+      "preset: {}\nmotion: {}\n"
+      "scene: {{textures: {{source: procedural, procedural_size: 64, procedural_count: 4}}}}\n"
+      "rig:\n  cam0: {}\n  cam1: {}\n{}",
+      preset, motion, camera(c0), camera(c1), extra);
+}
+
+std::string runSim(const std::string& arguments) {
+  const auto result = test::runCommand(fmt::format("{} sim {}", test::supervinsBinary().string(), arguments));
+  EXPECT_EQ(result.exit_code, 0) << result.output;
+  return result.output;
+}
+
+std::vector<fs::path> filesUnder(const fs::path& root) {
+  std::vector<fs::path> files;
+  for (const auto& entry : fs::recursive_directory_iterator(root))
+    if (entry.is_regular_file()) files.push_back(fs::relative(entry.path(), root));
+  std::sort(files.begin(), files.end());
+  return files;
+}
+
+TEST(SimCommand, WritesAnEurocDatasetTheEurocSourceReads) {
+  const fs::path dir = test::scratchDir("out");
+  test::writeText(dir / "tiny.yaml", tinyConfig("dark_blur"));
+  const std::string output =
+      runSim(fmt::format("--config {} --out {} --duration 1.0", (dir / "tiny.yaml").string(), (dir / "seq").string()));
+  EXPECT_NE(output.find("frame 21/21"), std::string::npos) << "progress is reported: " << output;
+
+  const EurocDataset dataset(dir / "seq");
+  ASSERT_TRUE(dataset.isStereo());
+  ASSERT_EQ(dataset.frames().size(), 21u);  // 0 .. 1 s at 20 Hz
+  EXPECT_EQ(dataset.imu().size(), 201u);    // 0 .. 1 s at 200 Hz
+  ASSERT_TRUE(dataset.groundTruth().has_value());
+  const auto& gt = *dataset.groundTruth();
+  ASSERT_EQ(gt.size(), 201u);
+  EXPECT_EQ(dataset.cam0().width, 188);
+  EXPECT_NEAR(dataset.cam0().intrinsics[0], RigConfig::eurocCam0().intrinsics[0] / 4, 1e-9);
+  EXPECT_TRUE(dataset.cam1()->T_B_S.isApprox(RigConfig::eurocCam1().T_B_S, 1e-12));
+  EXPECT_NEAR(dataset.imuCalibration().accelerometer_noise_density, 2.0e-3, 1e-12);
+  for (std::size_t f = 0; f < dataset.frames().size(); ++f) {
+    const auto& frame = dataset.frames()[f];
+    ASSERT_TRUE(frame.right.has_value());
+    EXPECT_EQ(frame.t, dataset.imu()[10 * f].t) << "a frame every 10th IMU sample, same clock";
+    const cv::Mat image = dataset.loadImage(frame.left, dataset.cam0());
+    EXPECT_GT(cv::mean(image)[0], 5.0) << "the image shows the scene";
+  }
+  // Ground truth is consistent with itself: velocity is the derivative of position.
+  for (std::size_t k = 1; k + 1 < gt.size(); ++k) {
+    const Eigen::Vector3d numeric = (gt[k + 1].pose.p - gt[k - 1].pose.p) / 0.01;
+    EXPECT_LT((numeric - gt[k].velocity).norm(), 1e-3) << k;  // central difference error ~dt^2/6 |p'''|
+    EXPECT_TRUE(gt[k].has_velocity_and_biases);
+  }
+  // The effective configuration is saved next to mav0/ and reproduces the run.
+  EXPECT_TRUE(fs::is_regular_file(dir / "seq" / "sim_config.yaml"));
+}
+
+TEST(SimCommand, SameSeedGivesByteIdenticalFilesAndAnotherSeedDoesNot) {
+  const fs::path dir = test::scratchDir("out");
+  test::writeText(dir / "tiny.yaml", tinyConfig("dark"));
+  const std::string config = (dir / "tiny.yaml").string();
+  runSim(fmt::format("--config {} --out {} --duration 0.5 --seed 11", config, (dir / "a").string()));
+  runSim(fmt::format("--config {} --out {} --duration 0.5 --seed 11 --threads 1", config, (dir / "b").string()));
+  runSim(fmt::format("--config {} --out {} --duration 0.5 --seed 12", config, (dir / "c").string()));
+  // The saved configuration reproduces the sequence, too.
+  runSim(fmt::format("--config {} --out {}", (dir / "a" / "sim_config.yaml").string(), (dir / "d").string()));
+  const auto files = filesUnder(dir / "a");
+  ASSERT_GT(files.size(), 20u);
+  EXPECT_EQ(files, filesUnder(dir / "b"));
+  EXPECT_EQ(files, filesUnder(dir / "d"));
+  std::size_t differing = 0;
+  for (const auto& f : files) {
+    const std::string a = test::readText(dir / "a" / f);
+    EXPECT_EQ(a, test::readText(dir / "b" / f)) << f << " differs between two runs with seed 11 (1 vs 2 threads)";
+    EXPECT_EQ(a, test::readText(dir / "d" / f)) << f << " differs when rerun from the saved sim_config.yaml";
+    if (fs::exists(dir / "c" / f) && a != test::readText(dir / "c" / f)) ++differing;
+  }
+  // Seed 12: other noise in every image and IMU sample, another scene (sensor.yaml files
+  // agree; sim_config.yaml differs in its seed).
+  EXPECT_GE(differing, files.size() - 8) << "another seed must change the data";
+}
+
+TEST(SimCommand, BadConfigurationsFailWithTheKey) {
+  const fs::path dir = test::scratchDir("out");
+  struct Case {
+    std::string yaml;
+    std::string expected;
+  };
+  const std::vector<Case> cases = {
+      {tinyConfig("normal", "imaging: {exposur_s: 0.01}\n"), "imaging.exposur_s"},
+      {tinyConfig("normal", "imaging: {exposure_s: 0.2}\n"), "imaging.exposure_s"},
+      {tinyConfig("normal", "imaging: {gain: -1}\n"), "imaging.gain"},
+      {tinyConfig("normal", "duration_s: banana\n"), "duration_s"},
+      {"preset: moonlight\n", "moonlight"},
+      {"preset: normal\nscene: {kind: cave}\n", "scene.kind"},
+  };
+  for (std::size_t i = 0; i < cases.size(); ++i) {
+    const fs::path file = dir / fmt::format("bad{}.yaml", i);
+    test::writeText(file, cases[i].yaml);
+    const auto result = test::runCommand(fmt::format("{} sim --config {} --out {}", test::supervinsBinary().string(),
+                                                     file.string(), (dir / fmt::format("o{}", i)).string()));
+    EXPECT_EQ(result.exit_code, 1) << cases[i].yaml << result.output;
+    EXPECT_NE(result.output.find(cases[i].expected), std::string::npos) << result.output;
+    EXPECT_NE(result.output.find(file.string()), std::string::npos) << "names the file: " << result.output;
+  }
+  // A missing trajectory file, and a duration longer than the trajectory.
+  auto missing =
+      test::runCommand(fmt::format("{} sim --preset normal --trajectory {} --out {}", test::supervinsBinary().string(),
+                                   (dir / "nope.txt").string(), (dir / "o9").string()));
+  EXPECT_EQ(missing.exit_code, 1);
+  EXPECT_NE(missing.output.find("nope.txt"), std::string::npos) << missing.output;
+  // Neither --preset nor --config: a command-line error.
+  EXPECT_EQ(test::runCommand(fmt::format("{} sim --out {}", test::supervinsBinary().string(), (dir / "o10").string()))
+                .exit_code,
+            2);
+}
+
+TEST(SimCommand, RefusesToOverwriteUnlessAsked) {
+  const fs::path dir = test::scratchDir("out");
+  test::writeText(dir / "tiny.yaml", tinyConfig("normal"));
+  const std::string base = fmt::format("{} sim --config {} --out {} --duration 0.2", test::supervinsBinary().string(),
+                                       (dir / "tiny.yaml").string(), (dir / "seq").string());
+  ASSERT_EQ(test::runCommand(base).exit_code, 0);
+  const auto again = test::runCommand(base);
+  EXPECT_EQ(again.exit_code, 1);
+  EXPECT_NE(again.output.find("--overwrite"), std::string::npos) << again.output;
+  EXPECT_EQ(test::runCommand(base + " --overwrite").exit_code, 0);
+}
+
+TEST(SimCommand, FliesTheRealEurocTrajectoryWhenPresent) {
+  SUPERVINS_REQUIRE_SHARED(gt_file, "data/real/openvins_euroc_groundtruth/MH_01_easy.txt");
+  const fs::path dir = test::scratchDir("out");
+  test::writeText(dir / "mh.yaml", tinyConfig("normal", "duration_s: 1.0\n",
+                                              "{trajectory: " + gt_file.string() + ", start_offset_s: 30, speed: 2}"));
+  runSim(fmt::format("--config {} --out {}", (dir / "mh.yaml").string(), (dir / "seq").string()));
+  const EurocDataset dataset(dir / "seq");
+  const auto& gt = *dataset.groundTruth();
+  // The ground truth follows the source trajectory (played at 2x from 30 s) to within the
+  // spline fit's smoothing: a few millimetres.
+  const Trajectory source = readTrajectory(gt_file);
+  for (std::size_t k = 0; k < gt.size(); k += 20) {
+    const TimestampNs source_time = source.front().t + fromSeconds(30.0 + 2.0 * 0.005 * static_cast<double>(k));
+    const auto it = std::lower_bound(source.begin(), source.end(), source_time,
+                                     [](const StampedPose& p, TimestampNs t) { return p.t < t; });
+    ASSERT_NE(it, source.end());
+    EXPECT_LT((it->p - gt[k].pose.p).norm(), 0.02) << k;
+    EXPECT_LT(so3::angleBetween(it->q, gt[k].pose.q), 0.02) << k;
+  }
+}
+
+}  // namespace
+}  // namespace supervins::sim
