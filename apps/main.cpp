@@ -24,6 +24,7 @@ int main(int argc, char** argv) {
   supervins::app::registerFeaturesCommand(app);
   supervins::app::registerEvalCommand(app);
   supervins::app::registerDemoTrajectoryCommand(app);
+  supervins::app::registerVocabCommand(app);
 
   spdlog::set_pattern("[%l] %v");
   try {

@@ -10,5 +10,6 @@ void registerDatasetInfoCommand(CLI::App& app);
 void registerFeaturesCommand(CLI::App& app);
 void registerEvalCommand(CLI::App& app);
 void registerDemoTrajectoryCommand(CLI::App& app);
+void registerVocabCommand(CLI::App& app);
 
 }  // namespace supervins::app

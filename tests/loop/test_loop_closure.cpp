@@ -1,0 +1,305 @@
+// The loop-closure stage end to end on a synthetic world: a body circling inside a textured
+// cylinder twice, with a drifting VIO. Loops appear only where the place really repeats, the
+// corrected trajectory is much closer to the truth, the asynchronous stage agrees with the
+// synchronous one and never makes the caller wait, and a saved map lets a later run
+// relocalise into it.
+
+#include <atomic>
+#include <cstdio>
+#include <chrono>
+#include <filesystem>
+#include <numbers>
+#include <random>
+#include <thread>
+
+#include <gtest/gtest.h>
+
+#include "support/test_support.h"
+#include "supervins/common/error.h"
+#include "supervins/loop/loop_closure.h"
+#include "supervins/loop/vocabulary_trainer.h"
+#include "synthetic_descriptors.h"
+#include "synthetic_scene.h"
+
+namespace supervins::loop {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+constexpr int kDim = 64;
+constexpr double kCircleRadius = 3.0;
+constexpr double kLapSeconds = 60.0;
+constexpr double kKeyframeSeconds = 0.5;
+
+// One world, one vocabulary for all tests (trained on noisy views of the world's landmarks:
+// users train their vocabulary for their environment).
+struct World {
+  synthetic::Scene scene;
+  std::shared_ptr<const Vocabulary> vocabulary;
+  World() {
+    std::mt19937_64 rng(2024);
+    scene = synthetic::cylinderScene(1500, 15.0, kDim, rng);
+    TrainingSet set(synthetic::syntheticKind(kDim));
+    for (int i = 0; i < 10; ++i) set.addImage(synthetic::perturbed(scene.descriptors, 0.05f, rng));
+    VocabularyTrainingOptions options;
+    options.branching = 10;
+    options.levels = 3;
+    vocabulary = std::make_shared<const Vocabulary>(trainVocabulary(set, options));
+  }
+};
+
+const World& world() {
+  static const World w;  // built once per test binary; const after construction
+  return w;
+}
+
+// A run of keyframes from t0 to t1 along the circle, its VIO starting in frame `start` and
+// drifting 0.05 deg/s in yaw and 1 cm/s in position.
+struct CircleRun {
+  std::vector<LoopKeyframeInput> keyframes;
+  Trajectory truth, vio;
+  CircleRun(double t0, double t1, std::uint64_t seed, const FourDofTransform& start = {}) {
+    std::mt19937_64 rng(seed);
+    synthetic::ObservationNoise noise;
+    for (double t = t0; t <= t1 + 1e-9; t += kKeyframeSeconds) {
+      const Eigen::Isometry3d T_true = synthetic::circlePose(kCircleRadius, 2.0 * kPi * t / kLapSeconds);
+      const Eigen::Isometry3d T_vio =
+          start.apply(synthetic::driftAt(t - t0, 0.05 * kPi / 180.0, Eigen::Vector3d(0.01, -0.005, 0.002)).apply(T_true));
+      const auto stamp = static_cast<TimestampNs>(std::llround(t * 1e9));
+      keyframes.push_back(synthetic::observe(world().scene, stamp, T_true, T_vio, {}, noise, rng));
+      truth.push_back(stamped(stamp, T_true));
+      vio.push_back(stamped(stamp, T_vio));
+    }
+  }
+  static StampedPose stamped(TimestampNs t, const Eigen::Isometry3d& T) {
+    StampedPose p;
+    p.t = t;
+    p.p = T.translation();
+    p.q = Eigen::Quaterniond(T.linear());
+    return p;
+  }
+};
+
+LoopClosureConfig configFor(bool asynchronous) {
+  LoopClosureConfig config;
+  config.asynchronous = asynchronous;
+  config.verifier.focal_length_px = synthetic::CameraModel{}.focal_px;
+  return config;
+}
+
+// Every event must be a true revisit: the measured relative pose close to the true one.
+void expectTrueLoops(const std::vector<LoopEvent>& events, const Trajectory& truth) {
+  for (const LoopEvent& e : events) {
+    const Eigen::Isometry3d T_true = truth[e.candidate].isometry().inverse() * truth[e.query].isometry();
+    const Eigen::Isometry3d error = T_true.inverse() * e.T_candidate_query;
+    // A loop to the wrong place would be metres off. PnP on 25+ points 12-15 m away with 2 cm
+    // point noise is good to a few cm, up to ~0.1 m along the viewing direction when few
+    // points are shared (the first loops of a revisit): 0.25 m and 1.5 deg leave room.
+    EXPECT_LT(error.translation().norm(), 0.25) << "loop " << e.query << " -> " << e.candidate;
+    EXPECT_LT(Eigen::AngleAxisd(error.linear()).angle(), 1.5 * kPi / 180.0) << "loop " << e.query << " -> " << e.candidate;
+  }
+}
+
+TEST(LoopClosure, TwoLapsCloseLoopsAndCorrectTheDrift) {
+  const CircleRun run(0.0, 2 * kLapSeconds, 1);
+  LoopClosure loop(world().vocabulary, configFor(false));
+  for (const auto& kf : run.keyframes) loop.addKeyframe(kf);
+  loop.flush();
+  const std::vector<LoopEvent> events = loop.events();
+  const LoopClosureStats stats = loop.stats();
+  EXPECT_EQ(stats.keyframes, run.keyframes.size());
+  // The place repeats from the end of the first lap on; most keyframes of the second lap
+  // should close a loop (they see the same wall as a keyframe of the first lap).
+  EXPECT_GT(events.size(), run.keyframes.size() / 4) << stats.candidates << " candidates";
+  expectTrueLoops(events, run.truth);
+  for (const LoopEvent& e : events) {
+    EXPECT_EQ(e.kind, LoopEvent::Kind::kLoop);
+    EXPECT_GE(e.inliers, 25);
+    EXPECT_GE(toSeconds(e.query_t - e.candidate_t), 20.0) << "recent keyframes are excluded";
+  }
+  const double raw = synthetic::positionRmse(run.vio, run.truth);
+  const double corrected = synthetic::positionRmse(loop.keyframeTrajectory(), run.truth);
+  // The VIO ends ~1.3 m off. The issue asks for <= 0.6x with loop closure on a real run;
+  // with loops this clean the pose graph must do far better than that.
+  std::printf("[   info   ] raw VIO %.3f m, loop-corrected %.3f m (position RMSE), %zu loops\n", raw, corrected, events.size());
+  EXPECT_GT(raw, 0.5);
+  EXPECT_LT(corrected, 0.25 * raw) << "raw " << raw << " corrected " << corrected;
+  // The correction for VIO poses maps the last VIO pose onto the last corrected keyframe.
+  const Eigen::Isometry3d last = loop.correct(run.vio.back().isometry());
+  EXPECT_LT((last.translation() - loop.keyframeTrajectory().back().p).norm(), 1e-6);
+}
+
+TEST(LoopClosure, NoRevisitNoLoop) {
+  // Half a lap: keyframes older than the 20 s window look at walls 120 deg away.
+  const CircleRun run(0.0, 0.5 * kLapSeconds, 2);
+  LoopClosure loop(world().vocabulary, configFor(false));
+  for (const auto& kf : run.keyframes) loop.addKeyframe(kf);
+  EXPECT_TRUE(loop.events().empty());
+  EXPECT_EQ(loop.stats().accepted, 0u);
+  // Without a loop the correction is the identity.
+  EXPECT_TRUE(loop.correct(run.vio.back().isometry()).isApprox(run.vio.back().isometry(), 1e-12));
+}
+
+TEST(LoopClosure, AsynchronousAgreesWithSynchronousAndNeverBlocksTheCaller) {
+  const CircleRun run(0.0, 2 * kLapSeconds, 3);
+  LoopClosure sync(world().vocabulary, configFor(false));
+  for (const auto& kf : run.keyframes) sync.addKeyframe(kf);
+
+  LoopClosureConfig config = configFor(true);
+  config.queue_capacity = run.keyframes.size();  // the whole run fits: adding never waits
+  LoopClosure async(world().vocabulary, config);
+  // A reader in another thread, as the VIO thread would use the stage.
+  std::atomic<bool> done{false};
+  std::atomic<std::size_t> reads{0};
+  std::thread reader([&] {
+    std::size_t last_events = 0;
+    while (!done) {
+      const FourDofTransform c = async.correction();
+      EXPECT_TRUE(std::isfinite(c.yaw) && c.translation.allFinite());
+      const std::size_t n = async.events().size();
+      EXPECT_GE(n, last_events);  // events are only ever appended
+      last_events = n;
+      EXPECT_LE(async.keyframeTrajectory().size(), run.keyframes.size());
+      ++reads;
+    }
+  });
+  const auto start = std::chrono::steady_clock::now();
+  for (const auto& kf : run.keyframes) async.addKeyframe(kf);
+  const double adding_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  async.flush();
+  const double total_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  done = true;
+  reader.join();
+  EXPECT_GT(reads.load(), 0u);
+  // Handing a keyframe over is a copy; detection and optimisation happen behind it.
+  EXPECT_LT(adding_s, 0.2 * total_s) << "adding took " << adding_s << " s of " << total_s << " s";
+
+  const auto a = async.events();
+  const auto s = sync.events();
+  ASSERT_EQ(a.size(), s.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i].query, s[i].query);
+    EXPECT_EQ(a[i].candidate, s[i].candidate);
+  }
+  // The optimiser ran on other snapshots, so the last solution may differ in the last digits
+  // of convergence, not more.
+  const Trajectory ta = async.keyframeTrajectory();
+  const Trajectory ts = sync.keyframeTrajectory();
+  ASSERT_EQ(ta.size(), ts.size());
+  EXPECT_LT(synthetic::positionRmse(ta, ts), 0.01);
+  EXPECT_GE(async.stats().optimisations, 1u);
+}
+
+TEST(LoopClosure, ASavedMapRelocalisesALaterRun) {
+  const auto dir = supervins::test::scratchDir("map");
+  const CircleRun first(0.0, kLapSeconds, 4);
+  {
+    LoopClosure loop(world().vocabulary, configFor(false));
+    for (const auto& kf : first.keyframes) loop.addKeyframe(kf);
+    loop.saveMap(dir / "map.bin");
+  }
+  // A later run over the same place: its VIO starts somewhere else, turned by 40 deg.
+  FourDofTransform start;
+  start.yaw = 40.0 * kPi / 180.0;
+  start.translation = Eigen::Vector3d(5.0, -3.0, 0.5);
+  const CircleRun later(100.0, 100.0 + 0.5 * kLapSeconds, 5, start);
+  LoopClosure loop(world().vocabulary, configFor(false));
+  loop.loadMap(dir / "map.bin");
+  EXPECT_EQ(loop.stats().map_keyframes, first.keyframes.size());
+  EXPECT_FALSE(loop.relocalised());
+  for (const auto& kf : later.keyframes) loop.addKeyframe(kf);
+  ASSERT_TRUE(loop.relocalised());
+  const auto events = loop.events();
+  ASSERT_FALSE(events.empty());
+  EXPECT_EQ(events.front().kind, LoopEvent::Kind::kRelocalisation);
+  EXPECT_EQ(events.front().candidate_session, 0);
+  // After relocalisation the run lives in the map's frame, which is the first run's VIO
+  // frame (with its loop corrections): close to the truth, unlike the run's own VIO.
+  const Trajectory corrected = loop.keyframeTrajectory();
+  ASSERT_EQ(corrected.size(), later.truth.size());
+  const std::size_t first_relocalised = events.front().query - first.keyframes.size();
+  Trajectory tail(corrected.begin() + static_cast<std::ptrdiff_t>(first_relocalised), corrected.end());
+  Trajectory tail_truth(later.truth.begin() + static_cast<std::ptrdiff_t>(first_relocalised), later.truth.end());
+  EXPECT_LT(synthetic::positionRmse(tail, tail_truth), 0.15);
+  EXPECT_GT(synthetic::positionRmse(later.vio, later.truth), 5.0);
+}
+
+TEST(LoopClosure, MapsOfAnotherExtractorOrBrokenFilesAreRefused) {
+  const auto dir = supervins::test::scratchDir("map");
+  const CircleRun run(0.0, 10.0, 6);
+  {
+    LoopClosure loop(world().vocabulary, configFor(false));
+    for (const auto& kf : run.keyframes) loop.addKeyframe(kf);
+    loop.saveMap(dir / "map.bin");
+  }
+  // Another extractor: a vocabulary for 32-d descriptors.
+  std::mt19937_64 rng(1);
+  TrainingSet set(DescriptorKind{"xfeat", 32});
+  set.addImage(synthetic::randomDescriptors(200, 32, rng));
+  VocabularyTrainingOptions options;
+  options.levels = 2;
+  auto other = std::make_shared<const Vocabulary>(trainVocabulary(set, options));
+  LoopClosure loop(other, configFor(false));
+  try {
+    loop.loadMap(dir / "map.bin");
+    FAIL() << "a map of another extractor was loaded";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("made with synthetic (64-d) descriptors, but this run uses xfeat (32-d)"),
+              std::string::npos)
+        << e.what();
+  }
+  // Truncated and corrupted files.
+  const std::string bytes = supervins::test::readText(dir / "map.bin");
+  supervins::test::writeText(dir / "cut.bin", bytes.substr(0, bytes.size() / 2));
+  LoopClosure again(world().vocabulary, configFor(false));
+  try {
+    again.loadMap(dir / "cut.bin");
+    FAIL() << "a truncated map was loaded";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("truncated map file"), std::string::npos) << e.what();
+  }
+  std::string flipped = bytes;
+  flipped[bytes.size() / 3] = static_cast<char>(flipped[bytes.size() / 3] ^ 1);
+  supervins::test::writeText(dir / "flipped.bin", flipped);
+  EXPECT_THROW(again.loadMap(dir / "flipped.bin"), InputError);
+  // A good map loads.
+  EXPECT_NO_THROW(again.loadMap(dir / "map.bin"));
+}
+
+TEST(LoopClosure, AMapIndexedByAnotherVocabularyIsReindexed) {
+  const auto dir = supervins::test::scratchDir("map");
+  const CircleRun first(0.0, kLapSeconds, 7);
+  {
+    LoopClosure loop(world().vocabulary, configFor(false));
+    for (const auto& kf : first.keyframes) loop.addKeyframe(kf);
+    loop.saveMap(dir / "map.bin");
+  }
+  // Same descriptor kind, another vocabulary (another seed): the map's bags of words are
+  // meaningless to it, so they must be recomputed, and relocalisation still works.
+  std::mt19937_64 rng(99);
+  TrainingSet set(synthetic::syntheticKind(kDim));
+  for (int i = 0; i < 10; ++i) set.addImage(synthetic::perturbed(world().scene.descriptors, 0.05f, rng));
+  VocabularyTrainingOptions options;
+  options.levels = 3;
+  options.seed = 77;
+  auto other = std::make_shared<const Vocabulary>(trainVocabulary(set, options));
+  ASSERT_NE(other->fingerprint(), world().vocabulary->fingerprint());
+  LoopClosure loop(other, configFor(false));
+  loop.loadMap(dir / "map.bin");
+  const CircleRun later(100.0, 100.0 + 0.3 * kLapSeconds, 8);
+  for (const auto& kf : later.keyframes) loop.addKeyframe(kf);
+  EXPECT_TRUE(loop.relocalised());
+}
+
+TEST(LoopClosure, BadKeyframesAreRefused) {
+  const CircleRun run(0.0, 2.0, 9);
+  LoopClosure loop(world().vocabulary, configFor(false));
+  loop.addKeyframe(run.keyframes[1]);
+  EXPECT_THROW(loop.addKeyframe(run.keyframes[0]), InputError) << "time going backwards";
+  LoopKeyframeInput wrong = run.keyframes[2];
+  std::mt19937_64 rng(1);
+  wrong.descriptors = synthetic::randomDescriptors(static_cast<int>(wrong.normalized.size()), 32, rng);
+  EXPECT_THROW(loop.addKeyframe(wrong), InputError) << "descriptor dimension";
+}
+
+}  // namespace
+}  // namespace supervins::loop
