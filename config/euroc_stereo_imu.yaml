@@ -41,6 +41,9 @@ freq: 0                 # at most this many frames per second to the estimator; 
 F_threshold: 1.0        # ransac threshold [px]
 show_track: 0
 flow_back: 1            # forward and backward optical flow
+# learned front end (SuperVINS keys): the project's own weights, see models/MODEL_CARD.md
+extractor_weight_path: "../models/superpoint_supervins.safetensors"
+matcher_weight_path: "../models/lightglue_supervins.safetensors"
 
 #optimization parameters
 max_solver_time: 0.04   # max solver time per window solve [s]

@@ -338,6 +338,7 @@ def main() -> int:
     parser.add_argument("--results", default=os.path.join(models_dir, "eval_results.json"))
     parser.add_argument("--card", default=os.path.join(models_dir, "MODEL_CARD.md"), help="'' to skip")
     parser.add_argument("--xfeat-dir", default=SHARED_WEIGHTS)
+    parser.add_argument("--only-baselines", action="store_true", help="fill the baselines' cache and stop")
     args = parser.parse_args()
     torch.set_num_threads(1)
 
@@ -351,18 +352,40 @@ def main() -> int:
         note = f"XFeat + LighterGlue-L3 column skipped: {args.xfeat_dir} is absent."
         print(note)
     pairs = make_pairs(args.pairs_per_photo, args.height, args.width, args.seed)
+    # The baselines do not depend on our weights: their per-pair results are cached (exactly
+    # reproducible: every random draw is seeded) under training/runs/, keyed by the settings.
+    key = f"{args.pairs_per_photo}_{args.height}x{args.width}_seed{args.seed}_{len(pairs)}_{MAX_KEYPOINTS}"
+    cache_path = os.path.join(common.RUNS_DIR, f"eval_baselines_{key}.json")
+    baselines = [m for m in methods if not m.startswith("ours")]
+    cached = {}
+    if os.path.exists(cache_path):
+        with open(cache_path) as f:
+            cached = json.load(f)
     results = {}
     t0 = time.time()
     for ci, cond in enumerate(args.conditions.split(",")):
         results[cond] = {m: [] for m in methods}
+        todo = [m for m in methods if (m.startswith("ours") and not args.only_baselines) or
+                (m in baselines and m not in cached.get(cond, {}))]
+        for m in baselines:
+            if m in cached.get(cond, {}):
+                results[cond][m] = cached[cond][m]
         for pi, (_, img0, img1, H) in enumerate(pairs):
             rng = np.random.default_rng([args.seed, ci, pi])
             d0 = np.clip(photometric.apply_condition(img0, cond, rng), 0, 255).astype(np.uint8)
             d1 = np.clip(photometric.apply_condition(img1, cond, rng), 0, 255).astype(np.uint8)
             cache = {}
-            for m in methods:
+            for m in todo:
                 results[cond][m].append(evaluate_pair(m, models, d0, d1, H, args.width, args.height, cache))
+        for m in baselines:
+            cached.setdefault(cond, {})[m] = results[cond][m]
+        os.makedirs(common.RUNS_DIR, exist_ok=True)
+        with open(cache_path + ".tmp", "w") as f:
+            json.dump(cached, f)
+        os.replace(cache_path + ".tmp", cache_path)
         print(f"{cond}: {len(pairs)} pairs, {(time.time() - t0) / 60:.1f} min", flush=True)
+    if args.only_baselines:
+        return 0
     table = summarise(results)
     meta = {"command": "make eval-models" if os.environ.get("SUPERVINS_EVAL_VIA_MAKE") else
             "/usr/bin/python3 training/eval_features.py", "machine": "the 2-core dev machine (CPU, PyTorch fp32)",

@@ -69,9 +69,10 @@ def main() -> int:
     parser.add_argument("--height", type=int, default=240)
     parser.add_argument("--width", type=int, default=320)
     parser.add_argument("--homographies", type=int, default=15, help="random warps per crop (plus the identity)")
-    parser.add_argument("--threshold", type=float, default=0.015, help="on the averaged probability")
+    parser.add_argument("--threshold", type=float, default=0.003,
+                        help="on the averaged probability (our MagicPoint's peaks are low: 0.015 left ~15 points per crop)")
     parser.add_argument("--nms-radius", type=int, default=4)
-    parser.add_argument("--max-keypoints", type=int, default=600)
+    parser.add_argument("--max-keypoints", type=int, default=400)
     parser.add_argument("--output", default="", help="default: training/data/ha_<fingerprint>_<n>.npz")
     args = parser.parse_args()
     device = common.setup(args)

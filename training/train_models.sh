@@ -25,9 +25,10 @@ $PY training/train_magicpoint.py "${COMMON[@]}" --steps 1500 --num-images 12000
 echo "== 2/5 homographic adaptation on the training photographs"
 $PY training/homographic_adaptation.py "${COMMON[@]}" --output "$LABELS"
 echo "== 3/5 joint detector + descriptor training"
-$PY training/train_superpoint.py "${COMMON[@]}" --labels "$LABELS" --steps 800
+$PY training/train_superpoint.py "${COMMON[@]}" --labels "$LABELS" --steps 600
 echo "== 4/5 LightGlue on our descriptors"
-$PY training/train_lightglue.py "${COMMON[@]}" --labels "$LABELS" --steps 500
-echo "== 5/5 export and evaluation"
+$PY training/train_lightglue.py "${COMMON[@]}" --labels "$LABELS" --steps 400
+echo "== 5/5 export, evaluation (models/MODEL_CARD.md), golden output of the C++ test"
 $PY training/export_models.py
 $PY training/eval_features.py
+$PY training/make_golden.py  # the CI golden test's expected output for these weights
