@@ -36,3 +36,13 @@ train-models: deps
 bench-nn: configure
 	cmake --build $(BUILD) --target bench_nn -j$(JOBS)
 	./$(BUILD)/bin/bench_nn --benchmark_min_time=2
+
+# The simulated benchmark suite (bench/suites/sim.yaml, docs/simulator.md) into
+# $(BUILD)/sim-suite/<name>/; sequences already generated with the same configuration are
+# skipped. SIM_ARGS passes options, e.g. SIM_ARGS="--only V101_dark --duration 10".
+SIM_SUITE_OUT ?= $(BUILD)/sim-suite
+SIM_ARGS ?=
+.PHONY: sim-suite
+sim-suite: configure
+	cmake --build $(BUILD) --target supervins -j$(JOBS)
+	./$(BUILD)/bin/supervins sim --suite bench/suites/sim.yaml --out $(SIM_SUITE_OUT) $(SIM_ARGS)
