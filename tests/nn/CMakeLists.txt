@@ -1,6 +1,6 @@
 supervins_test(test_nn
   SOURCES nn_test_support.cpp test_superpoint_parity.cpp test_lightglue_parity.cpp test_onnx_parity.cpp
-    test_weight_errors.cpp
+    test_weight_errors.cpp test_features_command.cpp
   DEPS supervins::nn opencv_imgcodecs opencv_imgproc)
 
 # ONNX Runtime (npm onnxruntime-node) is the oracle of the third-party-weight parity tests only.
@@ -19,3 +19,4 @@ if(NPM_EXECUTABLE AND NOT EXISTS ${NN_ORACLE_DIR}/node_modules/onnxruntime-node/
   endif()
 endif()
 target_compile_definitions(test_nn PRIVATE SUPERVINS_NN_ORACLE_DIR="${NN_ORACLE_DIR}")
+add_dependencies(test_nn supervins)  # test_features_command runs the command

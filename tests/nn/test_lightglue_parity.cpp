@@ -14,9 +14,9 @@
 #include <gtest/gtest.h>
 
 #include "nn_test_support.h"
-#include "support/test_support.h"
 #include "supervins/nn/lightglue.h"
 #include "supervins/nn/safetensors.h"
+#include "support/test_support.h"
 
 namespace supervins::nn {
 namespace {

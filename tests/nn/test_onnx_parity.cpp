@@ -15,10 +15,10 @@
 #include <opencv2/imgproc.hpp>
 
 #include "nn_test_support.h"
-#include "support/test_support.h"
 #include "supervins/nn/lightglue.h"
 #include "supervins/nn/safetensors.h"
 #include "supervins/nn/xfeat.h"
+#include "support/test_support.h"
 
 namespace supervins::nn {
 namespace {
@@ -43,8 +43,8 @@ void runOracle(const fs::path& model, const fs::path& inputs, const fs::path& ou
 
 void convertOnnx(const fs::path& model, const fs::path& out) {
   const auto script = supervins::test::sourceDir() / "training" / "onnx_to_safetensors.py";
-  const auto r = supervins::test::runCommand("/usr/bin/python3 " + script.string() + " " + model.string() + " " +
-                                             out.string());
+  const auto r =
+      supervins::test::runCommand("/usr/bin/python3 " + script.string() + " " + model.string() + " " + out.string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
 }
 
@@ -99,7 +99,8 @@ TEST_F(OnnxParity, XFeatMatchesOnnxRuntimeOnRealFrames) {
     ASSERT_EQ(ours.size(), ort.scores.size());
     // Same keypoints; the order of equal scores is arbitrary in ORT's TopK, so pair by position.
     std::map<std::pair<float, float>, std::size_t> by_position;
-    for (std::size_t i = 0; i < ort.scores.size(); ++i) by_position[{ort.keypoints[2 * i], ort.keypoints[2 * i + 1]}] = i;
+    for (std::size_t i = 0; i < ort.scores.size(); ++i)
+      by_position[{ort.keypoints[2 * i], ort.keypoints[2 * i + 1]}] = i;
     std::vector<float> our_scores, ort_scores, our_desc, ort_desc;
     for (std::size_t i = 0; i < ours.size(); ++i) {
       const auto it = by_position.find({ours.keypoints[i].x(), ours.keypoints[i].y()});
@@ -113,8 +114,8 @@ TEST_F(OnnxParity, XFeatMatchesOnnxRuntimeOnRealFrames) {
     }
     const double score_error = test::maxRelativeError(our_scores, ort_scores, 1e-3);
     const double desc_error = test::maxRelativeError(our_desc, ort_desc, 0.0125);
-    std::printf("XFeat vs ONNX Runtime: %zu keypoints, max relative error scores %.2e, descriptors %.2e\n",
-                ours.size(), score_error, desc_error);
+    std::printf("XFeat vs ONNX Runtime: %zu keypoints, max relative error scores %.2e, descriptors %.2e\n", ours.size(),
+                score_error, desc_error);
     EXPECT_LE(score_error, 1e-4);
     EXPECT_LE(desc_error, 1e-3);
   }
@@ -165,7 +166,8 @@ TEST_F(OnnxParity, LighterGlueL3MatchesOnnxRuntimeOnRealFrames) {
     return p;
   };
   MatchResult ours;
-  glue.match(points(f0.keypoints), f0.descriptors.data(), size, points(f1.keypoints), f1.descriptors.data(), size, ours);
+  glue.match(points(f0.keypoints), f0.descriptors.data(), size, points(f1.keypoints), f1.descriptors.data(), size,
+             ours);
 
   std::map<std::pair<int, int>, float> expected;
   for (std::size_t i = 0; i < ort_scores.size(); ++i)

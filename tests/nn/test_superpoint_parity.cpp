@@ -16,9 +16,9 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "nn_test_support.h"
-#include "support/test_support.h"
 #include "supervins/nn/safetensors.h"
 #include "supervins/nn/superpoint.h"
+#include "support/test_support.h"
 
 namespace supervins::nn {
 namespace {
@@ -37,7 +37,8 @@ CaseResult runCase(const std::filesystem::path& dir, SuperPointConfig config) {
   CaseResult r;
   const auto dense = expected.floats("dense_scores");
   const std::size_t pixels = static_cast<std::size_t>(image.rows) * image.cols;
-  r.dense_scores = test::maxRelativeError({net.denseScores(), pixels}, dense, 1e-3 * *std::max_element(dense.begin(), dense.end()));
+  r.dense_scores =
+      test::maxRelativeError({net.denseScores(), pixels}, dense, 1e-3 * *std::max_element(dense.begin(), dense.end()));
   const auto ddesc = expected.floats("dense_descriptors");
   const std::size_t cells = static_cast<std::size_t>(net.cellsHigh()) * net.cellsWide() * config.descriptor_dim;
   r.dense_descriptors = test::maxRelativeError({net.denseDescriptors(), cells}, ddesc, 1e-3);
@@ -52,9 +53,10 @@ CaseResult runCase(const std::filesystem::path& dir, SuperPointConfig config) {
   r.keypoints = test::maxRelativeError(kp_actual, kp, 1.0);
   r.scores = test::maxRelativeError(f.scores, sc, 1e-3 * (sc.empty() ? 1.f : sc.front()));
   r.descriptors = test::maxRelativeError(f.descriptors, de, 1e-3);
-  std::printf("max relative error: dense scores %.2e, dense descriptors %.2e, keypoints %.2e, scores %.2e, "
-              "descriptors %.2e (%zu keypoints)\n",
-              r.dense_scores, r.dense_descriptors, r.keypoints, r.scores, r.descriptors, r.actual_count);
+  std::printf(
+      "max relative error: dense scores %.2e, dense descriptors %.2e, keypoints %.2e, scores %.2e, "
+      "descriptors %.2e (%zu keypoints)\n",
+      r.dense_scores, r.dense_descriptors, r.keypoints, r.scores, r.descriptors, r.actual_count);
   return r;
 }
 

@@ -5,11 +5,11 @@
 
 #include <gtest/gtest.h>
 
-#include "support/test_support.h"
 #include "supervins/common/error.h"
 #include "supervins/nn/lightglue.h"
 #include "supervins/nn/safetensors.h"
 #include "supervins/nn/superpoint.h"
+#include "support/test_support.h"
 
 namespace supervins::nn {
 namespace {
@@ -25,9 +25,12 @@ std::vector<TensorToWrite> tinySuperPoint() {
   std::vector<TensorToWrite> t;
   for (int i = 0; i < 12; ++i) {
     const int k = (i == 9 || i == 11) ? 1 : 3;
-    t.push_back({std::string(names[i]) + ".weight", {out[i], in[i], k, k},
-                 std::vector<float>(static_cast<std::size_t>(out[i] * in[i] * k * k), 0.01f), {}});
-    t.push_back({std::string(names[i]) + ".bias", {out[i]}, std::vector<float>(static_cast<std::size_t>(out[i]), 0.f), {}});
+    t.push_back({std::string(names[i]) + ".weight",
+                 {out[i], in[i], k, k},
+                 std::vector<float>(static_cast<std::size_t>(out[i] * in[i] * k * k), 0.01f),
+                 {}});
+    t.push_back(
+        {std::string(names[i]) + ".bias", {out[i]}, std::vector<float>(static_cast<std::size_t>(out[i]), 0.f), {}});
   }
   return t;
 }
@@ -117,7 +120,8 @@ TEST(WeightErrors, LightGlueNeedsConfidenceHeadsOnlyForAdaptiveDepth) {
     t.push_back({name + ".bias", {out}, std::vector<float>(static_cast<std::size_t>(out), 0.f), {}});
   };
   for (int i = 0; i < 2; ++i) {
-    const std::string s = "transformers." + std::to_string(i) + ".self_attn.", c = "transformers." + std::to_string(i) + ".cross_attn.";
+    const std::string s = "transformers." + std::to_string(i) + ".self_attn.",
+                      c = "transformers." + std::to_string(i) + ".cross_attn.";
     lin(s + "Wqkv", 3 * d, d);
     lin(s + "out_proj", d, d);
     lin(s + "ffn.0", 2 * d, 2 * d);
