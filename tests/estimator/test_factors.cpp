@@ -300,13 +300,14 @@ TEST(Marginalization, PriorEqualsSchurComplement) {
   // Feature 2 gets a large error so that it sits in the Huber loss's linear region.
   p.features[2].observed.xy.x() += 20.0 / 460.0;
   const double huber = 1.0;
+  const ceres::HuberLoss huber_loss(huber);
 
   Marginalizer marg;
   marg.addFactor(std::make_unique<ImuFactor>(&p.imu.pre, g), nullptr, {x[0].data(), x[1].data(), x[2].data(), x[3].data()},
                  {0, 1});
   for (int k = 0; k < 3; ++k) {
     marg.addFactor(std::make_unique<ReprojectionFactorTwoFrameOneCam>(p.features[k].anchor, p.features[k].observed, sqrt_info),
-                   std::make_unique<ceres::HuberLoss>(huber),
+                   &huber_loss,
                    {x[0].data(), x[2].data(), p.cam0.data(), p.lambdas[k].data(), p.td.data()}, {0, 3});
   }
   const MarginalizationPrior prior = marg.marginalize();

@@ -73,6 +73,16 @@ void EstimatorConfig::validate(const std::string& source) const {
   if (mode < 0 || mode > 2) {
     throw ConfigError(source, "estimate_extrinsic", fmt::format("must be 0, 1 or 2, got {}", mode));
   }
+  if (estimate_extrinsic == ExtrinsicMode::kCalibrate) {
+    throw ConfigError(source, "estimate_extrinsic",
+                      "2 (calibrate the camera-IMU rotation from scratch) is not supported; give body_T_cam as an "
+                      "initial guess and use 1 to refine it online");
+  }
+  if (keyframe_min_tracked < 0) throw ConfigError(source, "keyframe_min_tracked", "must be >= 0");
+  if (keyframe_min_long_tracks < 0) throw ConfigError(source, "keyframe_min_long_tracks", "must be >= 0");
+  requireNonNegative(source, "keyframe_max_new_ratio", keyframe_max_new_ratio);
+  requirePositive(source, "repropagate_accel_bias", repropagate_accel_bias);
+  requirePositive(source, "repropagate_gyro_bias", repropagate_gyro_bias);
   if (!std::isfinite(td) || std::abs(td) > 1.0) {
     throw ConfigError(source, "td", fmt::format("must be a time offset in seconds within [-1, 1], got {}", td));
   }
@@ -86,6 +96,12 @@ void EstimatorConfig::validate(const std::string& source) const {
   requirePositive(source, "init.max_scale", init.max_scale);
   requireNonNegative(source, "init.min_accel_std", init.min_accel_std);
   requireNonNegative(source, "init.min_seconds_between_tries", init.min_seconds_between_tries);
+  if (init.max_ba_iterations < 1) throw ConfigError(source, "init.max_ba_iterations", "must be at least 1");
+  requirePositive(source, "init.max_ba_seconds", init.max_ba_seconds);
+  requireNonNegative(source, "init.min_keyframe_interval", init.min_keyframe_interval);
+  requireNonNegative(source, "init.min_window_span", init.min_window_span);
+  requirePositive(source, "init.accel_bias_prior_sigma", init.accel_bias_prior_sigma);
+  requirePositive(source, "init.gyro_bias_prior_sigma", init.gyro_bias_prior_sigma);
   if (failure.min_tracked_features < 0) throw ConfigError(source, "failure.min_tracked_features", "must be >= 0");
   if (failure.max_frames_without_tracks < 0) {
     throw ConfigError(source, "failure.max_frames_without_tracks", "must be >= 0");

@@ -17,7 +17,7 @@ namespace supervins {
 enum class ExtrinsicMode {
   kFixed = 0,     ///< 0: body_T_cam is exact; never estimated.
   kRefine = 1,    ///< 1: body_T_cam is a good initial guess; optimised online in the window.
-  kCalibrate = 2  ///< 2: no usable guess; the rotation is calibrated from motion first, then refined.
+  kCalibrate = 2  ///< 2: no usable guess (not supported yet: validate() rejects it).
 };
 
 struct EstimatorInitConfig {
@@ -41,6 +41,25 @@ struct EstimatorInitConfig {
   /// Minimum time between two monocular initialisation tries [s] (VINS: 0.1), so that a
   /// failing SfM does not run on every frame.
   double min_seconds_between_tries = 0.1;
+  /// While a monocular window is being collected for initialisation, a frame is kept only if it
+  /// is at least this far [s] from the previous kept frame (besides passing the parallax test),
+  /// so that the window spans about window_size * this: scale and accelerometer bias separate
+  /// only over a couple of seconds of motion (on simulated data a 0.5 s window leaves the scale
+  /// 10-20 % off, a 1.5 s one up to 9 %, a 2 s one within 4 %).
+  double min_keyframe_interval = 0.2;
+  /// ... and monocular initialisation is tried only once the window spans this long [s]. Keep
+  /// it a little below window_size * min_keyframe_interval, which frame-time jitter can miss.
+  double min_window_span = 1.8;
+  /// Iteration cap and time budget [s] of the first window solve after an initialisation,
+  /// which starts from the linear alignment (VINS gives it the normal budget; a monocular
+  /// scale that is 20-50 % off needs more).
+  int max_ba_iterations = 30;
+  double max_ba_seconds = 0.3;
+  /// Standard deviations of the prior put on the biases when the window is initialised, until
+  /// marginalisation carries real information: without it the accelerometer bias is nearly
+  /// unobservable over a short first window and trades off against scale and gravity.
+  double accel_bias_prior_sigma = 0.2;  ///< [m/s^2]
+  double gyro_bias_prior_sigma = 0.05;  ///< [rad/s]
 };
 
 struct EstimatorFailureConfig {
@@ -82,6 +101,13 @@ struct EstimatorConfig {
   /// `keyframe_parallax`: the newest frame becomes a keyframe when the average parallax of the
   /// features it shares with the window is at least this, in pixels at `focal_length`.
   double keyframe_parallax = 10.0;
+  /// VINS-Fusion's other keyframe triggers: the newest frame's predecessor is kept as a keyframe
+  /// whenever fewer than this many features were tracked into the newest frame ...
+  int keyframe_min_tracked = 20;
+  /// ... or fewer than this many of them have been tracked for at least 4 frames ...
+  int keyframe_min_long_tracks = 40;
+  /// ... or more than this fraction of the tracked count is new.
+  double keyframe_max_new_ratio = 0.5;
   /// Virtual focal length [px] that converts normalised-plane quantities to pixels for the
   /// parallax test, the reprojection weight and the outlier threshold (VINS: FOCAL_LENGTH 460).
   double focal_length = 460.0;
@@ -96,8 +122,8 @@ struct EstimatorConfig {
   double max_depth = 100.0;
   /// Initial depth of features that could not be triangulated [m] (VINS: INIT_DEPTH 5).
   double init_depth = 5.0;
-  /// Features are used in the optimisation once seen in at least this many frames (VINS: 4 for
-  /// monocular tracks; stereo features are usable from their first frame).
+  /// Features are used in the optimisation once seen in at least this many frames (VINS: 4);
+  /// a feature seen by both cameras of its first frame is usable from its second frame on.
   int min_track_length = 4;
   /// After each solve, features whose mean reprojection error exceeds this [px at focal_length]
   /// are removed (VINS-Fusion outlierRejection: 3).
@@ -108,6 +134,10 @@ struct EstimatorConfig {
   double max_solver_time = 0.04;
   /// `max_num_iterations`: iteration cap of one window solve.
   int max_num_iterations = 8;
+  /// A window frame's pre-integration is re-propagated when the bias estimate moved farther than
+  /// this from its linearisation point (first-order correction is accurate below it).
+  double repropagate_accel_bias = 0.1;   ///< [m/s^2]
+  double repropagate_gyro_bias = 0.01;   ///< [rad/s]
   /// Threads Ceres may use for Jacobian evaluation and the linear solver.
   int solver_threads = 1;
 

@@ -18,6 +18,26 @@ using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::R
 
 // ---- MarginalizationPrior ------------------------------------------------------------------
 
+MarginalizationPrior MarginalizationPrior::fromJacobian(std::vector<double*> blocks, std::vector<int> sizes,
+                                                       Eigen::MatrixXd J) {
+  MarginalizationPrior p;
+  int offset = 0;
+  for (std::size_t k = 0; k < blocks.size(); ++k) {
+    p.tangent_offsets_.push_back(offset);
+    offset += tangentSizeOf(sizes[k]);
+    p.x0_.push_back(Eigen::Map<const Eigen::VectorXd>(blocks[k], sizes[k]));
+  }
+  if (J.cols() != offset || J.rows() != offset) {
+    throw std::logic_error("MarginalizationPrior::fromJacobian: J must be square over the blocks' tangent dimensions");
+  }
+  p.blocks_ = std::move(blocks);
+  p.sizes_ = std::move(sizes);
+  p.tangent_dim_ = offset;
+  p.r0_ = Eigen::VectorXd::Zero(J.rows());
+  p.J_ = std::move(J);
+  return p;
+}
+
 bool MarginalizationPrior::contains(const double* block) const {
   return std::find(blocks_.begin(), blocks_.end(), block) != blocks_.end();
 }
@@ -77,12 +97,12 @@ bool MarginalizationFactor::Evaluate(double const* const* parameters, double* re
 
 void Marginalizer::clear() { factors_.clear(); }
 
-void Marginalizer::addFactor(std::unique_ptr<ceres::CostFunction> cost, std::unique_ptr<ceres::LossFunction> loss,
+void Marginalizer::addFactor(std::unique_ptr<ceres::CostFunction> cost, const ceres::LossFunction* loss,
                              std::vector<double*> blocks, std::vector<int> drop) {
   if (static_cast<std::size_t>(cost->parameter_block_sizes().size()) != blocks.size()) {
     throw std::logic_error("Marginalizer::addFactor: block count does not match the cost function");
   }
-  factors_.push_back(Factor{std::move(cost), std::move(loss), std::move(blocks), std::move(drop)});
+  factors_.push_back(Factor{std::move(cost), loss, std::move(blocks), std::move(drop)});
 }
 
 MarginalizationPrior Marginalizer::marginalize(double eigen_threshold) {
@@ -142,27 +162,52 @@ MarginalizationPrior Marginalizer::marginalize(double eigen_threshold) {
   const int N = nd + ne + nk;
   dropped_dim_ = nd + ne;
 
-  // 2. Linearise every factor (robust loss applied as Ceres' corrector does) into H, b.
-  H_full_.setZero(N, N);
-  b_full_.setZero(N);
+  // 2. Linearise every factor (robust loss applied as Ceres' corrector does) into H, b: the
+  // factor's Jacobian is stacked over its blocks' tangent columns, J^T J formed once and
+  // scattered into H.
+  // Storage only grows, so its pages stay touched across marginalisations.
+  if (H_storage_.rows() < N) {
+    H_storage_.resize(N + N / 2, N + N / 2);
+    b_storage_.resize(N + N / 2);
+  }
+  full_dim_ = N;
+  auto H_full = H_storage_.topLeftCorner(N, N);
+  auto b_full = b_storage_.head(N);
+  H_full.setZero();
+  b_full.setZero();
+  std::vector<int> block_of;  // per block of the current factor: index into info
+  std::vector<double*> jac_ptrs;
   for (const Factor& f : factors_) {
     const int m = f.cost->num_residuals();
     const auto& sizes = f.cost->parameter_block_sizes();
+    const std::size_t nb = f.blocks.size();
     residual_buffer_.resize(m);
-    if (jacobian_buffers_.size() < f.blocks.size()) jacobian_buffers_.resize(f.blocks.size());
-    std::vector<double*> jac_ptrs(f.blocks.size());
-    for (std::size_t k = 0; k < f.blocks.size(); ++k) {
+    if (jacobian_buffers_.size() < nb) jacobian_buffers_.resize(nb);
+    jac_ptrs.resize(nb);
+    block_of.resize(nb);
+    int tf = 0;
+    for (std::size_t k = 0; k < nb; ++k) {
       jacobian_buffers_[k].resize(static_cast<std::size_t>(m * sizes[k]));
       jac_ptrs[k] = jacobian_buffers_[k].data();
+      block_of[k] = index[f.blocks[k]];
+      tf += tangentSizeOf(sizes[k]);
     }
     if (!f.cost->Evaluate(f.blocks.data(), residual_buffer_.data(), jac_ptrs.data())) continue;
     Eigen::Map<Eigen::VectorXd> r(residual_buffer_.data(), m);
-    double sqrt_rho1 = 1.0, alpha_sq_norm = 0.0, residual_scaling = 1.0;
+    stacked_.resize(m, tf);
+    for (std::size_t k = 0, col = 0; k < nb; ++k) {
+      const int t = tangentSizeOf(sizes[k]);
+      stacked_.middleCols(static_cast<Eigen::Index>(col), t) =
+          Eigen::Map<const RowMatrix>(jac_ptrs[k], m, sizes[k]).leftCols(t);
+      col += static_cast<std::size_t>(t);
+    }
+    double residual_scaling = 1.0;
     if (f.loss) {
       const double sq = r.squaredNorm();
       double rho[3];
       f.loss->Evaluate(sq, rho);
-      sqrt_rho1 = std::sqrt(rho[1]);
+      const double sqrt_rho1 = std::sqrt(rho[1]);
+      double alpha_sq_norm = 0.0;
       if (sq == 0.0 || rho[2] <= 0.0) {
         residual_scaling = sqrt_rho1;
       } else {
@@ -171,39 +216,51 @@ MarginalizationPrior Marginalizer::marginalize(double eigen_threshold) {
         residual_scaling = sqrt_rho1 / (1.0 - alpha);
         alpha_sq_norm = alpha / sq;
       }
-    }
-    std::vector<Eigen::MatrixXd> J(f.blocks.size());
-    for (std::size_t k = 0; k < f.blocks.size(); ++k) {
-      const Eigen::Map<const RowMatrix> Jk(jac_ptrs[k], m, sizes[k]);
-      J[k] = Jk.leftCols(tangentSizeOf(sizes[k]));
-      if (f.loss) J[k] = sqrt_rho1 * (J[k] - alpha_sq_norm * r * (r.transpose() * J[k]));
-    }
-    const Eigen::VectorXd rs = residual_scaling * r;
-    for (std::size_t a = 0; a < f.blocks.size(); ++a) {
-      const BlockInfo& ia = info[index[f.blocks[a]]];
-      const int ta = tangentSizeOf(ia.size);
-      b_full_.segment(ia.offset, ta) += J[a].transpose() * rs;
-      for (std::size_t c = 0; c < f.blocks.size(); ++c) {
-        const BlockInfo& ic = info[index[f.blocks[c]]];
-        H_full_.block(ia.offset, ic.offset, ta, tangentSizeOf(ic.size)) += J[a].transpose() * J[c];
+      if (alpha_sq_norm != 0.0) {
+        const Eigen::RowVectorXd rtJ = r.transpose() * stacked_;
+        stacked_ -= alpha_sq_norm * r * rtJ;
       }
+      stacked_ *= sqrt_rho1;
+    }
+    jtj_.noalias() = stacked_.transpose() * stacked_;
+    jtr_.noalias() = stacked_.transpose() * r;
+    jtr_ *= residual_scaling;
+    for (std::size_t a = 0, ca = 0; a < nb; ++a) {
+      const BlockInfo& ia = info[block_of[a]];
+      const int ta = tangentSizeOf(ia.size);
+      b_full.segment(ia.offset, ta) += jtr_.segment(static_cast<Eigen::Index>(ca), ta);
+      for (std::size_t c = 0, cc = 0; c < nb; ++c) {
+        const BlockInfo& ic = info[block_of[c]];
+        const int tc = tangentSizeOf(ic.size);
+        H_full.block(ia.offset, ic.offset, ta, tc) +=
+            jtj_.block(static_cast<Eigen::Index>(ca), static_cast<Eigen::Index>(cc), ta, tc);
+        cc += static_cast<std::size_t>(tc);
+      }
+      ca += static_cast<std::size_t>(ta);
     }
   }
 
-  // 3. Schur complement. The independent scalars (inverse depths) form a diagonal block and go
-  // first at O(nd * nr^2); the rest (a frame's pose and speed-bias) by a pseudo-inverse.
+  // 3. Schur complement. The independent scalars (inverse depths) form a diagonal block: each
+  // is eliminated by a rank-1 update restricted to the few states it touches. The rest (a
+  // frame's pose and speed-bias) goes by a pseudo-inverse.
   const int nr = ne + nk;
-  Eigen::MatrixXd Hrr = H_full_.bottomRightCorner(nr, nr);
-  Eigen::VectorXd br = b_full_.tail(nr);
-  if (nd > 0) {
-    const Eigen::VectorXd d = H_full_.topLeftCorner(nd, nd).diagonal();
-    Eigen::VectorXd d_inv(nd);
-    for (int i = 0; i < nd; ++i) d_inv[i] = d[i] > eigen_threshold ? 1.0 / d[i] : 0.0;
-    const Eigen::MatrixXd Hdr = H_full_.topRightCorner(nd, nr);
-    const Eigen::MatrixXd W = d_inv.asDiagonal() * Hdr;  // D^-1 H_dr
-    Hrr.noalias() -= Hdr.transpose() * W;
-    const Eigen::VectorXd bd = b_full_.head(nd);
-    br.noalias() -= W.transpose() * bd;
+  Eigen::MatrixXd Hrr = H_full.bottomRightCorner(nr, nr);
+  Eigen::VectorXd br = b_full.tail(nr);
+  std::vector<int> nz;
+  for (int i = 0; i < nd; ++i) {
+    const double d = H_full(i, i);
+    if (d <= eigen_threshold) continue;  // no information: nothing to eliminate
+    nz.clear();
+    for (int c = 0; c < nr; ++c) {
+      if (H_full(i, nd + c) != 0.0) nz.push_back(c);
+    }
+    const double inv = 1.0 / d;
+    const double bi = b_full[i];
+    for (int a : nz) {
+      const double ha = H_full(i, nd + a) * inv;
+      br[a] -= ha * bi;
+      for (int c : nz) Hrr(a, c) -= ha * H_full(i, nd + c);
+    }
   }
   Eigen::MatrixXd Hkk = Hrr.bottomRightCorner(nk, nk);
   Eigen::VectorXd bk = br.tail(nk);

@@ -23,6 +23,10 @@ namespace supervins {
 /// The linear prior left by a marginalisation.
 class MarginalizationPrior {
  public:
+  /// A prior r(dx) = J dx on `blocks` around their current values (e.g. bias priors at
+  /// initialisation); J is square, one row and column per tangent dimension of the blocks.
+  static MarginalizationPrior fromJacobian(std::vector<double*> blocks, std::vector<int> sizes, Eigen::MatrixXd J);
+
   bool empty() const { return blocks_.empty(); }
   const std::vector<double*>& blocks() const { return blocks_; }
   const std::vector<int>& blockSizes() const { return sizes_; }
@@ -71,8 +75,9 @@ class Marginalizer {
 
   /// A factor that touches the states being marginalised. `drop` lists the indices (into
   /// `blocks`) of the blocks to marginalise; a block dropped by any factor is dropped everywhere.
-  void addFactor(std::unique_ptr<ceres::CostFunction> cost, std::unique_ptr<ceres::LossFunction> loss,
-                 std::vector<double*> blocks, std::vector<int> drop);
+  /// `loss` (may be null) is not owned and must outlive marginalize().
+  void addFactor(std::unique_ptr<ceres::CostFunction> cost, const ceres::LossFunction* loss, std::vector<double*> blocks,
+                 std::vector<int> drop);
 
   /// Linearises every factor at the current values of its blocks and returns the prior on the
   /// kept blocks. Eigenvalues of the reduced system below `eigen_threshold` are treated as
@@ -81,23 +86,26 @@ class Marginalizer {
 
   /// The dense system of the last marginalize() before reduction, in its block order (dropped
   /// blocks first): for tests.
-  const Eigen::MatrixXd& fullInformation() const { return H_full_; }
-  const Eigen::VectorXd& fullGradient() const { return b_full_; }
+  Eigen::MatrixXd fullInformation() const { return H_storage_.topLeftCorner(full_dim_, full_dim_); }
+  Eigen::VectorXd fullGradient() const { return b_storage_.head(full_dim_); }
   int droppedDimension() const { return dropped_dim_; }
 
  private:
   struct Factor {
     std::unique_ptr<ceres::CostFunction> cost;
-    std::unique_ptr<ceres::LossFunction> loss;
+    const ceres::LossFunction* loss = nullptr;
     std::vector<double*> blocks;
     std::vector<int> drop;
   };
   std::vector<Factor> factors_;
   // Buffers reused across calls (their pages stay touched).
-  Eigen::MatrixXd H_full_;
-  Eigen::VectorXd b_full_;
+  Eigen::MatrixXd H_storage_;
+  Eigen::VectorXd b_storage_;
+  int full_dim_ = 0;
   int dropped_dim_ = 0;
   std::vector<double> residual_buffer_;
+  Eigen::MatrixXd stacked_, jtj_;
+  Eigen::VectorXd jtr_;
   std::vector<std::vector<double>> jacobian_buffers_;
 };
 

@@ -1,0 +1,201 @@
+// Closed-loop tests of SlidingWindowEstimator on synthetic sequences (mono and stereo with IMU):
+// initialisation time, trajectory error over 20 s, gravity direction, monocular scale, and the
+// handling of bad input.
+
+#include <cmath>
+#include <cstdio>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "supervins/common/error.h"
+#include "supervins/common/so3.h"
+#include "supervins/estimator/sliding_window_estimator.h"
+#include "synthetic_vio.h"
+#include "trajectory_alignment.h"
+
+namespace supervins {
+namespace {
+
+using Eigen::Vector3d;
+
+EstimatorConfig configFor(const test::SyntheticVio& vio, bool stereo, const ImuNoise& noise) {
+  EstimatorConfig c;
+  c.num_cameras = stereo ? 2 : 1;
+  c.T_body_cam = vio.T_body_cam;
+  c.g_norm = vio.motion.g;
+  c.imu_noise = noise;
+  // Deterministic runs: only the iteration caps bound the solves (the wall-clock budget would
+  // make the result depend on the load of the machine running the test).
+  c.max_solver_time = 10.0;
+  c.init.max_ba_seconds = 10.0;
+  return c;
+}
+
+struct RunResult {
+  std::vector<EstimatorUpdate> updates;
+  std::vector<Vector3d> est, truth;  // positions of the tracked frames
+  double max_gravity_error_deg = 0.0;         // over the frames from 5 s on
+  double init_gravity_error_deg = -1.0;       // at the first tracked frame
+  double init_scale = -1.0;                   // similarity scale of the first window vs truth
+  double first_pose_time = -1.0;              // seconds after the first frame
+  int failures = 0;
+  double max_solve_ms = 0.0, mean_solve_ms = 0.0;
+};
+
+RunResult run(const test::SyntheticVio& vio, const EstimatorConfig& config) {
+  SlidingWindowEstimator estimator(config);
+  RunResult r;
+  std::size_t next_imu = 0;
+  double solve_sum = 0;
+  int solves = 0;
+  for (std::size_t f = 0; f < vio.frames.size(); ++f) {
+    const FeatureFrame& frame = vio.frames[f];
+    // Everything up to and including the first sample after the frame time.
+    while (next_imu < vio.imu.size() && (next_imu == 0 || vio.imu[next_imu - 1].t < frame.t)) {
+      estimator.addImu(vio.imu[next_imu++]);
+    }
+    EstimatorUpdate u = estimator.addFeatureFrame(frame);
+    if (u.status == EstimatorStatus::kReinitialising && (r.updates.empty() || r.updates.back().status != u.status)) {
+      ++r.failures;
+    }
+    if (u.status == EstimatorStatus::kTracking) {
+      if (r.first_pose_time < 0) r.first_pose_time = toSeconds(frame.t - vio.frames.front().t);
+      r.est.push_back(u.T_world_body.p);
+      r.truth.push_back(vio.truth[f].p);
+      // Gravity direction: the world's z axis seen from the body, estimate vs truth (world z is
+      // up in both, so this is the tilt error and ignores the unobservable yaw).
+      const Vector3d z_est = u.T_world_body.q.conjugate() * Vector3d::UnitZ();
+      const Vector3d z_true = vio.truth[f].q.conjugate() * Vector3d::UnitZ();
+      const double tilt = std::acos(std::clamp(z_est.dot(z_true), -1.0, 1.0)) * 180.0 / M_PI;
+      if (r.init_gravity_error_deg < 0) {
+        r.init_gravity_error_deg = tilt;
+        // Scale of the initialised window: its keyframes against the truth at the same times.
+        std::vector<Vector3d> est, truth;
+        for (const WindowKeyframe& kf : u.window) {
+          for (std::size_t g = 0; g < vio.truth.size(); ++g) {
+            if (vio.truth[g].t == kf.t) {
+              est.push_back(kf.T_world_body.p);
+              truth.push_back(vio.truth[g].p);
+            }
+          }
+        }
+        if (est.size() >= 3) r.init_scale = test::alignYawTranslation(est, truth, true).scale;
+      }
+      if (toSeconds(frame.t - vio.frames.front().t) >= 5.0) r.max_gravity_error_deg = std::max(r.max_gravity_error_deg, tilt);
+      if (u.timings.optimisation_ms > 0) {
+        solve_sum += u.timings.optimisation_ms;
+        ++solves;
+        r.max_solve_ms = std::max(r.max_solve_ms, u.timings.optimisation_ms);
+      }
+    }
+    r.updates.push_back(std::move(u));
+  }
+  r.mean_solve_ms = solves > 0 ? solve_sum / solves : 0.0;
+  return r;
+}
+
+void report(const char* name, const RunResult& r, const test::Alignment& a) {
+  std::printf("%s: first pose after %.2f s (tilt error %.3f deg, window scale %.4f), %zu tracked frames, "
+              "ATE(4-DoF) %.4f m, max tilt error after 5 s %.3f deg, failures %d, solve mean %.1f ms max %.1f ms\n",
+              name, r.first_pose_time, r.init_gravity_error_deg, r.init_scale, r.est.size(), a.rmse,
+              r.max_gravity_error_deg, r.failures, r.mean_solve_ms, r.max_solve_ms);
+}
+
+// Noise of the synthetic runs: 0.5 px on features (a good KLT on a sharp image) and EuRoC's
+// datasheet IMU noise at 200 Hz; the estimator is told VINS-Fusion's inflated EuRoC values.
+test::SyntheticVioOptions noisyOptions(bool stereo) {
+  test::SyntheticVioOptions o;
+  o.stereo = stereo;
+  o.pixel_noise = 0.5;
+  o.imu_noise = ImuNoise::fromDensities(2.0e-3, 1.7e-4, 3.0e-3, 2.0e-5, o.imu_rate);
+  o.accel_bias = Vector3d(0.05, -0.08, 0.1);
+  o.gyro_bias = Vector3d(0.003, -0.002, 0.004);
+  return o;
+}
+
+TEST(SlidingWindowEstimator, StereoInertialTracksNoiseFreeSequence) {
+  test::SyntheticVioOptions o;
+  o.stereo = true;
+  o.duration = 10.0;
+  const test::SyntheticVio vio(o);
+  const RunResult r = run(vio, configFor(vio, true, ImuNoise{}));
+  ASSERT_GT(r.est.size(), vio.frames.size() * 9 / 10);
+  const test::Alignment a = test::alignYawTranslation(r.est, r.truth);
+  report("stereo, noise-free", r, a);
+  // Exact measurements: what remains is the solver stopping after max_num_iterations with a
+  // tolerance-level residual; a centimetre is 100x what a correct estimator leaves.
+  EXPECT_LT(a.rmse, 0.01);
+  EXPECT_LT(r.init_gravity_error_deg, 0.1);
+  EXPECT_LT(r.max_gravity_error_deg, 0.1);
+  EXPECT_EQ(r.failures, 0);
+}
+
+TEST(SlidingWindowEstimator, StereoInertialTwentySecondsWithNoise) {
+  const test::SyntheticVio vio(noisyOptions(true));
+  const RunResult r = run(vio, configFor(vio, true, ImuNoise{}));
+  ASSERT_GT(r.est.size(), vio.frames.size() * 9 / 10);
+  const test::Alignment a = test::alignYawTranslation(r.est, r.truth);
+  report("stereo, noisy", r, a);
+  // The target for stereo+IMU on the simulator's 60 s sequences is an ATE <= 0.06 m;
+  // this 20 s sequence with clean geometry must meet it.
+  EXPECT_LT(a.rmse, 0.06);
+  EXPECT_LT(r.first_pose_time, 3.0);
+  // The initialisation target: gravity direction within 1 deg. Over a short first
+  // window the horizontal accelerometer bias (0.09 m/s^2 here) is indistinguishable from a tilt
+  // of up to |b_a,horizontal| / g ~ 0.6 deg; once the body has rotated they separate, and
+  // after 5 s the tilt must be down to noise (0.5 deg leaves 4x margin over the ~0.1 deg seen).
+  EXPECT_LT(r.init_gravity_error_deg, 1.0);
+  EXPECT_LT(r.max_gravity_error_deg, 0.5);
+  EXPECT_EQ(r.failures, 0);
+}
+
+TEST(SlidingWindowEstimator, MonoInertialTwentySecondsWithNoise) {
+  const test::SyntheticVio vio(noisyOptions(false));
+  const RunResult r = run(vio, configFor(vio, false, ImuNoise{}));
+  ASSERT_GT(r.est.size(), vio.frames.size() * 8 / 10);
+  const test::Alignment a = test::alignYawTranslation(r.est, r.truth);
+  const test::Alignment s = test::alignYawTranslation(r.est, r.truth, true);
+  report("mono, noisy", r, a);
+  std::printf("  similarity scale of the whole run %.4f\n", s.scale);
+  // The mono+IMU target on 60 s sequences: ATE <= 0.10 m; initialisation within 3 s
+  // with the scale within 5 % and gravity within 1 deg (same tilt reasoning as for stereo).
+  EXPECT_LT(a.rmse, 0.10);
+  EXPECT_LT(r.first_pose_time, 3.0);
+  EXPECT_NEAR(r.init_scale, 1.0, 0.05);
+  EXPECT_LT(r.init_gravity_error_deg, 1.0);
+  EXPECT_NEAR(s.scale, 1.0, 0.05);
+  EXPECT_LT(r.max_gravity_error_deg, 0.5);
+  EXPECT_EQ(r.failures, 0);
+}
+
+TEST(SlidingWindowEstimator, RejectsBadInput) {
+  const test::SyntheticVio vio(test::SyntheticVioOptions{.duration = 1.0});
+  SlidingWindowEstimator estimator(configFor(vio, false, ImuNoise{}));
+  estimator.addImu(vio.imu[0]);
+  EXPECT_THROW(estimator.addImu(vio.imu[0]), InputError);  // repeated time stamp
+  ImuSample nan_sample = vio.imu[1];
+  nan_sample.accel.x() = std::nan("");
+  EXPECT_THROW(estimator.addImu(nan_sample), InputError);
+  estimator.addImu(vio.imu[1]);
+  estimator.addFeatureFrame(vio.frames[0]);
+  EXPECT_THROW(estimator.addFeatureFrame(vio.frames[0]), InputError);  // time does not increase
+  FeatureFrame bad = vio.frames[1];
+  bad.observations.at(0).xy.x() = std::numeric_limits<double>::infinity();
+  EXPECT_THROW(estimator.addFeatureFrame(bad), InputError);
+
+  EstimatorConfig c = configFor(vio, false, ImuNoise{});
+  c.num_cameras = 3;
+  EXPECT_THROW(SlidingWindowEstimator{c}, ConfigError);
+  c = configFor(vio, false, ImuNoise{});
+  c.T_body_cam[0].linear() *= 2.0;
+  try {
+    SlidingWindowEstimator e(c);
+    ADD_FAILURE() << "a scaled rotation must be rejected";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("body_T_cam0"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace supervins
