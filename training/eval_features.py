@@ -4,15 +4,15 @@
     /usr/bin/python3 training/eval_features.py            # writes models/eval_results.json and the
                                                            # metrics section of models/MODEL_CARD.md
 
-Data: crops (480x640) of the held-out photographs (supervins_training/photos.py: never used in
-training), each warped by a random homography (EVAL_RANGE below) and degraded four ways, both
+Data: textured crops (480x640; supervins_training/photos.py: at least half of the 32x32 blocks
+with a mean gradient of 4 DN/px or more) of the held-out photographs (never used in training), each warped by a random homography (EVAL_RANGE below) and degraded four ways, both
 views independently (supervins_training/photometric.py CONDITIONS: normal, dark, blur,
 dark_blur). Metrics per condition, averaged over the pairs:
 
 * repeatability: share of the keypoints in the common view whose projection has a detection of
   the other view within 3 px (both directions);
 * localisation error: mean distance (px) of those repeated keypoints to their counterpart;
-* homography accuracy at 1/3/5 px: share of pairs whose estimated homography (OpenCV RANSAC,
+* homography accuracy at 1/3/5 px: share of pairs whose estimated homography (OpenCV MAGSAC++,
   3 px, on the method's matches) moves the four image corners on average by at most that far from
   the true homography (a pair without an estimate counts as a failure);
 * matching precision: share of the matches whose projection error is at most 3 px;
@@ -96,7 +96,12 @@ def detector_metrics(k0, k1, H, w, h):
 def homography_error(m0, m1, H, w, h):
     if len(m0) < 4:
         return np.inf
-    Hest, _ = cv2.findHomography(m0.astype(np.float64), m1.astype(np.float64), cv2.RANSAC, 3.0, maxIters=2000,
+    # MAGSAC++ (OpenCV's USAC), not classic RANSAC: with a 3 px threshold RANSAC's final model is
+    # fitted to inliers weighted alike, so 1-3 px residuals (coarse pyramid levels, cell-quantised
+    # keypoints) tilt it: on a pure 32x64 px translation with ~500 correct ORB matches it gave
+    # corner errors of 2.5-8 px, MAGSAC++ 0.2-1.0 px (training/check_evaluation.py). The ruler
+    # should measure the correspondences, not the estimator's weakness.
+    Hest, _ = cv2.findHomography(m0.astype(np.float64), m1.astype(np.float64), cv2.USAC_MAGSAC, 3.0, maxIters=5000,
                                  confidence=0.999)
     if Hest is None:
         return np.inf
@@ -248,7 +253,8 @@ def make_pairs(pairs_per_photo, height, width, seed):
     out = []
     for i, p in enumerate(held):
         rng = np.random.default_rng([seed, 1000 + i])
-        for crop in photos.random_crops(photos.load_grey(p), pairs_per_photo, height, width, rng, 0.35, 0.9):
+        for crop in photos.random_crops(photos.load_grey(p), pairs_per_photo, height, width, rng, 0.35, 0.9,
+                                        min_texture=photos.MIN_TEXTURED_BLOCKS, max_tries=40):
             H = homographies.sample_homography(rng, width, height, EVAL_RANGE)
             warped = homographies.warp_image(crop.astype(np.float32), H, width, height)
             out.append((os.path.relpath(p, "/usr/share"), crop.astype(np.float32), warped, H))
@@ -277,7 +283,7 @@ def summarise(results):
 
 def markdown(table, meta):
     lines = [f"Measured by `{meta['command']}` on {meta['machine']} ({meta['date']}): {meta['pairs']} pairs per "
-             f"condition ({meta['size']} crops of the {meta['photos']} held-out photographs, random homographies: "
+             f"condition ({meta['size']} textured crops of the {meta['photos']} held-out photographs, random homographies: "
              f"rotation <= {EVAL_RANGE.max_rotation_deg:.0f} deg, scale {EVAL_RANGE.scale_range[0]}-"
              f"{EVAL_RANGE.scale_range[1]}, perspective <= {EVAL_RANGE.max_perspective}), at most {MAX_KEYPOINTS} "
              f"keypoints per image. Correct = within {CORRECT_PX:.0f} px.", ""]
@@ -330,7 +336,7 @@ def main() -> int:
     models_dir = os.path.join(common.REPO_DIR, "models")
     parser.add_argument("--superpoint", default=os.path.join(models_dir, "superpoint_supervins.safetensors"))
     parser.add_argument("--lightglue", default=os.path.join(models_dir, "lightglue_supervins.safetensors"))
-    parser.add_argument("--pairs-per-photo", type=int, default=4)
+    parser.add_argument("--pairs-per-photo", type=int, default=8)
     parser.add_argument("--height", type=int, default=480)
     parser.add_argument("--width", type=int, default=640)
     parser.add_argument("--conditions", default="normal,dark,blur,dark_blur")
@@ -354,7 +360,8 @@ def main() -> int:
     pairs = make_pairs(args.pairs_per_photo, args.height, args.width, args.seed)
     # The baselines do not depend on our weights: their per-pair results are cached (exactly
     # reproducible: every random draw is seeded) under training/runs/, keyed by the settings.
-    key = f"{args.pairs_per_photo}_{args.height}x{args.width}_seed{args.seed}_{len(pairs)}_{MAX_KEYPOINTS}"
+    key = (f"{args.pairs_per_photo}_{args.height}x{args.width}_seed{args.seed}_{len(pairs)}_{MAX_KEYPOINTS}_"
+           f"{photos.photo_fingerprint(photos.split_photos()[1])}")
     cache_path = os.path.join(common.RUNS_DIR, f"eval_baselines_{key}.json")
     baselines = [m for m in methods if not m.startswith("ours")]
     cached = {}

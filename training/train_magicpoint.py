@@ -70,6 +70,10 @@ def main() -> int:
     parser.add_argument("--num-images", type=int, default=15000, help="synthetic images generated once")
     parser.add_argument("--degrade-p", type=float, default=0.6, help="fraction of degraded training images")
     parser.add_argument("--checkpoint-every", type=int, default=200)
+    parser.add_argument("--init", default="", help="start from these weights (a continuation round; fresh LR schedule)")
+    parser.add_argument("--stream", type=int, default=0,
+                        help="batch stream id: a continuation round draws other batches than round 1 (0: round 1's)")
+    parser.add_argument("--warmup", type=float, default=0.05, help="fraction of the steps spent raising the LR")
     args = parser.parse_args()
     device = common.setup(args)
     ckpt_path = os.path.join(args.run_dir, "checkpoint.pt")
@@ -79,7 +83,7 @@ def main() -> int:
     model = model.to(device).to(memory_format=torch.channels_last)
     detector_params = [p for n, p in model.named_parameters() if not n.startswith("convD")]
     opt = torch.optim.Adam(detector_params, lr=args.lr)
-    sched = torch.optim.lr_scheduler.OneCycleLR(opt, max_lr=args.lr, total_steps=args.steps, pct_start=0.05)
+    sched = torch.optim.lr_scheduler.OneCycleLR(opt, max_lr=args.lr, total_steps=args.steps, pct_start=args.warmup)
     start = 0
     state = common.load_checkpoint(ckpt_path, args.fresh)
     if state is not None:
@@ -87,6 +91,8 @@ def main() -> int:
         opt.load_state_dict(state["optimizer"])
         sched.load_state_dict(state["scheduler"])
         start = state["step"]
+    elif args.init:
+        model.load_state_dict(torch.load(args.init, map_location="cpu"))
     progress = common.Progress(args.steps, start, os.path.join(args.run_dir, "log.txt"))
     progress.message(f"magicpoint: steps {start}..{args.steps}, batch {args.batch}, device {device}, "
                      f"bf16 {not args.no_bf16}, threads {torch.get_num_threads()}")
@@ -94,7 +100,8 @@ def main() -> int:
 
     model.train()
     for step in range(start, args.steps):
-        rng = np.random.default_rng([args.seed, step])  # the stream does not depend on resumption
+        # The stream depends on the step (not on resumption); --stream gives a continuation its own batches.
+        rng = np.random.default_rng([args.seed, step] + ([args.stream] if args.stream else []))
         images, kmaps = batch(data, rng, args.batch, args.degrade_p)
         images = images.to(device).to(memory_format=torch.channels_last)
         labels = losses.cell_labels(kmaps.to(device))
