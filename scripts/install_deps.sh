@@ -18,7 +18,7 @@ PACKAGES=(
   nodejs
   libtcmalloc-minimal4
   # real photographs for simulator textures and detector training
-  plasma-workspace-wallpapers gimp-data mate-backgrounds
+  plasma-workspace-wallpapers gimp-data mate-backgrounds lomiri-wallpapers ukui-wallpapers
 )
 
 missing=()
