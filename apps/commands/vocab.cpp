@@ -151,7 +151,7 @@ void registerVocabCommand(CLI::App& app) {
       ->capture_default_str()
       ->check(CLI::Range(1, 1000));
   train_cmd->add_option("--seed", args->seed, "Random seed (training is deterministic for a seed)")->capture_default_str();
-  train_cmd->add_option("--extractor", args->extractor.name, "Descriptor extractor: superpoint or sift")
+  train_cmd->add_option("--extractor", args->extractor.name, "Descriptor extractor: superpoint, xfeat or sift")
       ->capture_default_str()
       ->check(CLI::IsMember(loop::descriptorExtractorNames()));
   train_cmd->add_option("--weights", args->extractor.weights, "Weights of a learned extractor (safetensors)")

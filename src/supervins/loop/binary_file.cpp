@@ -93,7 +93,7 @@ void BinaryReader::requireRemaining(std::uint64_t bytes, std::string_view what) 
   }
 }
 
-void BinaryReader::verifyChecksumAndEnd() {
+std::uint32_t BinaryReader::verifyChecksumAndEnd() {
   const std::uint32_t computed = crc_;
   const auto stored = read<std::uint32_t>("checksum");
   if (stored != computed) {
@@ -103,6 +103,7 @@ void BinaryReader::verifyChecksumAndEnd() {
   if (offset_ != size_) {
     fail(fmt::format("garbled {} file: {} unexpected bytes after the end of the content", what_, size_ - offset_));
   }
+  return computed;
 }
 
 }  // namespace supervins::loop

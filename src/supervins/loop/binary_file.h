@@ -84,8 +84,8 @@ class BinaryReader {
   /// make the loader allocate gigabytes.
   void requireRemaining(std::uint64_t bytes, std::string_view what);
   /// Reads the stored CRC-32, compares it with the bytes read so far and checks that the file
-  /// ends there.
-  void verifyChecksumAndEnd();
+  /// ends there. Returns the CRC.
+  std::uint32_t verifyChecksumAndEnd();
 
   [[noreturn]] void fail(const std::string& what) const;
 

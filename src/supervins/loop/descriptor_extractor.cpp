@@ -6,6 +6,7 @@
 
 #include "supervins/common/error.h"
 #include "supervins/nn/superpoint.h"
+#include "supervins/nn/xfeat.h"
 
 namespace supervins::loop {
 
@@ -66,18 +67,38 @@ class SuperPointExtractor final : public DescriptorExtractor {
   DescriptorKind kind_;
 };
 
+// XFeat with its official post-processing (64-d descriptors).
+class XFeatExtractor final : public DescriptorExtractor {
+ public:
+  XFeatExtractor(const std::filesystem::path& weights, int max_features)
+      : network_(weights, configFor(max_features)), kind_{"xfeat", 64} {}
+  const DescriptorKind& kind() const override { return kind_; }
+  void extract(const cv::Mat& gray, nn::Features& out) override { network_.detectAndDescribe(gray, out); }
+
+ private:
+  static nn::XFeatConfig configFor(int max_features) {
+    nn::XFeatConfig config;
+    config.max_keypoints = max_features;
+    return config;
+  }
+  nn::XFeat network_;
+  DescriptorKind kind_;
+};
+
 }  // namespace
 
-std::vector<std::string> descriptorExtractorNames() { return {"superpoint", "sift"}; }
+std::vector<std::string> descriptorExtractorNames() { return {"superpoint", "xfeat", "sift"}; }
 
 std::unique_ptr<DescriptorExtractor> makeDescriptorExtractor(const DescriptorExtractorOptions& options) {
   if (options.max_features < 1) throw InputError(fmt::format("max features must be >= 1, got {}", options.max_features));
   if (options.name == "sift") return std::make_unique<SiftExtractor>(options.max_features);
-  if (options.name == "superpoint") {
+  if (options.name == "superpoint" || options.name == "xfeat") {
     if (options.weights.empty()) {
-      throw InputError("the superpoint extractor needs its weights (a safetensors file, e.g. from "
-                       "training/convert_official.py); pass --weights FILE");
+      throw InputError(fmt::format("the {} extractor needs its weights (a safetensors file, e.g. from "
+                                   "training/convert_official.py or training/onnx_to_safetensors.py); pass --weights FILE",
+                                   options.name));
     }
+    if (options.name == "xfeat") return std::make_unique<XFeatExtractor>(options.weights, options.max_features);
     return std::make_unique<SuperPointExtractor>(options.weights, options.max_features);
   }
   throw InputError(fmt::format("unknown extractor '{}' (known: {})", options.name, fmt::join(descriptorExtractorNames(), ", ")));

@@ -25,7 +25,8 @@ class DescriptorExtractor {
 };
 
 struct DescriptorExtractorOptions {
-  /// "superpoint" (needs `weights`, safetensors) or "sift" (OpenCV, 128-d, no weights).
+  /// "superpoint" or "xfeat" (both need `weights`, safetensors), or "sift" (OpenCV, 128-d,
+  /// no weights).
   std::string name = "superpoint";
   std::filesystem::path weights;
   /// Keep at most this many keypoints per image (the strongest).

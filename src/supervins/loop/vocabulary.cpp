@@ -81,6 +81,11 @@ Vocabulary::Vocabulary(VocabularyTree tree, std::string source) : tree_(std::mov
   fingerprint_ = vocabularyFingerprint(tree_);
 }
 
+Vocabulary::Vocabulary(VocabularyTree tree, std::string source, std::uint32_t fingerprint)
+    : tree_(std::move(tree)), source_(std::move(source)), fingerprint_(fingerprint) {
+  validate(tree_, source_);
+}
+
 std::size_t Vocabulary::memoryBytes() const {
   const auto& t = tree_;
   return sizeof(std::uint32_t) * (t.first_child.size() + t.child_count.size() + t.word_of_node.size() + t.node_of_word.size()) +

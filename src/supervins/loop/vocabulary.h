@@ -86,6 +86,8 @@ class Vocabulary {
                  int direct_level = 0) const;
 
  private:
+  /// For the loader, which has just verified the file's CRC: no second pass over the arrays.
+  Vocabulary(VocabularyTree tree, std::string source, std::uint32_t fingerprint);
   WordId descend(const std::int8_t* q, float scale, int direct_level, NodeId* node_at_level) const;
 
   VocabularyTree tree_;

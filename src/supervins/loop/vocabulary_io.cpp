@@ -76,8 +76,8 @@ void checkHeaderCounts(const std::string& path, int dimension, std::uint64_t nod
   }
 }
 
-VocabularyTree readBinary(BinaryReader& r) {
-  VocabularyTree t;
+// Fills `tree`; returns the verified CRC (the fingerprint).
+std::uint32_t readBinary(BinaryReader& r, VocabularyTree& t) {
   requireVersion(r.path(), r.read<std::uint32_t>("format version"));
   t.kind.extractor = r.readString("extractor name", kMaxNameLength);
   t.kind.dimension = r.read<std::int32_t>("dimension");
@@ -105,8 +105,7 @@ VocabularyTree readBinary(BinaryReader& r) {
   readAll(t.centroids, nodes * dim, "centroids");
   readAll(t.word_weight, words, "word weights");
   readAll(t.node_of_word, words, "word nodes");
-  r.verifyChecksumAndEnd();
-  return t;
+  return r.verifyChecksumAndEnd();
 }
 
 // --- text format
@@ -212,7 +211,9 @@ Vocabulary Vocabulary::load(const std::filesystem::path& path) {
   if (!reader.readMagic(kBinaryMagic)) {
     throw InputError(path.string(), 0, "not a SuperVINS vocabulary (neither the binary nor the text format)");
   }
-  return Vocabulary(readBinary(reader), path.string());
+  VocabularyTree tree;
+  const std::uint32_t crc = readBinary(reader, tree);
+  return Vocabulary(std::move(tree), path.string(), crc);
 }
 
 void Vocabulary::save(const std::filesystem::path& path) const {
