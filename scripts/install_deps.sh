@@ -9,7 +9,7 @@ PACKAGES=(
   # build
   build-essential cmake pkg-config git
   # C++ libraries
-  libeigen3-dev libceres-dev libopencv-dev libdnnl-dev
+  libeigen3-dev libceres-dev libopencv-dev libdnnl-dev zlib1g-dev
   libcli11-dev libspdlog-dev libfmt-dev nlohmann-json3-dev libyaml-cpp-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   # Python side: training, weight conversion, parity references (Debian's interpreter only)
