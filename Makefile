@@ -37,6 +37,12 @@ bench-nn: configure
 	cmake --build $(BUILD) --target bench_nn -j$(JOBS)
 	./$(BUILD)/bin/bench_nn --benchmark_min_time=2
 
+# Loop-closure benchmarks (docs/benchmarks.md, "Loop closure").
+.PHONY: bench-loop
+bench-loop: configure
+	cmake --build $(BUILD) --target bench_loop -j$(JOBS)
+	./$(BUILD)/bin/bench_loop
+
 # The simulated benchmark suite (bench/suites/sim.yaml, docs/simulator.md) into
 # $(BUILD)/sim-suite/<name>/; sequences already generated with the same configuration are
 # skipped. SIM_ARGS passes options, e.g. SIM_ARGS="--only V101_dark --duration 10".
