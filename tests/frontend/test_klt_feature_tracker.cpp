@@ -321,6 +321,33 @@ TEST(KltFeatureTracker, ABlankImageGivesNoFeaturesAndTrackingResumes) {
   EXPECT_GE(tracker.track({2 * kFrameNs, texture, {}}).observations.size(), 100U);
 }
 
+TEST(KltFeatureTracker, EqualizeTracksTheClaheImages) {
+  // A dim, low-contrast pair (0..40 of 255) with the right camera darker still.
+  const cv::Mat texture = test::makeTexture(kWidth + 40, kHeight, 61);
+  cv::Mat left;
+  cv::Mat right;
+  test::shifted(texture, 0.0, 0.0, cv::Size(kWidth, kHeight)).convertTo(left, CV_8UC1, 40.0 / 255.0);
+  test::shifted(texture, -10.0, 0.0, cv::Size(kWidth, kHeight)).convertTo(right, CV_8UC1, 30.0 / 255.0);
+  FrontendConfig with_clahe;
+  with_clahe.equalize = true;
+  KltFeatureTracker equalizing(with_clahe, stereoCameras(0.11));
+  const FeatureFrame a = equalizing.track({0, left, right});
+  // Independently: VINS-Mono's CLAHE (clip 3, 8x8 tiles) applied by hand, then the plain tracker.
+  const auto clahe = cv::createCLAHE(3.0, cv::Size(8, 8));
+  cv::Mat left_eq;
+  cv::Mat right_eq;
+  clahe->apply(left, left_eq);
+  clahe->apply(right, right_eq);
+  KltFeatureTracker plain(FrontendConfig{}, stereoCameras(0.11));
+  const FeatureFrame b = plain.track({0, left_eq, right_eq});
+  ASSERT_EQ(a.observations.size(), b.observations.size());
+  ASSERT_GT(a.observations.size(), 100U);
+  for (std::size_t i = 0; i < a.observations.size(); ++i) {
+    EXPECT_EQ(a.observations[i].id, b.observations[i].id);
+    EXPECT_EQ(a.observations[i].uv, b.observations[i].uv);
+  }
+}
+
 TEST(KltFeatureTracker, InvalidConfigIsRejected) {
   FrontendConfig config;
   config.max_cnt = 0;

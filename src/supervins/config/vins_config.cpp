@@ -79,7 +79,8 @@ const std::set<std::string>& readKeys() {
                                              "klt_levels",
                                              "flow_back_max_error",
                                              "shi_tomasi_quality",
-                                             "stereo_epipolar_threshold"};
+                                             "stereo_epipolar_threshold",
+                                             "equalize"};
   return keys;
 }
 
@@ -213,6 +214,7 @@ VinsConfig readVinsConfig(const std::filesystem::path& path, const VinsConfigOpt
   f.min_dist = yaml.getDouble("min_dist");
   f.f_threshold = yaml.getDouble("F_threshold");
   f.flow_back = readFlag(yaml, "flow_back");
+  f.equalize = readFlag(yaml, "equalize", f.equalize);
   f.klt_window = yaml.getInt("klt_window", f.klt_window);
   f.klt_levels = yaml.getInt("klt_levels", f.klt_levels);
   f.flow_back_max_error_px = yaml.getDouble("flow_back_max_error", f.flow_back_max_error_px);

@@ -14,6 +14,7 @@
 //   estimate_td, td                      EstimatorConfig (required)
 //   freq                                 VinsConfig::freq (optional, 0 = every frame)
 //   show_track, multiple_thread          parsed and kept (optional)
+//   equalize                             FrontendConfig::equalize (VINS-Mono's key, optional)
 //   matche_score_threshold, ransacReprojThreshold, extractor_weight_path, matcher_weight_path
 //                                        SuperVINS' learned front end (optional)
 //   ours (optional): window_size, solver_threads, klt_window, klt_levels, flow_back_max_error,

@@ -19,6 +19,11 @@ struct FrontendConfig {
   /// `flow_back`: track every point back and keep only those that return.
   bool flow_back = true;
 
+  /// `equalize` (VINS-Mono's key; VINS-Fusion dropped it): contrast-limited histogram
+  /// equalisation (CLAHE, clip 3, 8x8 tiles, as VINS-Mono) of every image before detection and
+  /// tracking. Helps dark and low-contrast images, and stereo pairs whose exposures differ.
+  bool equalize = false;
+
   // --- Our settings (not in VINS' files; keys as written here) ------------------------------
   /// `klt_window` [px]: KLT search window side.
   int klt_window = 21;

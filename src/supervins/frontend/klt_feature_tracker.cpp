@@ -63,6 +63,13 @@ KltFeatureTracker::KltFeatureTracker(const FrontendConfig& config, TrackerCamera
   if (!cameras_.cam0) throw std::invalid_argument("KltFeatureTracker: cam0 is required");
   if (cameras_.cam1 && config_.stereo_epipolar_threshold_px > 0.0)
     epipolar_check_.emplace(cameras_.T_cam0_cam1, config_.stereo_epipolar_threshold_px, config_.virtual_focal_px);
+  if (config_.equalize) clahe_ = cv::createCLAHE(3.0, cv::Size(8, 8));
+}
+
+const cv::Mat& KltFeatureTracker::prepare(const cv::Mat& image, cv::Mat& buffer) const {
+  if (!clahe_) return image;
+  clahe_->apply(image, buffer);  // `buffer` keeps its allocation from frame to frame
+  return buffer;
 }
 
 void KltFeatureTracker::checkImage(const cv::Mat& image, const camera::CameraModel& camera, const char* which) const {
@@ -87,14 +94,15 @@ FeatureFrame KltFeatureTracker::track(const StereoImages& images) {
   const double dt = previous_t_ ? toSeconds(images.t - *previous_t_) : 0.0;
 
   stats_ = TrackingStats{};
-  current_pyramid_.build(images.left, config_.klt_window, config_.klt_levels);
+  const cv::Mat& left = prepare(images.left, equalized_left_);
+  current_pyramid_.build(left, config_.klt_window, config_.klt_levels);
   trackFromPreviousFrame();
   rejectWithRansac();
   for (int& length : track_lengths_) ++length;
   applySpreadMask();
-  detectNewFeatures(images.left);
+  detectNewFeatures(left);
   if (stereo) {
-    matchRight(images.right);
+    matchRight(prepare(images.right, equalized_right_));
   } else {
     right_status_.assign(ids_.size(), 0);
   }

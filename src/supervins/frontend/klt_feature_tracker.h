@@ -11,6 +11,8 @@
 #include <optional>
 #include <vector>
 
+#include <opencv2/imgproc.hpp>
+
 #include "supervins/features/fundamental_ransac.h"
 #include "supervins/features/image_pyramid.h"
 #include "supervins/features/pyramidal_klt.h"
@@ -33,6 +35,8 @@ class KltFeatureTracker final : public FeatureTracker {
 
  private:
   void checkImage(const cv::Mat& image, const camera::CameraModel& camera, const char* which) const;
+  /// The image the tracker works on: `image` itself, or its equalised copy in `buffer`.
+  const cv::Mat& prepare(const cv::Mat& image, cv::Mat& buffer) const;
   void trackFromPreviousFrame();
   void rejectWithRansac();
   void applySpreadMask();
@@ -52,6 +56,10 @@ class KltFeatureTracker final : public FeatureTracker {
   FeatureId next_id_ = 0;
   std::optional<TimestampNs> previous_t_;
   TrackingStats stats_;
+
+  cv::Ptr<cv::CLAHE> clahe_;  // null unless config.equalize
+  cv::Mat equalized_left_;
+  cv::Mat equalized_right_;
 
   features::ImagePyramid previous_pyramid_;
   features::ImagePyramid current_pyramid_;

@@ -1,0 +1,102 @@
+// `supervins run`: visual-inertial odometry on an EuRoC/ASL dataset folder with a VINS-Fusion /
+// SuperVINS config, writing the body (IMU) trajectory in TUM format for `supervins eval`.
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+#include <opencv2/core.hpp>
+
+#include "commands/commands.h"
+#include "supervins/config/vins_config.h"
+#include "supervins/io/atomic_file.h"
+#include "supervins/io/euroc_dataset.h"
+#include "supervins/io/trajectory_io.h"
+#include "supervins/pipeline/run_report.h"
+#include "supervins/pipeline/tracker_factory.h"
+#include "supervins/pipeline/vio_pipeline.h"
+
+namespace supervins::app {
+
+namespace {
+
+struct RunArguments {
+  std::string dataset;
+  std::string config;
+  std::string out;
+  std::string frontend = "klt";
+  bool mono = false;
+  bool stereo = false;
+  bool deterministic = false;
+  std::string stats;
+  std::size_t max_frames = 0;
+  double progress_s = 2.0;
+};
+
+void runOdometry(const RunArguments& args) {
+  const EurocDataset dataset(args.dataset);
+
+  VinsConfigOptions config_options;
+  if (args.mono) config_options.num_cameras = 1;
+  if (args.stereo) config_options.num_cameras = 2;
+  config_options.dataset.source = dataset.root().string();
+  config_options.dataset.cam0 = dataset.cam0();
+  config_options.dataset.cam1 = dataset.cam1();
+  config_options.dataset.imu = dataset.imuCalibration();
+  const VinsConfig config = readVinsConfig(args.config, config_options);
+  for (const auto& line : config.provenance) spdlog::debug("{}", line);
+  for (const auto& key : config.unknown_keys) spdlog::warn("{}: key '{}' is not used (a typo?)", args.config, key);
+
+  PipelineOptions options;
+  options.frontend = args.frontend;
+  options.deterministic = args.deterministic;
+  options.max_frames = args.max_frames;
+  options.progress_interval_s = args.progress_s;
+  // Deterministic runs keep OpenCV to the calling thread as well: its parallel loops give the
+  // same numbers, but one thread makes the run's timing comparable and free of scheduling.
+  if (args.deterministic) cv::setNumThreads(1);
+
+  spdlog::info("run: {} ({} frames{}), {} + IMU, {} front end, {}", dataset.root().string(), dataset.frames().size(),
+               args.max_frames > 0 ? fmt::format(", first {}", args.max_frames) : "",
+               config.estimator.num_cameras == 2 ? "stereo" : "mono", args.frontend,
+               args.deterministic ? "deterministic (one thread)" : "front end and estimator in two threads");
+  const RunResult result = runVioPipeline(dataset, config, options);
+  fmt::print("{}", formatRunReport(result));
+
+  if (!args.stats.empty()) {
+    writeFileAtomically(args.stats, [&](std::ostream& os) { os << runResultToJson(result).dump(2) << "\n"; });
+    fmt::print("wrote {}\n", args.stats);
+  }
+  if (result.trajectory.empty())
+    throw std::runtime_error(
+        fmt::format("the estimator never initialised in {} frames; no trajectory written", result.frames_tracked));
+  writeTum(args.out, result.trajectory);
+  fmt::print("wrote {} ({} poses)\n", args.out, result.trajectory.size());
+}
+
+}  // namespace
+
+void registerRunCommand(CLI::App& app) {
+  auto* cmd = app.add_subcommand("run", "Visual-inertial odometry on an EuRoC/ASL dataset; writes a TUM trajectory");
+  auto args = std::make_shared<RunArguments>();
+  cmd->add_option("--dataset", args->dataset, "Dataset folder holding mav0/")->required()->check(CLI::ExistingPath);
+  cmd->add_option("--config", args->config, "VINS-Fusion / SuperVINS config file (see config/)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--out", args->out, "Trajectory to write (TUM: t x y z qx qy qz qw, body = IMU frame)")->required();
+  cmd->add_option("--frontend", args->frontend, "Front end")
+      ->check(CLI::IsMember(featureTrackerNames()))
+      ->capture_default_str();
+  auto* mono = cmd->add_flag("--mono", args->mono, "Use cam0 only (overrides num_of_cam)");
+  auto* stereo = cmd->add_flag("--stereo", args->stereo, "Use cam0 and cam1 (overrides num_of_cam)");
+  mono->excludes(stereo);
+  cmd->add_flag("--deterministic", args->deterministic,
+                "One thread, stages in order: the same trajectory on every run (tests)");
+  cmd->add_option("--stats", args->stats, "Also write the run summary and per-stage timings as JSON");
+  cmd->add_option("--max-frames", args->max_frames, "Stop after this many camera frames (0 = all)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--progress", args->progress_s, "Seconds between progress lines (0 = none)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  cmd->callback([args] { runOdometry(*args); });
+}
+
+}  // namespace supervins::app

@@ -1,0 +1,5 @@
+supervins_module(pipeline
+  SOURCES timing_series.cpp tracker_factory.cpp frontend_stage.cpp estimator_stage.cpp vio_pipeline.cpp
+          run_report.cpp
+  DEPS supervins::common supervins::io supervins::camera supervins::frontend supervins::config supervins::estimator
+       nlohmann_json::nlohmann_json Threads::Threads)

@@ -1,0 +1,141 @@
+#include "supervins/pipeline/estimator_stage.h"
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+namespace supervins {
+
+namespace {
+
+double secondsBetween(std::chrono::steady_clock::time_point a, std::chrono::steady_clock::time_point b) {
+  return std::chrono::duration<double>(b - a).count();
+}
+
+}  // namespace
+
+EstimatorStage::EstimatorStage(const EstimatorConfig& config, const PipelineOptions& options, std::size_t total_frames)
+    : estimator_(config),
+      options_(options),
+      total_frames_(total_frames),
+      use_imu_(config.use_imu),
+      td_seconds_(config.td),
+      start_(std::chrono::steady_clock::now()),
+      last_progress_(start_) {}
+
+void EstimatorStage::consume(FrontendOutput&& output) {
+  for (const ImuSample& sample : output.imu) {
+    estimator_.addImu(sample);
+    last_imu_t_ = sample.t;
+  }
+  if (output.tracked) {
+    ++result_.frames_tracked;
+    if (!result_.first_frame_t) result_.first_frame_t = output.t;
+    result_.timings.image_load.add(output.image_load_ms);
+    result_.timings.front_end.add(output.track_ms);
+    noteFrontend(output);
+  }
+  if (output.frame) pending_.push_back(PendingFrame{std::move(*output.frame), output.started});
+  processReadyFrames(false);
+}
+
+void EstimatorStage::finish() {
+  processReadyFrames(true);
+  printProgress(true);
+}
+
+void EstimatorStage::processReadyFrames(bool flush) {
+  while (!pending_.empty()) {
+    const TimestampNs needed = pending_.front().frame.t + fromSeconds(std::max(td_seconds_, 0.0));
+    // The estimator interpolates the IMU at the frame time, so it needs a sample at or after it.
+    const bool imu_ready = !use_imu_ || (last_imu_t_ && *last_imu_t_ >= needed);
+    if (!imu_ready && !flush) return;
+    process(pending_.front());
+    pending_.pop_front();
+  }
+}
+
+void EstimatorStage::process(PendingFrame& pending) {
+  estimator_.addFeatureFrame(pending.frame, update_);
+  ++result_.frames_estimated;
+  StageTimings& timings = result_.timings;
+  timings.estimator_total.add(update_.timings.total_ms);
+  timings.preintegration.add(update_.timings.preintegration_ms);
+  if (update_.timings.initialisation_ms > 0.0) timings.initialisation.add(update_.timings.initialisation_ms);
+  if (update_.timings.optimisation_ms > 0.0) timings.optimisation.add(update_.timings.optimisation_ms);
+  if (update_.timings.marginalisation_ms > 0.0) timings.marginalisation.add(update_.timings.marginalisation_ms);
+  timings.latency.add(secondsBetween(pending.started, std::chrono::steady_clock::now()) * 1e3);
+  td_seconds_ = update_.td;
+  last_landmarks_ = update_.num_tracked_landmarks;
+  report(update_);
+  if (update_.has_pose) {
+    StampedPose pose = update_.T_world_body;
+    pose.t = update_.t;
+    result_.trajectory.push_back(pose);
+    if (!result_.initialised_t) result_.initialised_t = update_.t;
+  }
+  result_.final_status = update_.status;
+  printProgress(false);
+}
+
+void EstimatorStage::report(const EstimatorUpdate& update) {
+  const double t_rel = result_.first_frame_t ? toSeconds(update.t - *result_.first_frame_t) : 0.0;
+  const EstimatorStatus previous = status_;
+  status_ = update.status;
+  auto add = [&](std::string what, bool failure) {
+    if (failure) {
+      spdlog::warn("t={:.2f} s: {}", t_rel, what);
+    } else {
+      spdlog::info("t={:.2f} s: {}", t_rel, what);
+    }
+    result_.events.push_back(RunEvent{update.t, std::move(what), failure});
+  };
+  const std::string detail = update.event.empty() ? "" : ": " + update.event;
+  if (previous != EstimatorStatus::kReinitialising && status_ == EstimatorStatus::kReinitialising) {
+    ++result_.failures;
+    add("tracking lost, re-initialising" + detail, true);
+  } else if (previous == EstimatorStatus::kReinitialising && status_ == EstimatorStatus::kTracking) {
+    ++result_.reinitialisations;
+    add("re-initialised" + detail, false);
+  } else if (previous == EstimatorStatus::kInitialising && status_ == EstimatorStatus::kTracking) {
+    add(fmt::format("initialised after {:.2f} s of data{}", t_rel, detail), false);
+  } else if (status_ == EstimatorStatus::kTracking && !update.event.empty()) {
+    add(update.event, false);
+  } else if (!update.event.empty()) {
+    // Initialisation attempts report on every frame until one succeeds: detail, not news.
+    spdlog::debug("t={:.2f} s: {}", t_rel, update.event);
+  }
+}
+
+void EstimatorStage::noteFrontend(const FrontendOutput& output) {
+  last_num_features_ = output.num_features;
+  if (options_.min_features_warning <= 0) return;
+  const double t_rel = toSeconds(output.t - *result_.first_frame_t);
+  if (!frontend_starved_ && result_.frames_tracked > 1 && output.num_features < options_.min_features_warning) {
+    frontend_starved_ = true;
+    ++result_.frontend_losses;
+    std::string what = fmt::format("front end lost track: {} features (fewer than {})", output.num_features,
+                                   options_.min_features_warning);
+    spdlog::warn("t={:.2f} s: {}", t_rel, what);
+    result_.events.push_back(RunEvent{output.t, std::move(what), true});
+  } else if (frontend_starved_ && output.num_features >= options_.min_features_warning) {
+    frontend_starved_ = false;
+    std::string what = fmt::format("front end recovered: {} features", output.num_features);
+    spdlog::info("t={:.2f} s: {}", t_rel, what);
+    result_.events.push_back(RunEvent{output.t, std::move(what), false});
+  }
+}
+
+void EstimatorStage::printProgress(bool force) {
+  if (options_.progress_interval_s <= 0.0) return;
+  const auto now = std::chrono::steady_clock::now();
+  const double since = secondsBetween(last_progress_, now);
+  if (!force && since < options_.progress_interval_s) return;
+  const std::size_t done = result_.frames_tracked;
+  const double hz = since > 0.0 ? static_cast<double>(done - frames_at_last_progress_) / since : 0.0;
+  spdlog::info("frames {}/{}  {:.1f} Hz  {}  features {}  landmarks {}", done, total_frames_, hz, toString(status_),
+               last_num_features_, last_landmarks_);
+  last_progress_ = now;
+  frames_at_last_progress_ = done;
+}
+
+}  // namespace supervins

@@ -1,0 +1,59 @@
+#pragma once
+// The source and the front end of a run: walks the dataset in time order, decodes each frame's
+// images, tracks them, and hands on one FrontendOutput per camera frame carrying the IMU
+// samples that came before it. The value FrontendOutput is the arrow Frontend -> Estimator.
+
+#include <chrono>
+#include <cstddef>
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include "supervins/frontend/feature_tracker.h"
+#include "supervins/io/euroc_dataset.h"
+
+namespace supervins {
+
+struct FrontendOutput {
+  /// IMU samples since the previous output, in time order (after the last frame: the rest).
+  std::vector<ImuSample> imu;
+  /// The tracked features; absent when `freq` throttles this frame (or after the last frame).
+  std::optional<FeatureFrame> frame;
+  /// Camera time stamp of the tracked frame (0 after the last frame).
+  TimestampNs t = 0;
+  bool tracked = false;  ///< a camera frame was processed (false only for the final flush)
+  TrackingStats stats;
+  int num_features = 0;  ///< features in the left image
+  double image_load_ms = 0.0;
+  double track_ms = 0.0;
+  std::chrono::steady_clock::time_point started;
+};
+
+class FrontendStage {
+ public:
+  /// `stereo`: decode and track cam1 too. `cameras` are the config's calibrations (the images
+  /// are checked against them). `freq` [Hz]: forward at most this many frames per second to the
+  /// estimator (0 = all). `max_frames` = 0: the whole dataset.
+  FrontendStage(const EurocDataset& dataset, std::vector<CameraCalibration> cameras,
+                std::unique_ptr<FeatureTracker> tracker, bool stereo, double freq, std::size_t max_frames);
+
+  /// The next frame's output, or the final flush of remaining IMU samples, or nullopt when the
+  /// stream is done.
+  std::optional<FrontendOutput> next();
+
+  const FeatureTracker& tracker() const { return *tracker_; }
+
+ private:
+  const EurocDataset& dataset_;
+  std::vector<CameraCalibration> cameras_;
+  std::unique_ptr<FeatureTracker> tracker_;
+  bool stereo_;
+  TimestampNs min_period_ns_;
+  std::size_t max_frames_;
+  EurocDataset::Stream stream_;
+  std::size_t frames_ = 0;
+  std::optional<TimestampNs> last_forwarded_;
+  bool finished_ = false;
+};
+
+}  // namespace supervins

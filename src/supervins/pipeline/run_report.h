@@ -1,0 +1,19 @@
+#pragma once
+// What a run prints at the end (a summary and the per-stage timing table) and writes with
+// --stats (the same as JSON, for scripts that collect many runs).
+
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "supervins/pipeline/vio_pipeline.h"
+
+namespace supervins {
+
+std::string formatRunReport(const RunResult& result);
+
+/// {frames_tracked, frames_estimated, initialised_after_s, failures, ..., timings: {stage:
+/// {count, mean_ms, median_ms, p95_ms, max_ms}}, events: [{t, what, failure}]}.
+nlohmann::json runResultToJson(const RunResult& result);
+
+}  // namespace supervins

@@ -1,0 +1,100 @@
+#include "supervins/pipeline/vio_pipeline.h"
+
+#include <exception>
+#include <thread>
+
+#include <fmt/format.h>
+
+#include "supervins/camera/camera_factory.h"
+#include "supervins/common/error.h"
+#include "supervins/pipeline/bounded_queue.h"
+#include "supervins/pipeline/estimator_stage.h"
+#include "supervins/pipeline/frontend_stage.h"
+#include "supervins/pipeline/tracker_factory.h"
+
+namespace supervins {
+
+namespace {
+
+TrackerCameras trackerCameras(const VinsConfig& config, bool stereo) {
+  TrackerCameras cameras;
+  cameras.cam0 = camera::makeCameraModel(config.cameras[0]);
+  if (stereo) {
+    cameras.cam1 = camera::makeCameraModel(config.cameras[1]);
+    cameras.T_cam0_cam1 = config.estimator.T_body_cam[0].inverse() * config.estimator.T_body_cam[1];
+  }
+  return cameras;
+}
+
+// Wall-clock solve budgets make the number of solver iterations depend on the machine's load,
+// and with it the trajectory. A deterministic run is bounded by iteration counts only.
+EstimatorConfig estimatorConfigFor(const EstimatorConfig& config, const PipelineOptions& options) {
+  if (!options.deterministic) return config;
+  EstimatorConfig c = config;
+  constexpr double kNoTimeLimit = 1e3;  // [s] far beyond any iteration cap's run time
+  c.max_solver_time = kNoTimeLimit;
+  c.init.max_ba_seconds = kNoTimeLimit;
+  c.solver_threads = 1;
+  return c;
+}
+
+void runInOneThread(FrontendStage& frontend, EstimatorStage& estimator) {
+  while (auto output = frontend.next()) estimator.consume(std::move(*output));
+}
+
+void runInTwoThreads(FrontendStage& frontend, EstimatorStage& estimator, std::size_t capacity) {
+  BoundedQueue<FrontendOutput> queue(capacity);
+  std::exception_ptr frontend_error;
+  std::thread frontend_thread([&] {
+    try {
+      while (auto output = frontend.next()) {
+        if (!queue.push(std::move(*output))) break;  // the estimator stopped
+      }
+    } catch (...) {
+      frontend_error = std::current_exception();
+    }
+    queue.close();
+  });
+  try {
+    while (auto output = queue.pop()) estimator.consume(std::move(*output));
+  } catch (...) {
+    queue.abandon();
+    frontend_thread.join();
+    throw;
+  }
+  frontend_thread.join();
+  if (frontend_error) std::rethrow_exception(frontend_error);
+}
+
+}  // namespace
+
+RunResult runVioPipeline(const EurocDataset& dataset, const VinsConfig& config, const PipelineOptions& options) {
+  const bool stereo = config.estimator.num_cameras == 2;
+  if (stereo && !dataset.isStereo())
+    throw InputError(dataset.root().string(), 0, "stereo was asked for, but the dataset has no cam1");
+  if (config.cameras.size() != static_cast<std::size_t>(config.estimator.num_cameras))
+    throw ConfigError(config.path.string(), "num_of_cam", "one calibration per camera is required");
+
+  const auto start = std::chrono::steady_clock::now();
+  FrontendStage frontend(dataset, config.cameras,
+                         makeFeatureTracker(options.frontend, config.frontend, trackerCameras(config, stereo)), stereo,
+                         config.freq, options.max_frames);
+  const std::size_t total =
+      options.max_frames == 0 ? dataset.frames().size() : std::min(options.max_frames, dataset.frames().size());
+  EstimatorStage estimator(estimatorConfigFor(config.estimator, options), options, total);
+
+  if (options.deterministic) {
+    runInOneThread(frontend, estimator);
+  } else {
+    runInTwoThreads(frontend, estimator, options.queue_capacity);
+  }
+  estimator.finish();
+
+  RunResult result = std::move(estimator.result());
+  result.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  result.stereo = stereo;
+  result.frontend = options.frontend;
+  return result;
+}
+
+}  // namespace supervins

@@ -1,0 +1,84 @@
+#pragma once
+// The whole odometry run on a dataset: Source -> Frontend -> Estimator, producing the body
+// trajectory, what happened on the way (initialisation, tracking loss, re-initialisation) and
+// per-stage timings.
+//
+// Two ways to run the same stages:
+//  - threaded (default): the source and the front end run in their own thread and hand each
+//    frame's features, with the IMU samples up to it, through a bounded queue to the estimator
+//    (the caller's thread). The queue is the only shared state.
+//  - deterministic: the same stages called in order in one thread, so that every run gives the
+//    same trajectory (the front end and the estimator have no other source of randomness).
+
+#include <cstddef>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "supervins/common/pose.h"
+#include "supervins/config/vins_config.h"
+#include "supervins/estimator/estimator_update.h"
+#include "supervins/io/euroc_dataset.h"
+#include "supervins/pipeline/timing_series.h"
+
+namespace supervins {
+
+struct PipelineOptions {
+  /// Front end by name (tracker_factory.h).
+  std::string frontend = "klt";
+  /// One thread, stages in order, and the estimator's wall-clock solve budgets lifted (only
+  /// the iteration caps bound a solve): the same trajectory on every run, whatever the load.
+  bool deterministic = false;
+  /// Frames the front end may run ahead of the estimator in threaded mode. Small: a frame in
+  /// the queue is latency, and 4 absorb the estimator's slow frames (initialisation).
+  std::size_t queue_capacity = 4;
+  /// Stop after this many camera frames; 0 runs the whole dataset.
+  std::size_t max_frames = 0;
+  /// Wall-clock seconds between progress lines (spdlog info); <= 0 prints none.
+  double progress_interval_s = 2.0;
+  /// Fewer front-end features than this is reported as the front end losing track (and again
+  /// when it recovers). 0 disables the report.
+  int min_features_warning = 20;
+};
+
+/// Something worth telling the user, at camera time t.
+struct RunEvent {
+  TimestampNs t = 0;
+  std::string what;
+  bool is_failure = false;  ///< tracking lost (estimator failure or a starved front end)
+};
+
+struct StageTimings {
+  TimingSeries image_load;       ///< decoding the frame's images
+  TimingSeries front_end;        ///< FeatureTracker::track
+  TimingSeries preintegration;   ///< estimator: IMU integration up to the frame
+  TimingSeries initialisation;   ///< estimator: SfM / alignment tries (frames that tried)
+  TimingSeries optimisation;     ///< estimator: window solve (frames that solved)
+  TimingSeries marginalisation;  ///< estimator: prior and window slide (frames that slid)
+  TimingSeries estimator_total;  ///< estimator: the whole addFeatureFrame call
+  TimingSeries latency;          ///< from the start of a frame's image load to its estimate
+};
+
+struct RunResult {
+  /// T_world_body (IMU frame) at each estimated frame's camera time stamp.
+  Trajectory trajectory;
+  std::size_t frames_tracked = 0;    ///< camera frames the front end processed
+  std::size_t frames_estimated = 0;  ///< frames handed to the estimator (after `freq`)
+  std::optional<TimestampNs> first_frame_t;
+  std::optional<TimestampNs> initialised_t;  ///< first frame with a pose
+  int failures = 0;                          ///< times the estimator lost tracking
+  int reinitialisations = 0;                 ///< times it recovered
+  int frontend_losses = 0;                   ///< times the front end fell below min_features_warning
+  EstimatorStatus final_status = EstimatorStatus::kInitialising;
+  std::vector<RunEvent> events;
+  StageTimings timings;
+  double wall_seconds = 0.0;
+  bool stereo = false;
+  std::string frontend;
+};
+
+/// Runs the configured system on `dataset`. Throws InputError/ConfigError for bad input (also
+/// when raised inside the front-end thread).
+RunResult runVioPipeline(const EurocDataset& dataset, const VinsConfig& config, const PipelineOptions& options);
+
+}  // namespace supervins

@@ -1,0 +1,5 @@
+supervins_test(test_pipeline
+  SOURCES test_bounded_queue.cpp test_timing_series.cpp test_frontend_stage.cpp test_run_command.cpp
+  DEPS supervins::pipeline supervins::eval)
+# The command-line tests run the built `supervins`.
+add_dependencies(test_pipeline supervins)
