@@ -22,6 +22,7 @@ int main(int argc, char** argv) {
 
   supervins::app::registerDatasetInfoCommand(app);
   supervins::app::registerFeaturesCommand(app);
+  supervins::app::registerRunCommand(app);
   supervins::app::registerEvalCommand(app);
   supervins::app::registerDemoTrajectoryCommand(app);
   supervins::app::registerVocabCommand(app);

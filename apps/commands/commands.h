@@ -8,6 +8,7 @@ namespace supervins::app {
 
 void registerDatasetInfoCommand(CLI::App& app);
 void registerFeaturesCommand(CLI::App& app);
+void registerRunCommand(CLI::App& app);
 void registerEvalCommand(CLI::App& app);
 void registerDemoTrajectoryCommand(CLI::App& app);
 void registerVocabCommand(CLI::App& app);
