@@ -8,9 +8,9 @@
 #include <vector>
 
 #include <fmt/format.h>
+#include <spdlog/spdlog.h>
 #include <opencv2/core/utility.hpp>
 #include <opencv2/imgcodecs.hpp>
-#include <spdlog/spdlog.h>
 
 #include "commands/commands.h"
 #include "supervins/common/error.h"
@@ -150,7 +150,8 @@ void registerVocabCommand(CLI::App& app) {
   train_cmd->add_option("--iterations", args->iterations, "Lloyd iterations per node at most")
       ->capture_default_str()
       ->check(CLI::Range(1, 1000));
-  train_cmd->add_option("--seed", args->seed, "Random seed (training is deterministic for a seed)")->capture_default_str();
+  train_cmd->add_option("--seed", args->seed, "Random seed (training is deterministic for a seed)")
+      ->capture_default_str();
   train_cmd->add_option("--extractor", args->extractor.name, "Descriptor extractor: superpoint, xfeat or sift")
       ->capture_default_str()
       ->check(CLI::IsMember(loop::descriptorExtractorNames()));
@@ -159,8 +160,11 @@ void registerVocabCommand(CLI::App& app) {
   train_cmd->add_option("--max-features", args->extractor.max_features, "Keypoints per image at most")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
-  train_cmd->add_option("--every", args->every, "Use every n-th image")->capture_default_str()->check(CLI::PositiveNumber);
-  train_cmd->add_option("--max-images", args->max_images, "Use at most this many images (0: all)")->capture_default_str();
+  train_cmd->add_option("--every", args->every, "Use every n-th image")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  train_cmd->add_option("--max-images", args->max_images, "Use at most this many images (0: all)")
+      ->capture_default_str();
   train_cmd->callback([args] {
     if (args->datasets.empty() && args->image_globs.empty()) throw CLI::RequiredError("--dataset or --images");
     train(*args);

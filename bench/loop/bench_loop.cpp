@@ -76,14 +76,15 @@ VocabularyTree randomTree(int levels, int k = 10, int dim = kDim) {
   }
   for (std::size_t i = 1; i < nodes; ++i) {
     t.centroid_scale[i] = 0.3f / 127.0f;
-    t.centroid_squared_norm[i] = quantizedSquaredNorm(t.centroids.data() + i * static_cast<std::size_t>(dim),
-                                                      t.centroid_scale[i], dim);
+    t.centroid_squared_norm[i] =
+        quantizedSquaredNorm(t.centroids.data() + i * static_cast<std::size_t>(dim), t.centroid_scale[i], dim);
   }
   return t;
 }
 
 std::filesystem::path vocabularyFile(int levels) {
-  const auto path = std::filesystem::temp_directory_path() / ("supervins_bench_voc_L" + std::to_string(levels) + ".bin");
+  const auto path =
+      std::filesystem::temp_directory_path() / ("supervins_bench_voc_L" + std::to_string(levels) + ".bin");
   if (!std::filesystem::exists(path)) Vocabulary(randomTree(levels)).save(path);
   return path;
 }
@@ -118,8 +119,12 @@ void readFileInto(benchmark::State& state) {
   }
   state.counters["MB"] = static_cast<double>(size) / 1e6;
 }
-void BM_ReadVocabularyFileHeap(benchmark::State& state) { readFileInto<std::vector<char>>(state); }
-void BM_ReadVocabularyFileHugePages(benchmark::State& state) { readFileInto<HugePageVector<char>>(state); }
+void BM_ReadVocabularyFileHeap(benchmark::State& state) {
+  readFileInto<std::vector<char>>(state);
+}
+void BM_ReadVocabularyFileHugePages(benchmark::State& state) {
+  readFileInto<HugePageVector<char>>(state);
+}
 BENCHMARK(BM_ReadVocabularyFileHeap)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_ReadVocabularyFileHugePages)->Unit(benchmark::kMillisecond)->Iterations(3);
 
@@ -207,7 +212,8 @@ void BM_VerifyCandidate(benchmark::State& state) {
   int inliers = 0;
   for (auto _ : state) {
     matcher.match(query, fq, candidate, fc, matches);
-    const auto outcome = verifier.verify(query, candidate, matches, Eigen::Matrix3d::Identity(), Eigen::Matrix3d::Identity());
+    const auto outcome =
+        verifier.verify(query, candidate, matches, Eigen::Matrix3d::Identity(), Eigen::Matrix3d::Identity());
     inliers = outcome.inliers;
   }
   state.counters["matches"] = static_cast<double>(matches.size());

@@ -15,6 +15,8 @@ DescriptorMatrix randomDescriptors(int n, int dimension, std::mt19937_64& rng);
 /// Each row plus N(0, sigma^2) per component, renormalised to unit length.
 DescriptorMatrix perturbed(const DescriptorMatrix& descriptors, float sigma, std::mt19937_64& rng);
 
-inline DescriptorKind syntheticKind(int dimension) { return {"synthetic", dimension}; }
+inline DescriptorKind syntheticKind(int dimension) {
+  return {"synthetic", dimension};
+}
 
 }  // namespace supervins::loop::synthetic

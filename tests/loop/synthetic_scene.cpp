@@ -68,12 +68,15 @@ LoopKeyframeInput observe(const Scene& scene, TimestampNs t, const Eigen::Isomet
     const double un = u + pixel_noise(rng);
     const double vn = v + pixel_noise(rng);
     kf.pixels.emplace_back(static_cast<float>(un), static_cast<float>(vn));
-    kf.normalized.emplace_back((un - camera.width / 2.0) / camera.focal_px, (vn - camera.height / 2.0) / camera.focal_px);
-    const Eigen::Vector3d noisy = scene.landmarks[i] + Eigen::Vector3d(point_noise(rng), point_noise(rng), point_noise(rng));
+    kf.normalized.emplace_back((un - camera.width / 2.0) / camera.focal_px,
+                               (vn - camera.height / 2.0) / camera.focal_px);
+    const Eigen::Vector3d noisy =
+        scene.landmarks[i] + Eigen::Vector3d(point_noise(rng), point_noise(rng), point_noise(rng));
     kf.points_world.push_back(T_vio_true * noisy);
   }
   DescriptorMatrix clean(static_cast<Eigen::Index>(visible.size()), scene.descriptors.cols());
-  for (std::size_t j = 0; j < visible.size(); ++j) clean.row(static_cast<Eigen::Index>(j)) = scene.descriptors.row(visible[j]);
+  for (std::size_t j = 0; j < visible.size(); ++j)
+    clean.row(static_cast<Eigen::Index>(j)) = scene.descriptors.row(visible[j]);
   kf.descriptors = perturbed(clean, noise.descriptor_sigma, rng);
   if (landmarks != nullptr) *landmarks = visible;
   return kf;

@@ -63,7 +63,8 @@ TEST(GeometricVerifier, RecoversTheRelativePoseDespiteOutliers) {
   GeometricVerifierConfig config;
   config.focal_length_px = synthetic::CameraModel{}.focal_px;
   const GeometricVerifier verifier(config);
-  const VerificationOutcome outcome = verifier.verify(pair.query, pair.candidate, pair.matches, pair.R_query, pair.R_candidate);
+  const VerificationOutcome outcome =
+      verifier.verify(pair.query, pair.candidate, pair.matches, pair.R_query, pair.R_candidate);
   ASSERT_TRUE(outcome.loop) << outcome.rejection;
   // RANSAC must keep nearly all right matches: their reprojection error (0.5 px pixel noise,
   // ~0.7 px from 2 cm point noise at 9 m, ~0.9 px together) is 3.5 sigma inside 3 px, so
@@ -82,7 +83,8 @@ TEST(GeometricVerifier, RecoversTheRelativePoseDespiteOutliers) {
 TEST(GeometricVerifier, RefusesRandomMatches) {
   const Pair pair = makePair(1.0, 4);
   const GeometricVerifier verifier;
-  const VerificationOutcome outcome = verifier.verify(pair.query, pair.candidate, pair.matches, pair.R_query, pair.R_candidate);
+  const VerificationOutcome outcome =
+      verifier.verify(pair.query, pair.candidate, pair.matches, pair.R_query, pair.R_candidate);
   EXPECT_FALSE(outcome.loop);
   EXPECT_NE(outcome.rejection.find("PnP inliers"), std::string::npos) << outcome.rejection;
 }
@@ -91,7 +93,8 @@ TEST(GeometricVerifier, RefusesTooFewMatchesWithPoints) {
   Pair pair = makePair(0.0, 5);
   pair.matches.resize(20);
   const GeometricVerifier verifier;
-  const VerificationOutcome outcome = verifier.verify(pair.query, pair.candidate, pair.matches, pair.R_query, pair.R_candidate);
+  const VerificationOutcome outcome =
+      verifier.verify(pair.query, pair.candidate, pair.matches, pair.R_query, pair.R_candidate);
   EXPECT_FALSE(outcome.loop);
   EXPECT_NE(outcome.rejection.find("20 matches with 3D points < 25"), std::string::npos) << outcome.rejection;
 }
@@ -100,13 +103,16 @@ TEST(GeometricVerifier, RefusesWhenGravityDisagreesWithTheVio) {
   const Pair pair = makePair(0.0, 6);
   const GeometricVerifier verifier;
   // The VIO says the query body is rolled by 20 deg; PnP says it is level.
-  const Eigen::Matrix3d tilted = pair.R_query * Eigen::AngleAxisd(20.0 * std::numbers::pi / 180.0, Eigen::Vector3d::UnitX()).toRotationMatrix();
-  const VerificationOutcome outcome = verifier.verify(pair.query, pair.candidate, pair.matches, tilted, pair.R_candidate);
+  const Eigen::Matrix3d tilted =
+      pair.R_query * Eigen::AngleAxisd(20.0 * std::numbers::pi / 180.0, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  const VerificationOutcome outcome =
+      verifier.verify(pair.query, pair.candidate, pair.matches, tilted, pair.R_candidate);
   EXPECT_FALSE(outcome.loop);
   EXPECT_NE(outcome.rejection.find("gravity"), std::string::npos) << outcome.rejection;
   // A yaw offset of the VIO (drift) is fine: it cancels.
   const Eigen::Matrix3d drifted = yawRotation(0.5) * pair.R_query;
-  EXPECT_TRUE(verifier.verify(pair.query, pair.candidate, pair.matches, drifted, yawRotation(0.5) * pair.R_candidate).loop);
+  EXPECT_TRUE(
+      verifier.verify(pair.query, pair.candidate, pair.matches, drifted, yawRotation(0.5) * pair.R_candidate).loop);
 }
 
 TEST(LoopKeyframe, BadInputIsRefusedWithWhatIsWrong) {

@@ -112,7 +112,8 @@ TEST(KMeans, WorksOnASubsetOfRows) {
   // Three points, three clusters: every centre is one of the points.
   for (int c = 0; c < 3; ++c) {
     double nearest = 1e9;
-    for (const auto r : rows) nearest = std::min(nearest, static_cast<double>((points.row(r) - result.centers.row(c)).norm()));
+    for (const auto r : rows)
+      nearest = std::min(nearest, static_cast<double>((points.row(r) - result.centers.row(c)).norm()));
     EXPECT_LT(nearest, 1e-7);
   }
 }

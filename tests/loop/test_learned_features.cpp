@@ -12,11 +12,11 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "support/test_support.h"
 #include "supervins/common/error.h"
 #include "supervins/loop/descriptor_extractor.h"
 #include "supervins/loop/lightglue_keyframe_matcher.h"
 #include "supervins/loop/vocabulary.h"
+#include "support/test_support.h"
 
 namespace supervins::loop {
 namespace {
@@ -42,7 +42,9 @@ bool convert(const fs::path& onnx, const fs::path& out, std::string& why) {
   return true;
 }
 
-fs::path weightCache() { return supervins::test::binaryDir() / "test_cache" / "loop"; }
+fs::path weightCache() {
+  return supervins::test::binaryDir() / "test_cache" / "loop";
+}
 
 std::vector<fs::path> clipFrames(const fs::path& clip) {
   std::vector<fs::path> files;
@@ -59,10 +61,10 @@ TEST(LearnedFeatures, XFeatVocabularyOnTheRealClip) {
   std::string why;
   if (!convert(onnx, weights, why)) GTEST_SKIP() << "cannot convert the XFeat weights: " << why;
   const auto voc = dir / "xfeat_voc.bin";
-  const auto train = supervins::test::runCommand(
-      supervins::test::supervinsBinary().string() + " vocab train --dataset " + clip.string() +
-      " --every 10 --extractor xfeat --weights " + weights.string() +
-      " --max-features 500 --k 8 --levels 3 --out " + voc.string());
+  const auto train =
+      supervins::test::runCommand(supervins::test::supervinsBinary().string() + " vocab train --dataset " +
+                                  clip.string() + " --every 10 --extractor xfeat --weights " + weights.string() +
+                                  " --max-features 500 --k 8 --levels 3 --out " + voc.string());
   ASSERT_EQ(train.exit_code, 0) << train.output;
   const Vocabulary v = Vocabulary::load(voc);
   EXPECT_EQ(v.kind(), (DescriptorKind{"xfeat", 64}));
@@ -128,8 +130,7 @@ TEST(LearnedFeatures, LighterGlueMatchesTwoRealKeyframes) {
   auto config = nn::LightGlueConfig::fromWeights(glue_weights);
   config.depth_confidence = -1;  // the export has no confidence heads
   config.width_confidence = -1;
-  EXPECT_THROW(LightGlueKeyframeMatcher(std::make_unique<nn::LightGlue>(glue_weights, config), 256),
-               InputError);
+  EXPECT_THROW(LightGlueKeyframeMatcher(std::make_unique<nn::LightGlue>(glue_weights, config), 256), InputError);
   LightGlueKeyframeMatcher matcher(std::make_unique<nn::LightGlue>(glue_weights, config), 64);
   std::vector<KeyframeMatch> matches;
   matcher.match(k0, {}, k1, {}, matches);
@@ -145,7 +146,8 @@ TEST(LearnedFeatures, LighterGlueMatchesTwoRealKeyframes) {
   std::vector<uchar> inlier;
   cv::findFundamentalMat(p0, p1, cv::FM_RANSAC, 2.0, 0.999, inlier);
   const auto inliers = std::count(inlier.begin(), inlier.end(), 1);
-  EXPECT_GT(inliers, static_cast<long>(0.7 * static_cast<double>(matches.size()))) << inliers << " of " << matches.size();
+  EXPECT_GT(inliers, static_cast<long>(0.7 * static_cast<double>(matches.size())))
+      << inliers << " of " << matches.size();
 }
 
 }  // namespace

@@ -5,8 +5,8 @@
 // relocalise into it.
 
 #include <atomic>
-#include <cstdio>
 #include <chrono>
+#include <cstdio>
 #include <filesystem>
 #include <numbers>
 #include <random>
@@ -14,10 +14,10 @@
 
 #include <gtest/gtest.h>
 
-#include "support/test_support.h"
 #include "supervins/common/error.h"
 #include "supervins/loop/loop_closure.h"
 #include "supervins/loop/vocabulary_trainer.h"
+#include "support/test_support.h"
 #include "synthetic_descriptors.h"
 #include "synthetic_scene.h"
 
@@ -62,8 +62,8 @@ struct CircleRun {
     synthetic::ObservationNoise noise;
     for (double t = t0; t <= t1 + 1e-9; t += kKeyframeSeconds) {
       const Eigen::Isometry3d T_true = synthetic::circlePose(kCircleRadius, 2.0 * kPi * t / kLapSeconds);
-      const Eigen::Isometry3d T_vio =
-          start.apply(synthetic::driftAt(t - t0, 0.05 * kPi / 180.0, Eigen::Vector3d(0.01, -0.005, 0.002)).apply(T_true));
+      const Eigen::Isometry3d T_vio = start.apply(
+          synthetic::driftAt(t - t0, 0.05 * kPi / 180.0, Eigen::Vector3d(0.01, -0.005, 0.002)).apply(T_true));
       const auto stamp = static_cast<TimestampNs>(std::llround(t * 1e9));
       keyframes.push_back(synthetic::observe(world().scene, stamp, T_true, T_vio, {}, noise, rng));
       truth.push_back(stamped(stamp, T_true));
@@ -95,7 +95,8 @@ void expectTrueLoops(const std::vector<LoopEvent>& events, const Trajectory& tru
     // point noise is good to a few cm, up to ~0.1 m along the viewing direction when few
     // points are shared (the first loops of a revisit): 0.25 m and 1.5 deg leave room.
     EXPECT_LT(error.translation().norm(), 0.25) << "loop " << e.query << " -> " << e.candidate;
-    EXPECT_LT(Eigen::AngleAxisd(error.linear()).angle(), 1.5 * kPi / 180.0) << "loop " << e.query << " -> " << e.candidate;
+    EXPECT_LT(Eigen::AngleAxisd(error.linear()).angle(), 1.5 * kPi / 180.0)
+        << "loop " << e.query << " -> " << e.candidate;
   }
 }
 
@@ -120,7 +121,8 @@ TEST(LoopClosure, TwoLapsCloseLoopsAndCorrectTheDrift) {
   const double corrected = synthetic::positionRmse(loop.keyframeTrajectory(), run.truth);
   // The VIO ends ~1.3 m off. The issue asks for <= 0.6x with loop closure on a real run;
   // with loops this clean the pose graph must do far better than that.
-  std::printf("[   info   ] raw VIO %.3f m, loop-corrected %.3f m (position RMSE), %zu loops\n", raw, corrected, events.size());
+  std::printf("[   info   ] raw VIO %.3f m, loop-corrected %.3f m (position RMSE), %zu loops\n", raw, corrected,
+              events.size());
   EXPECT_GT(raw, 0.5);
   EXPECT_LT(corrected, 0.25 * raw) << "raw " << raw << " corrected " << corrected;
   // The correction for VIO poses maps the last VIO pose onto the last corrected keyframe.

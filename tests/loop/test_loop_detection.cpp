@@ -180,10 +180,11 @@ TEST(LoopDetector, TheIslandWithTheHighestSumWinsOverASingleBestMatch) {
   const auto bowWith = [](int first, int count) {
     BowVector bow;
     for (int w = first; w < first + count; ++w) bow.push_back({static_cast<WordId>(w), 1.0f / 60.0f});
-    for (int w = 1000 + first; w < 1000 + first + 60 - count; ++w) bow.push_back({static_cast<WordId>(w), 1.0f / 60.0f});
+    for (int w = 1000 + first; w < 1000 + first + 60 - count; ++w)
+      bow.push_back({static_cast<WordId>(w), 1.0f / 60.0f});
     return bow;
   };
-  db.add(bowWith(0, 30), {});   // 0: the isolated best
+  db.add(bowWith(0, 30), {});  // 0: the isolated best
   for (int k = 1; k < 10; ++k) db.add(bowWith(5000 + k * 100, 0), {});
   db.add(bowWith(30, 20), {});  // 10..12: the island
   db.add(bowWith(35, 20), {});

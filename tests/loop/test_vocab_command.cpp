@@ -8,8 +8,8 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "support/test_support.h"
 #include "supervins/loop/vocabulary.h"
+#include "support/test_support.h"
 
 namespace supervins::loop {
 namespace {
@@ -17,7 +17,9 @@ namespace {
 namespace fs = std::filesystem;
 using supervins::test::runCommand;
 
-std::string bin() { return supervins::test::supervinsBinary().string(); }
+std::string bin() {
+  return supervins::test::supervinsBinary().string();
+}
 
 // Textured images (blurred noise) that SIFT finds plenty of keypoints in.
 fs::path writeImages(const fs::path& dir, int count) {
@@ -54,7 +56,8 @@ TEST(VocabCommand, TrainsInspectsAndConverts) {
 
   const auto to_text = runCommand(bin() + " vocab convert " + voc.string() + " " + (dir / "voc.txt").string());
   ASSERT_EQ(to_text.exit_code, 0) << to_text.output;
-  const auto back = runCommand(bin() + " vocab convert " + (dir / "voc.txt").string() + " " + (dir / "back.bin").string());
+  const auto back =
+      runCommand(bin() + " vocab convert " + (dir / "voc.txt").string() + " " + (dir / "back.bin").string());
   ASSERT_EQ(back.exit_code, 0) << back.output;
   EXPECT_EQ(supervins::test::readText(voc), supervins::test::readText(dir / "back.bin"));
 }
@@ -86,8 +89,9 @@ TEST(VocabCommand, TrainsOnTheRealEurocClip) {
   SUPERVINS_REQUIRE_SHARED(clip, "data/real/kimera_micro_euroc_V1_01");
   const auto dir = supervins::test::scratchDir("vocab");
   const auto voc = dir / "v101.bin";
-  const auto train = runCommand(bin() + " vocab train --dataset " + clip.string() +
-                                " --every 10 --extractor sift --max-features 400 --k 8 --levels 3 --out " + voc.string());
+  const auto train =
+      runCommand(bin() + " vocab train --dataset " + clip.string() +
+                 " --every 10 --extractor sift --max-features 400 --k 8 --levels 3 --out " + voc.string());
   ASSERT_EQ(train.exit_code, 0) << train.output;
   const Vocabulary v = Vocabulary::load(voc);
   EXPECT_EQ(v.tree().training_images, 10u);  // 95 frames, every 10th

@@ -8,14 +8,14 @@
 #include <random>
 #include <set>
 
-#include <opencv2/core/utility.hpp>
 #include <gtest/gtest.h>
+#include <opencv2/core/utility.hpp>
 
-#include "support/test_support.h"
 #include "supervins/common/error.h"
 #include "supervins/loop/quantized_descriptor.h"
 #include "supervins/loop/vocabulary.h"
 #include "supervins/loop/vocabulary_trainer.h"
+#include "support/test_support.h"
 #include "synthetic_descriptors.h"
 
 namespace supervins::loop {
@@ -36,7 +36,9 @@ Vocabulary smallVocabulary(int images = 20, int per_image = 50, int branching = 
   return trainVocabulary(set, options);
 }
 
-std::string readBytes(const fs::path& path) { return supervins::test::readText(path); }
+std::string readBytes(const fs::path& path) {
+  return supervins::test::readText(path);
+}
 
 void writeBytes(const fs::path& path, const std::string& bytes) {
   std::ofstream out(path, std::ios::binary | std::ios::trunc);
@@ -96,7 +98,8 @@ TEST(Vocabulary, NoisyCopiesMostlyStayInTheirWord) {
   const Vocabulary vocabulary = trainVocabulary(set, options);
   const DescriptorMatrix noisy = synthetic::perturbed(descriptors, 0.02f, rng);
   int same = 0;
-  for (int i = 0; i < 400; ++i) same += vocabulary.word(descriptors.row(i).data()) == vocabulary.word(noisy.row(i).data());
+  for (int i = 0; i < 400; ++i)
+    same += vocabulary.word(descriptors.row(i).data()) == vocabulary.word(noisy.row(i).data());
   EXPECT_GE(same, 360);
 }
 

@@ -26,7 +26,9 @@ std::uint32_t updateCrc(std::uint32_t crc, const void* data, std::size_t bytes) 
 
 }  // namespace
 
-void BinaryWriter::writeMagic(std::string_view magic) { out_.write(magic.data(), static_cast<std::streamsize>(magic.size())); }
+void BinaryWriter::writeMagic(std::string_view magic) {
+  out_.write(magic.data(), static_cast<std::streamsize>(magic.size()));
+}
 
 void BinaryWriter::writeBytes(const void* data, std::size_t bytes) {
   crc_ = updateCrc(crc_, data, bytes);
@@ -53,7 +55,9 @@ BinaryReader::BinaryReader(const std::filesystem::path& path, std::string what)
   if (!in_) throw InputError(path_, 0, fmt::format("cannot open the {} file", what_));
 }
 
-void BinaryReader::fail(const std::string& what) const { throw InputError(path_, 0, what); }
+void BinaryReader::fail(const std::string& what) const {
+  throw InputError(path_, 0, what);
+}
 
 bool BinaryReader::readMagic(std::string_view magic) {
   if (size_ < magic.size()) return false;
@@ -97,8 +101,8 @@ std::uint32_t BinaryReader::verifyChecksumAndEnd() {
   const std::uint32_t computed = crc_;
   const auto stored = read<std::uint32_t>("checksum");
   if (stored != computed) {
-    fail(fmt::format("corrupted {} file: checksum {:08x} does not match the content ({:08x})", what_, stored,
-                     computed));
+    fail(
+        fmt::format("corrupted {} file: checksum {:08x} does not match the content ({:08x})", what_, stored, computed));
   }
   if (offset_ != size_) {
     fail(fmt::format("garbled {} file: {} unexpected bytes after the end of the content", what_, size_ - offset_));

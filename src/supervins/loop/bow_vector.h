@@ -32,8 +32,8 @@ double l1Score(const BowVector& a, const BowVector& b);
 /// Features grouped by node, in compressed-row form: the features of nodes[i] are
 /// features[begin[i] .. begin[i+1]).
 struct FeatureVector {
-  std::vector<NodeId> nodes;          ///< ascending
-  std::vector<std::uint32_t> begin;   ///< nodes.size() + 1 offsets
+  std::vector<NodeId> nodes;            ///< ascending
+  std::vector<std::uint32_t> begin;     ///< nodes.size() + 1 offsets
   std::vector<std::uint32_t> features;  ///< feature indices, ascending within a node
 
   std::size_t nodeCount() const { return nodes.size(); }

@@ -87,21 +87,26 @@ class XFeatExtractor final : public DescriptorExtractor {
 
 }  // namespace
 
-std::vector<std::string> descriptorExtractorNames() { return {"superpoint", "xfeat", "sift"}; }
+std::vector<std::string> descriptorExtractorNames() {
+  return {"superpoint", "xfeat", "sift"};
+}
 
 std::unique_ptr<DescriptorExtractor> makeDescriptorExtractor(const DescriptorExtractorOptions& options) {
-  if (options.max_features < 1) throw InputError(fmt::format("max features must be >= 1, got {}", options.max_features));
+  if (options.max_features < 1)
+    throw InputError(fmt::format("max features must be >= 1, got {}", options.max_features));
   if (options.name == "sift") return std::make_unique<SiftExtractor>(options.max_features);
   if (options.name == "superpoint" || options.name == "xfeat") {
     if (options.weights.empty()) {
-      throw InputError(fmt::format("the {} extractor needs its weights (a safetensors file, e.g. from "
-                                   "training/convert_official.py or training/onnx_to_safetensors.py); pass --weights FILE",
-                                   options.name));
+      throw InputError(
+          fmt::format("the {} extractor needs its weights (a safetensors file, e.g. from "
+                      "training/convert_official.py or training/onnx_to_safetensors.py); pass --weights FILE",
+                      options.name));
     }
     if (options.name == "xfeat") return std::make_unique<XFeatExtractor>(options.weights, options.max_features);
     return std::make_unique<SuperPointExtractor>(options.weights, options.max_features);
   }
-  throw InputError(fmt::format("unknown extractor '{}' (known: {})", options.name, fmt::join(descriptorExtractorNames(), ", ")));
+  throw InputError(
+      fmt::format("unknown extractor '{}' (known: {})", options.name, fmt::join(descriptorExtractorNames(), ", ")));
 }
 
 DescriptorMatrix descriptorMatrix(const nn::Features& features) {

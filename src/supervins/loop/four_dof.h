@@ -47,7 +47,9 @@ Eigen::Matrix<T, 3, 3> rotationFromYawPitchRoll(const T& yaw, const T& pitch, co
   return R;
 }
 
-inline Eigen::Matrix3d yawRotation(double yaw) { return Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix(); }
+inline Eigen::Matrix3d yawRotation(double yaw) {
+  return Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+}
 
 /// A rotation about world z and a translation: how loop closure moves a drifted pose,
 /// T' = Rz(yaw) * T + t.

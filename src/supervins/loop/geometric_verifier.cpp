@@ -40,9 +40,9 @@ VerificationOutcome GeometricVerifier::verify(const LoopKeyframe& query, const L
   cv::Mat rvec, tvec;
   std::vector<int> inliers;
   const double threshold = config_.reprojection_threshold_px / config_.focal_length_px;
-  const bool solved = cv::solvePnPRansac(object, image, K, cv::noArray(), rvec, tvec, false, config_.ransac_iterations,
-                                         static_cast<float>(threshold), config_.ransac_confidence, inliers,
-                                         cv::SOLVEPNP_EPNP);
+  const bool solved =
+      cv::solvePnPRansac(object, image, K, cv::noArray(), rvec, tvec, false, config_.ransac_iterations,
+                         static_cast<float>(threshold), config_.ransac_confidence, inliers, cv::SOLVEPNP_EPNP);
   outcome.inliers = static_cast<int>(inliers.size());
   if (!solved || outcome.inliers < config_.min_inliers) {
     outcome.rejection = fmt::format("{} PnP inliers < {}", outcome.inliers, config_.min_inliers);
@@ -94,7 +94,8 @@ VerificationOutcome GeometricVerifier::verify(const LoopKeyframe& query, const L
   const Eigen::Vector3d g_pnp = R_world_query_pnp.transpose() * Eigen::Vector3d::UnitZ();
   const double gravity_error_deg = std::acos(std::clamp(g_vio.dot(g_pnp), -1.0, 1.0)) * 180.0 / std::numbers::pi;
   const double relative_yaw_deg =
-      std::abs(normalizeAngle(yawPitchRoll(R_world_query_pnp).yaw - yawPitchRoll(R_world_candidate_vio).yaw)) * 180.0 / std::numbers::pi;
+      std::abs(normalizeAngle(yawPitchRoll(R_world_query_pnp).yaw - yawPitchRoll(R_world_candidate_vio).yaw)) * 180.0 /
+      std::numbers::pi;
   const double distance = T_candidate_query.translation().norm();
   if (gravity_error_deg > config_.max_gravity_error_deg) {
     outcome.rejection = fmt::format("gravity disagrees by {:.1f} deg", gravity_error_deg);

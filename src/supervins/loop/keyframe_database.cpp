@@ -44,7 +44,8 @@ std::size_t KeyframeDatabase::memoryBytes() const {
   for (const auto& postings : inverted_) bytes += postings.capacity() * sizeof(Posting);
   for (const auto& bow : bows_) bytes += bow.capacity() * sizeof(BowEntry) + sizeof(bow);
   for (const auto& d : directs_) {
-    bytes += sizeof(d) + d.nodes.capacity() * sizeof(NodeId) + (d.begin.capacity() + d.features.capacity()) * sizeof(std::uint32_t);
+    bytes += sizeof(d) + d.nodes.capacity() * sizeof(NodeId) +
+             (d.begin.capacity() + d.features.capacity()) * sizeof(std::uint32_t);
   }
   return bytes;
 }

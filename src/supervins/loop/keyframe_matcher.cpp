@@ -56,7 +56,8 @@ void NearestNeighbourMatcher::match(const LoopKeyframe& query, const FeatureVect
     all_candidate_.resize(candidate.size());
     std::iota(all_query_.begin(), all_query_.end(), 0u);
     std::iota(all_candidate_.begin(), all_candidate_.end(), 0u);
-    matchGroup(query, all_query_.data(), all_query_.size(), candidate, all_candidate_.data(), all_candidate_.size(), matches);
+    matchGroup(query, all_query_.data(), all_query_.size(), candidate, all_candidate_.data(), all_candidate_.size(),
+               matches);
     return;
   }
   // Walk the two sorted node lists; match within each shared node.

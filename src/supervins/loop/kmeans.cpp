@@ -17,7 +17,9 @@ constexpr std::size_t kChunk = 1024;
 
 // A uniform double in [0, 1) from the top 53 bits: the same sequence on every standard library
 // (std::uniform_real_distribution is implementation-defined).
-double uniform01(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }
+double uniform01(std::mt19937_64& rng) {
+  return static_cast<double>(rng() >> 11) * 0x1.0p-53;
+}
 
 template <typename Body>
 void forEachChunk(std::size_t n, bool parallel, const Body& body) {

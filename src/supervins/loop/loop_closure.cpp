@@ -259,11 +259,11 @@ void LoopClosure::process(const LoopKeyframeInput& input) {
         }
       }
       if (implausible) {
-        spdlog::info("loop: keyframe {} matches keyframe {} ({} inliers), but {}: ignored", index,
-                     candidate->keyframe, outcome.inliers, *implausible);
+        spdlog::info("loop: keyframe {} matches keyframe {} ({} inliers), but {}: ignored", index, candidate->keyframe,
+                     outcome.inliers, *implausible);
       } else {
-        spdlog::info("loop: keyframe {} ({}) matches {} keyframe {} ({}): {} inliers of {} matches, score {:.3f}", index,
-                     formatSeconds(query.t), old.session == kMapSession ? "map" : "earlier", candidate->keyframe,
+        spdlog::info("loop: keyframe {} ({}) matches {} keyframe {} ({}): {} inliers of {} matches, score {:.3f}",
+                     index, formatSeconds(query.t), old.session == kMapSession ? "map" : "earlier", candidate->keyframe,
                      formatSeconds(old.t), outcome.inliers, outcome.matches, candidate->normalised_score);
         requestOptimisation();
       }
@@ -323,7 +323,8 @@ void LoopClosure::loadMap(const std::filesystem::path& path) {
   }
   std::lock_guard data_lock(data_mutex_);
   if (!keyframes_.empty()) throw std::logic_error("LoopClosure::loadMap must come before the first keyframe");
-  if (map.vocabulary_fingerprint != vocabulary_->fingerprint() || map.direct_index_level != config_.direct_index_level) {
+  if (map.vocabulary_fingerprint != vocabulary_->fingerprint() ||
+      map.direct_index_level != config_.direct_index_level) {
     // Another vocabulary (or level) indexed it: index the stored descriptors again.
     spdlog::info("loop: map {} was indexed with another vocabulary; re-indexing its {} keyframes", path.string(),
                  map.keyframes.size());

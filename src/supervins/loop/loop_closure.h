@@ -93,7 +93,9 @@ class LoopClosure {
 
   /// The correction for this run's VIO poses now: T_corrected = correction().apply(T_vio).
   FourDofTransform correction() const;
-  Eigen::Isometry3d correct(const Eigen::Isometry3d& T_world_body_vio) const { return correction().apply(T_world_body_vio); }
+  Eigen::Isometry3d correct(const Eigen::Isometry3d& T_world_body_vio) const {
+    return correction().apply(T_world_body_vio);
+  }
   /// Corrected poses of this run's keyframes.
   Trajectory keyframeTrajectory() const;
   std::vector<LoopEvent> events() const;

@@ -17,7 +17,8 @@ std::size_t LoopKeyframe::pointCount() const {
 
 std::size_t LoopKeyframe::memoryBytes() const {
   return sizeof(*this) + pixels.capacity() * sizeof(Eigen::Vector2f) + normalized.capacity() * sizeof(Eigen::Vector2d) +
-         static_cast<std::size_t>(descriptors.size()) * sizeof(float) + points_body.capacity() * sizeof(Eigen::Vector3f);
+         static_cast<std::size_t>(descriptors.size()) * sizeof(float) +
+         points_body.capacity() * sizeof(Eigen::Vector3f);
 }
 
 LoopKeyframe makeLoopKeyframe(const LoopKeyframeInput& input, int dimension) {
@@ -25,7 +26,8 @@ LoopKeyframe makeLoopKeyframe(const LoopKeyframeInput& input, int dimension) {
     throw InputError(fmt::format("loop keyframe at t = {}: {}", formatSeconds(input.t), what));
   };
   const std::size_t n = input.normalized.size();
-  if (input.pixels.size() != n || input.points_world.size() != n || static_cast<std::size_t>(input.descriptors.rows()) != n) {
+  if (input.pixels.size() != n || input.points_world.size() != n ||
+      static_cast<std::size_t>(input.descriptors.rows()) != n) {
     fail(fmt::format("{} normalised points, {} pixels, {} descriptors and {} 3D points: one of each per feature", n,
                      input.pixels.size(), input.descriptors.rows(), input.points_world.size()));
   }
@@ -35,7 +37,8 @@ LoopKeyframe makeLoopKeyframe(const LoopKeyframeInput& input, int dimension) {
   if (!input.descriptors.allFinite()) fail("descriptors contain NaN or infinite values");
   if (!input.T_world_body.matrix().allFinite() || !input.T_body_cam.matrix().allFinite()) fail("pose is not finite");
   for (std::size_t i = 0; i < n; ++i) {
-    if (!input.normalized[i].allFinite() || !input.pixels[i].allFinite()) fail(fmt::format("feature {} is not finite", i));
+    if (!input.normalized[i].allFinite() || !input.pixels[i].allFinite())
+      fail(fmt::format("feature {} is not finite", i));
   }
 
   LoopKeyframe kf;

@@ -100,7 +100,8 @@ MapContents readMap(const std::filesystem::path& path) {
   MapContents map;
   map.kind.extractor = r.readString("extractor name", 64);
   map.kind.dimension = r.read<std::int32_t>("dimension");
-  if (map.kind.dimension < 1 || map.kind.dimension > 4096) r.fail(fmt::format("garbled map file: dimension {}", map.kind.dimension));
+  if (map.kind.dimension < 1 || map.kind.dimension > 4096)
+    r.fail(fmt::format("garbled map file: dimension {}", map.kind.dimension));
   map.vocabulary_fingerprint = r.read<std::uint32_t>("vocabulary fingerprint");
   map.direct_index_level = r.read<std::int32_t>("direct index level");
   const auto count = r.read<std::uint64_t>("keyframe count");
@@ -140,7 +141,8 @@ MapContents readMap(const std::filesystem::path& path) {
     r.readArray(fv.begin.data(), groups + 1, where);
     r.readArray(fv.features.data(), n, where);
     for (std::uint32_t g = 0; g < groups; ++g) {
-      if (fv.begin[g] > fv.begin[g + 1] || fv.begin[g + 1] > n) r.fail(fmt::format("garbled map file: direct index of {}", where));
+      if (fv.begin[g] > fv.begin[g + 1] || fv.begin[g + 1] > n)
+        r.fail(fmt::format("garbled map file: direct index of {}", where));
     }
     for (const std::uint32_t f : fv.features) {
       if (f >= n) r.fail(fmt::format("garbled map file: direct index of {}", where));

@@ -6,10 +6,10 @@
 #include <numbers>
 
 #include <ceres/autodiff_cost_function.h>
-#include <fmt/format.h>
 #include <ceres/loss_function.h>
 #include <ceres/problem.h>
 #include <ceres/solver.h>
+#include <fmt/format.h>
 
 #include "supervins/loop/angle_manifold.h"
 
@@ -95,7 +95,7 @@ NodeIndex PoseGraph::addNode(TimestampNs t, int session, const Eigen::Isometry3d
 }
 
 std::optional<std::string> PoseGraph::implausibleLoop(NodeIndex candidate, NodeIndex query,
-                                                     const Eigen::Isometry3d& T_candidate_query) const {
+                                                      const Eigen::Isometry3d& T_candidate_query) const {
   const PoseGraphNode& c = nodes_[candidate];
   const PoseGraphNode& q = nodes_[query];
   // The loop's drift is measured from the last place the query's session was tied down: the
@@ -103,7 +103,7 @@ std::optional<std::string> PoseGraph::implausibleLoop(NodeIndex candidate, NodeI
   NodeIndex reference = candidate;
   if (c.session != q.session) {
     if (!sessionAnchored(q.session)) return std::nullopt;  // relocalisation
-    reference = query;  // no earlier loop: only the minimum allowance
+    reference = query;                                     // no earlier loop: only the minimum allowance
     for (const PoseGraphEdge& e : edges_) {
       if (!e.loop || e.rejected || e.to >= query || nodes_[e.to].session != q.session) continue;
       reference = reference == query ? e.to : std::max(reference, e.to);
@@ -233,7 +233,8 @@ bool PoseGraph::solve(PoseGraphSummary& summary) {
       continue;
     }
     for (const PoseGraphEdge& e : edges_) {
-      if (e.loop && !e.rejected && nodes_[e.from].session == session && nodes_[e.to].session == session && !nodes_[e.from].fixed) {
+      if (e.loop && !e.rejected && nodes_[e.from].session == session && nodes_[e.to].session == session &&
+          !nodes_[e.from].fixed) {
         first_variable[s] = std::min({first_variable[s], e.from, e.to});
         gauge_node[s] = true;
       }
@@ -278,8 +279,7 @@ bool PoseGraph::solve(PoseGraphSummary& summary) {
         new FourDofResidual(e, nodes_[e.from].pitch, nodes_[e.from].roll,
                             e.loop ? config_.loop_translation_sigma_m : config_.translation_sigma_m,
                             (e.loop ? config_.loop_yaw_sigma_deg : config_.yaw_sigma_deg) * kDegToRad));
-    problem.AddResidualBlock(cost, nullptr, &yaw[e.from], position[e.from].data(), &yaw[e.to],
-                             position[e.to].data());
+    problem.AddResidualBlock(cost, nullptr, &yaw[e.from], position[e.from].data(), &yaw[e.to], position[e.to].data());
     ++summary.residuals;
   }
   if (summary.variable_nodes == 0) return false;
@@ -344,7 +344,8 @@ void PoseGraph::transformSession(int session, const FourDofTransform& correction
   d.yaw = normalizeAngle(d.yaw + correction.yaw);
 }
 
-PoseGraph PoseGraph::fromParts(PoseGraphConfig config, std::vector<PoseGraphNode> nodes, std::vector<PoseGraphEdge> edges) {
+PoseGraph PoseGraph::fromParts(PoseGraphConfig config, std::vector<PoseGraphNode> nodes,
+                               std::vector<PoseGraphEdge> edges) {
   PoseGraph graph(config);
   graph.nodes_ = std::move(nodes);
   graph.edges_ = std::move(edges);

@@ -133,7 +133,8 @@ class PoseGraph {
   const PoseGraphConfig& config() const { return config_; }
 
   /// For map files: rebuild a graph from stored nodes, edges and drifts.
-  static PoseGraph fromParts(PoseGraphConfig config, std::vector<PoseGraphNode> nodes, std::vector<PoseGraphEdge> edges);
+  static PoseGraph fromParts(PoseGraphConfig config, std::vector<PoseGraphNode> nodes,
+                             std::vector<PoseGraphEdge> edges);
 
  private:
   void updateDrifts();

@@ -39,7 +39,8 @@ int nearestQuantizedCentroid(const std::int8_t* query, float query_scale, const 
   int best = 0;
   float best_cost = std::numeric_limits<float>::infinity();
   for (int c = 0; c < count; ++c) {
-    const auto dot = static_cast<float>(dotInt8(query, centroids + static_cast<std::ptrdiff_t>(c) * dimension, dimension));
+    const auto dot =
+        static_cast<float>(dotInt8(query, centroids + static_cast<std::ptrdiff_t>(c) * dimension, dimension));
     const float cost = centroid_squared_norms[c] - 2.0f * query_scale * centroid_scales[c] * dot;
     if (cost < best_cost) {
       best_cost = cost;

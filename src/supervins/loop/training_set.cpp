@@ -7,12 +7,14 @@
 namespace supervins::loop {
 
 void TrainingSet::addImage(const DescriptorMatrix& descriptors) {
-  if (kind_.dimension < 1) throw InputError(fmt::format("training set for {}: dimension must be >= 1", kind_.describe()));
+  if (kind_.dimension < 1)
+    throw InputError(fmt::format("training set for {}: dimension must be >= 1", kind_.describe()));
   if (descriptors.rows() > 0 && descriptors.cols() != kind_.dimension) {
     throw InputError(fmt::format("image {} has {}-d descriptors, the training set holds {}", image_begin_.size(),
                                  descriptors.cols(), kind_.describe()));
   }
-  if (!descriptors.allFinite()) throw InputError(fmt::format("image {} has non-finite descriptor values", image_begin_.size()));
+  if (!descriptors.allFinite())
+    throw InputError(fmt::format("image {} has non-finite descriptor values", image_begin_.size()));
   image_begin_.push_back(descriptorCount());
   values_.insert(values_.end(), descriptors.data(), descriptors.data() + descriptors.size());
 }

@@ -48,14 +48,17 @@ void validate(const VocabularyTree& t, const std::string& source) {
     }
     if (count == 0) {
       if (i == 0 && n > 1) fail("the root has no children");
-      if (t.word_of_node[i] != next_word) fail(fmt::format("leaf {} has word {}, expected {}", i, t.word_of_node[i], next_word));
+      if (t.word_of_node[i] != next_word)
+        fail(fmt::format("leaf {} has word {}, expected {}", i, t.word_of_node[i], next_word));
       if (t.first_child[i] != 0) fail(fmt::format("leaf {} has a first child", i));
-      if (next_word >= words || t.node_of_word[next_word] != i) fail(fmt::format("word {} does not point back at node {}", next_word, i));
+      if (next_word >= words || t.node_of_word[next_word] != i)
+        fail(fmt::format("word {} does not point back at node {}", next_word, i));
       ++next_word;
       continue;
     }
     if (t.word_of_node[i] != kNoWord) fail(fmt::format("inner node {} has a word", i));
-    if (count > static_cast<std::uint32_t>(t.branching)) fail(fmt::format("node {} has {} children (branching {})", i, count, t.branching));
+    if (count > static_cast<std::uint32_t>(t.branching))
+      fail(fmt::format("node {} has {} children (branching {})", i, count, t.branching));
     if (t.first_child[i] != next_child || t.first_child[i] <= i || next_child + count > n) {
       fail(fmt::format("node {} has children at {}..{} (expected from {})", i, t.first_child[i],
                        std::uint64_t{t.first_child[i]} + count, next_child));
@@ -70,7 +73,8 @@ void validate(const VocabularyTree& t, const std::string& source) {
   if (next_child != n) fail(fmt::format("{} nodes are nobody's child", n - next_child));
   if (next_word != words) fail(fmt::format("{} leaves for {} words", next_word, words));
   for (std::size_t w = 0; w < words; ++w) {
-    if (!(std::isfinite(t.word_weight[w]) && t.word_weight[w] >= 0.0f)) fail(fmt::format("word {} has weight {}", w, t.word_weight[w]));
+    if (!(std::isfinite(t.word_weight[w]) && t.word_weight[w] >= 0.0f))
+      fail(fmt::format("word {} has weight {}", w, t.word_weight[w]));
   }
 }
 
@@ -88,8 +92,10 @@ Vocabulary::Vocabulary(VocabularyTree tree, std::string source, std::uint32_t fi
 
 std::size_t Vocabulary::memoryBytes() const {
   const auto& t = tree_;
-  return sizeof(std::uint32_t) * (t.first_child.size() + t.child_count.size() + t.word_of_node.size() + t.node_of_word.size()) +
-         sizeof(float) * (t.centroid_scale.size() + t.centroid_squared_norm.size() + t.word_weight.size()) + t.centroids.size();
+  return sizeof(std::uint32_t) *
+             (t.first_child.size() + t.child_count.size() + t.word_of_node.size() + t.node_of_word.size()) +
+         sizeof(float) * (t.centroid_scale.size() + t.centroid_squared_norm.size() + t.word_weight.size()) +
+         t.centroids.size();
 }
 
 void Vocabulary::requireKind(const DescriptorKind& used) const {
@@ -128,8 +134,9 @@ WordId Vocabulary::descend(const std::int8_t* q, float scale, int direct_level, 
 void Vocabulary::transform(const DescriptorMatrix& descriptors, BowVector& bow, FeatureVector* direct,
                            int direct_level) const {
   if (descriptors.rows() > 0 && descriptors.cols() != dimension()) {
-    throw InputError(source_, 0,
-                     fmt::format("descriptors have {} values, the vocabulary expects {}", descriptors.cols(), dimension()));
+    throw InputError(
+        source_, 0,
+        fmt::format("descriptors have {} values, the vocabulary expects {}", descriptors.cols(), dimension()));
   }
   if (!descriptors.allFinite()) throw InputError("descriptors contain NaN or infinite values");
   bow.clear();

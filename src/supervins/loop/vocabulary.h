@@ -30,8 +30,8 @@ struct VocabularyTree {
   std::uint64_t training_descriptors = 0;
 
   // Per node.
-  HugePageVector<std::uint32_t> first_child;  ///< 0 for a leaf (the root is nobody's child)
-  HugePageVector<std::uint32_t> child_count;  ///< 0 for a leaf
+  HugePageVector<std::uint32_t> first_child;   ///< 0 for a leaf (the root is nobody's child)
+  HugePageVector<std::uint32_t> child_count;   ///< 0 for a leaf
   HugePageVector<std::uint32_t> word_of_node;  ///< kNoWord for an inner node
   HugePageVector<float> centroid_scale;
   HugePageVector<float> centroid_squared_norm;  ///< |scale * q|^2, kept so loading needs no pass

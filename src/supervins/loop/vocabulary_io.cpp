@@ -54,16 +54,19 @@ void writeBinary(BinaryWriter& w, const VocabularyTree& t) {
   w.writeArray(t.node_of_word.data(), t.node_of_word.size());
 }
 
-void requireSupported(const std::string& path, std::string_view what, std::string_view value, std::string_view expected) {
+void requireSupported(const std::string& path, std::string_view what, std::string_view value,
+                      std::string_view expected) {
   if (value != expected) {
-    throw InputError(path, 0, fmt::format("vocabulary uses {} '{}'; this build supports only '{}'", what, value, expected));
+    throw InputError(path, 0,
+                     fmt::format("vocabulary uses {} '{}'; this build supports only '{}'", what, value, expected));
   }
 }
 
 void requireVersion(const std::string& path, std::uint64_t version) {
   if (version != kFormatVersion) {
-    throw InputError(path, 0, fmt::format("vocabulary format version {} is not supported (this build reads version {})",
-                                          version, kFormatVersion));
+    throw InputError(path, 0,
+                     fmt::format("vocabulary format version {} is not supported (this build reads version {})", version,
+                                 kFormatVersion));
   }
 }
 
@@ -91,7 +94,8 @@ std::uint32_t readBinary(BinaryReader& r, VocabularyTree& t) {
   const auto words = r.read<std::uint64_t>("word count");
   checkHeaderCounts(r.path(), t.kind.dimension, nodes, words);
   const auto dim = static_cast<std::uint64_t>(t.kind.dimension);
-  r.requireRemaining(nodes * (5 * 4 + dim) + words * 8, fmt::format("{} nodes of {}-d centroids and {} words", nodes, dim, words));
+  r.requireRemaining(nodes * (5 * 4 + dim) + words * 8,
+                     fmt::format("{} nodes of {}-d centroids and {} words", nodes, dim, words));
 
   const auto readAll = [&](auto& array, std::uint64_t count, std::string_view field) {
     array.resize(count);

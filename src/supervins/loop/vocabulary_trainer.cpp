@@ -57,7 +57,8 @@ class TreeBuilder {
       for (int chunk = range.start; chunk < range.end; ++chunk) {
         const std::size_t end = std::min(n, static_cast<std::size_t>(chunk + 1) * 4096);
         for (std::size_t i = static_cast<std::size_t>(chunk) * 4096; i < end; ++i) {
-          scales_[i] = quantizeDescriptor(data_.row(static_cast<Eigen::Index>(i)).data(), dim_, quantized_.data() + i * d);
+          scales_[i] =
+              quantizeDescriptor(data_.row(static_cast<Eigen::Index>(i)).data(), dim_, quantized_.data() + i * d);
         }
       }
     });
@@ -192,7 +193,8 @@ Vocabulary trainVocabulary(const TrainingSet& set, const VocabularyTrainingOptio
       }
     }
     level = std::move(next);
-    if (progress) progress({depth + 1, options.levels, nodes_split, leaf_count + (depth + 1 == options.levels ? level.size() : 0)});
+    if (progress)
+      progress({depth + 1, options.levels, nodes_split, leaf_count + (depth + 1 == options.levels ? level.size() : 0)});
   }
   for (auto& pending : level) leaves.emplace_back(pending.node, std::move(pending.rows));
 
