@@ -94,7 +94,7 @@ INSTANTIATE_TEST_SUITE_P(
                       // EuRoC CSV ground truth read directly (the reference converted it to TUM first).
                       TumCase{"euroc_v1_02", "openvins_euroc_groundtruth/V1_02_medium.csv", "evo_test_data/V102.txt",
                               794, 0.091686, 0.081470, 0.077796}),
-    [](const ::testing::TestParamInfo<TumCase>& info) { return std::string(info.param.name); });
+    [](const ::testing::TestParamInfo<TumCase>& param_info) { return std::string(param_info.param.name); });
 
 }  // namespace
 }  // namespace supervins::eval
