@@ -4,9 +4,9 @@
 #include <cstdio>
 #include <exception>
 
-#include <CLI/CLI.hpp>
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
+#include <CLI/CLI.hpp>
 
 #include "commands/commands.h"
 
@@ -26,6 +26,7 @@ int main(int argc, char** argv) {
   supervins::app::registerEvalCommand(app);
   supervins::app::registerDemoTrajectoryCommand(app);
   supervins::app::registerVocabCommand(app);
+  supervins::app::registerSimCommand(app);
 
   spdlog::set_pattern("[%l] %v");
   try {

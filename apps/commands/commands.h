@@ -12,5 +12,6 @@ void registerRunCommand(CLI::App& app);
 void registerEvalCommand(CLI::App& app);
 void registerDemoTrajectoryCommand(CLI::App& app);
 void registerVocabCommand(CLI::App& app);
+void registerSimCommand(CLI::App& app);
 
 }  // namespace supervins::app
