@@ -32,12 +32,14 @@ ADAPTATION_RANGE = homographies.HomographyRange(max_rotation_deg=20.0, scale_ran
                                                 max_perspective=0.15)
 
 
-def crops_for_training(n_per_photo: int, height: int, width: int, seed: int):
+def crops_for_training(n_per_photo: int, height: int, width: int, seed: int, min_fraction: float = 0.25,
+                       max_fraction: float = 0.9):
     train, _ = photos.split_photos()
     out = []
     for i, p in enumerate(train):
         rng = np.random.default_rng([seed, i])
-        out += photos.random_crops(photos.load_grey(p), n_per_photo, height, width, rng)
+        out += photos.random_crops(photos.load_grey(p), n_per_photo, height, width, rng, min_fraction, max_fraction,
+                                   min_texture=photos.MIN_TEXTURED_BLOCKS)
     return np.stack(out), photos.photo_fingerprint(train)
 
 
@@ -73,12 +75,15 @@ def main() -> int:
                         help="on the averaged probability (our MagicPoint's peaks are low: 0.015 left ~15 points per crop)")
     parser.add_argument("--nms-radius", type=int, default=4)
     parser.add_argument("--max-keypoints", type=int, default=400)
+    parser.add_argument("--crop-min", type=float, default=0.25, help="smallest crop, fraction of the photo's width")
+    parser.add_argument("--crop-max", type=float, default=0.9, help="largest crop, fraction of the photo's width")
     parser.add_argument("--output", default="", help="default: training/data/ha_<fingerprint>_<n>.npz")
     args = parser.parse_args()
     device = common.setup(args)
     log = common.Progress(1, 0, os.path.join(args.run_dir, "log.txt")).message
 
-    images, fingerprint = crops_for_training(args.crops_per_photo, args.height, args.width, args.seed)
+    images, fingerprint = crops_for_training(args.crops_per_photo, args.height, args.width, args.seed, args.crop_min,
+                                             args.crop_max)
     output = args.output or os.path.join(common.DATA_DIR, f"ha_{fingerprint}_{len(images)}.npz")
     if os.path.exists(output) and not args.fresh:
         log(f"homographic adaptation: {output} exists")

@@ -101,6 +101,9 @@ def main() -> int:
     parser.add_argument("--vio-fraction", type=float, default=0.7)
     parser.add_argument("--degrade-p", type=float, default=0.7)
     parser.add_argument("--checkpoint-every", type=int, default=50)
+    parser.add_argument("--init", default="",
+                        help="start from these matcher weights (e.g. the previous round's: attention and positional "
+                             "encoding carry over, the input projection adapts to the new descriptors)")
     args = parser.parse_args()
     device = common.setup(args)
     ckpt_path = os.path.join(args.run_dir, "checkpoint.pt")
@@ -123,6 +126,8 @@ def main() -> int:
         opt.load_state_dict(state["optimizer"])
         sched.load_state_dict(state["scheduler"])
         start = state["step"]
+    elif args.init:
+        model.load_state_dict(torch.load(args.init, map_location="cpu"))
     progress = common.Progress(args.steps, start, os.path.join(args.run_dir, "log.txt"))
     progress.message(f"lightglue: steps {start}..{args.steps}, {args.batch} pairs/step, {args.keypoints} keypoints, "
                      f"device {device}, bf16 {bf16}")

@@ -13,6 +13,13 @@ same places and the descriptors agree across a dark, blurred view and a clean on
 Loss: the detector cross-entropy on both views (the warped labels in view 1; cells that do not
 see the source are ignored) + an InfoNCE descriptor loss in both directions
 (supervins_training.losses.descriptor_nce). Starts from the MagicPoint weights; resumable.
+
+Keeping MagicPoint's localisation (round 2, see models/MODEL_CARD.md): in round 1 the descriptor
+loss (~7, against ~1.2 for the detector) reshaped the shared encoder and the median distance of the
+detections to synthetic corners went from 1.0 px (MagicPoint) to 2.3 px. So `--synthetic` adds
+synthetic-shape images with their exact corner labels to every step (detector loss only),
+`--freeze` keeps the full- and half-resolution stages (which carry the sub-cell position) as
+MagicPoint trained them, and `--descriptor-weight` balances the two losses.
 """
 
 import argparse
@@ -25,7 +32,9 @@ import torch.nn.functional as F
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import supervins_models as sm  # noqa: E402
+import train_magicpoint  # noqa: E402
 from supervins_training import common, homographies, losses, photometric  # noqa: E402
+from supervins_training.synthetic_shapes import ShapesConfig  # noqa: E402
 
 
 def make_pair(image: np.ndarray, kmap: np.ndarray, rng: np.random.Generator, degrade_p: float):
@@ -82,13 +91,21 @@ def main() -> int:
     parser.add_argument("--descriptor-weight", type=float, default=1.0)
     parser.add_argument("--degrade-p", type=float, default=0.7)
     parser.add_argument("--checkpoint-every", type=int, default=100)
+    parser.add_argument("--synthetic", type=int, default=0,
+                        help="synthetic-shape images (MagicPoint's data, exact corner labels) added to every step")
+    parser.add_argument("--synthetic-weight", type=float, default=1.0)
+    parser.add_argument("--synthetic-images", type=int, default=12000, help="size of MagicPoint's synthetic set")
+    parser.add_argument("--freeze", default="", help="comma-separated parameter-name prefixes kept fixed, e.g. conv1,conv2")
     args = parser.parse_args()
     device = common.setup(args)
     ckpt_path = os.path.join(args.run_dir, "checkpoint.pt")
 
     model = sm.SuperPoint(widths=common.SUPERPOINT_WIDTHS, descriptor_dim=common.SUPERPOINT_DESCRIPTOR_DIM)
     model = model.to(device).to(memory_format=torch.channels_last)
-    opt = torch.optim.Adam(model.parameters(), lr=args.lr)
+    frozen = tuple(p for p in args.freeze.split(",") if p)
+    for name, param in model.named_parameters():
+        param.requires_grad_(not name.startswith(frozen) if frozen else True)
+    opt = torch.optim.Adam([p for p in model.parameters() if p.requires_grad], lr=args.lr)
     sched = torch.optim.lr_scheduler.OneCycleLR(opt, max_lr=args.lr, total_steps=args.steps,
                                                 pct_start=max(0.05, 3.0 / args.steps))
     start = 0
@@ -107,7 +124,9 @@ def main() -> int:
                      f"bf16 {not args.no_bf16}")
     data = dict(np.load(args.labels))
     progress.message(f"superpoint: {len(data['images'])} crops, {data['keypoints'].sum() / len(data['images']):.0f} "
-                     "labelled keypoints per crop")
+                     f"labelled keypoints per crop; frozen: {frozen or 'none'}; synthetic images per step: {args.synthetic}")
+    shapes = (train_magicpoint.shapes_dataset(args.synthetic_images, 0, ShapesConfig(), progress.message)
+              if args.synthetic > 0 else None)
 
     model.train()
     for step in range(start, args.steps):
@@ -124,11 +143,18 @@ def main() -> int:
             logits[b:], losses.cell_labels(k1), cells1)
         des = losses.descriptor_nce(desc[:b], desc[b:], p01, v01) + losses.descriptor_nce(desc[b:], desc[:b], p10, v10)
         loss = det + args.descriptor_weight * des
+        syn = torch.zeros(())
+        if shapes is not None:
+            simg, skp = train_magicpoint.batch(shapes, rng, args.synthetic, args.degrade_p)
+            with common.autocast(device, not args.no_bf16):
+                slogits = model.forward_heads(simg.to(device).to(memory_format=torch.channels_last))["logits"]
+            syn = losses.detector_loss(slogits.float(), losses.cell_labels(skp.to(device)))
+            loss = loss + args.synthetic_weight * syn
         opt.zero_grad(set_to_none=True)
         loss.backward()
         opt.step()
         sched.step()
-        progress.update(step, {"loss": float(loss), "det": float(det), "desc": float(des)})
+        progress.update(step, {"loss": float(loss), "det": float(det), "desc": float(des), "syn": float(syn)})
         if (step + 1) % args.checkpoint_every == 0 or step + 1 == args.steps:
             common.save_checkpoint(ckpt_path, {"model": model.state_dict(), "optimizer": opt.state_dict(),
                                                "scheduler": sched.state_dict(), "step": step + 1})
