@@ -19,7 +19,9 @@ loss (~7, against ~1.2 for the detector) reshaped the shared encoder and the med
 detections to synthetic corners went from 1.0 px (MagicPoint) to 2.3 px. So `--synthetic` adds
 synthetic-shape images with their exact corner labels to every step (detector loss only),
 `--freeze` keeps the full- and half-resolution stages (which carry the sub-cell position) as
-MagicPoint trained them, and `--descriptor-weight` balances the two losses.
+MagicPoint trained them, and `--descriptor-weight` balances the two losses. With all three at
+LR 5e-4 the detector loss diverged after the warm-up (2.4 -> 44 by step 320, the synthetic term
+0.2 -> 8); the shipped recipe uses LR 2e-4 and `--clip-grad 1` (gradient-norm clipping).
 """
 
 import argparse
@@ -95,6 +97,8 @@ def main() -> int:
                         help="synthetic-shape images (MagicPoint's data, exact corner labels) added to every step")
     parser.add_argument("--synthetic-weight", type=float, default=1.0)
     parser.add_argument("--synthetic-images", type=int, default=12000, help="size of MagicPoint's synthetic set")
+    parser.add_argument("--clip-grad", type=float, default=0.0,
+                        help="clip the gradient's global norm to this (0: off); with Adam it only damps outlier steps")
     parser.add_argument("--freeze", default="", help="comma-separated parameter-name prefixes kept fixed, e.g. conv1,conv2")
     args = parser.parse_args()
     device = common.setup(args)
@@ -152,9 +156,12 @@ def main() -> int:
             loss = loss + args.synthetic_weight * syn
         opt.zero_grad(set_to_none=True)
         loss.backward()
+        trainable = [p for p in model.parameters() if p.requires_grad]
+        gnorm = torch.nn.utils.clip_grad_norm_(trainable, args.clip_grad if args.clip_grad > 0 else float("inf"))
         opt.step()
         sched.step()
-        progress.update(step, {"loss": float(loss), "det": float(det), "desc": float(des), "syn": float(syn)})
+        progress.update(step, {"loss": float(loss), "det": float(det), "desc": float(des), "syn": float(syn),
+                               "gnorm": float(gnorm)})
         if (step + 1) % args.checkpoint_every == 0 or step + 1 == args.steps:
             common.save_checkpoint(ckpt_path, {"model": model.state_dict(), "optimizer": opt.state_dict(),
                                                "scheduler": sched.state_dict(), "step": step + 1})
