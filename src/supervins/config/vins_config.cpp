@@ -227,6 +227,7 @@ VinsConfig readVinsConfig(const std::filesystem::path& path, const VinsConfigOpt
     f.extractor_weight_path = resolve(dir, yaml.getString("extractor_weight_path")).string();
   if (yaml.has("matcher_weight_path"))
     f.matcher_weight_path = resolve(dir, yaml.getString("matcher_weight_path")).string();
+  f.learned = readLearnedTrackerConfig(yaml, dir, f.learned);
 
   e.keyframe_parallax = yaml.getDouble("keyframe_parallax");
   e.max_solver_time = yaml.getDouble("max_solver_time");
@@ -249,7 +250,8 @@ VinsConfig readVinsConfig(const std::filesystem::path& path, const VinsConfigOpt
 
   for (const auto& entry : yaml.root()) {
     const std::string key = entry.first.as<std::string>();
-    if (readKeys().count(key) == 0 && ignoredVinsKeys().count(key) == 0) out.unknown_keys.push_back(key);
+    if (readKeys().count(key) == 0 && ignoredVinsKeys().count(key) == 0 && learnedTrackerConfigKeys().count(key) == 0)
+      out.unknown_keys.push_back(key);
   }
 
   f.validate(yaml.path());

@@ -1,3 +1,4 @@
 supervins_module(frontend
-  SOURCES klt_feature_tracker.cpp frontend_config.cpp
-  DEPS supervins::common supervins::camera supervins::features opencv_core)
+  SOURCES klt_feature_tracker.cpp frontend_config.cpp learned_tracker_config.cpp learned_extractor.cpp
+          learned_feature_tracker.cpp
+  DEPS supervins::common supervins::camera supervins::features supervins::nn opencv_core)

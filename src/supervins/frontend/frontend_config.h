@@ -5,6 +5,8 @@
 
 #include <string>
 
+#include "supervins/frontend/learned_tracker_config.h"
+
 namespace supervins {
 
 struct FrontendConfig {
@@ -50,6 +52,8 @@ struct FrontendConfig {
   /// config file's folder when relative. Empty when the config does not name them.
   std::string extractor_weight_path;
   std::string matcher_weight_path;
+  /// The learned front end's own settings (learned_tracker_config.h).
+  LearnedTrackerConfig learned;
 
   /// Throws ConfigError(source, key, what) for the first out-of-range value, naming its key.
   void validate(const std::string& source = "front end config") const;

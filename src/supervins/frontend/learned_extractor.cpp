@@ -1,0 +1,59 @@
+#include "supervins/frontend/learned_extractor.h"
+
+#include <cmath>
+
+#include <opencv2/imgproc.hpp>
+
+namespace supervins {
+
+LearnedExtractor::LearnedExtractor(const LearnedExtractorOptions& options) : options_(options) {
+  if (options_.kind == LearnedExtractorKind::kSuperPoint) {
+    auto config = nn::SuperPointConfig::fromWeights(options_.weights);
+    config.max_keypoints = options_.max_keypoints;
+    config.keypoint_threshold = options_.keypoint_threshold;
+    config.nms_radius = options_.nms_radius;
+    config.precision = options_.precision;
+    superpoint_ = std::make_unique<nn::SuperPoint>(options_.weights, config);
+  } else {
+    nn::XFeatConfig config;
+    config.max_keypoints = options_.max_keypoints;
+    config.precision = options_.precision;
+    xfeat_ = std::make_unique<nn::XFeat>(options_.weights, config);
+  }
+}
+
+int LearnedExtractor::descriptorDim() const { return superpoint_ ? superpoint_->config().descriptor_dim : 64; }
+
+cv::Size LearnedExtractor::networkSize(cv::Size size) const {
+  const int long_side = std::max(size.width, size.height);
+  if (options_.long_side <= 0 || options_.long_side >= long_side) return size;
+  const double scale = static_cast<double>(options_.long_side) / long_side;
+  return {std::max(1, static_cast<int>(std::lround(size.width * scale))),
+          std::max(1, static_cast<int>(std::lround(size.height * scale)))};
+}
+
+void LearnedExtractor::extract(const cv::Mat& gray, LearnedKeypoints& out) {
+  const cv::Size net_size = networkSize(gray.size());
+  const cv::Mat* input = &gray;
+  if (net_size != gray.size()) {
+    // INTER_AREA averages the pixels a network pixel covers: no aliasing, less noise in the dark.
+    cv::resize(gray, resized_, net_size, 0, 0, cv::INTER_AREA);
+    input = &resized_;
+  }
+  if (superpoint_) {
+    superpoint_->detectAndDescribe(*input, out.net);
+  } else {
+    xfeat_->detectAndDescribe(*input, out.net);
+  }
+  out.net_size = {net_size.width, net_size.height};
+  // Pixel centres sit at integers in both images: u = (x + 0.5) * W / w - 0.5.
+  const double sx = static_cast<double>(gray.cols) / net_size.width;
+  const double sy = static_cast<double>(gray.rows) / net_size.height;
+  out.uv.resize(out.net.size());
+  for (std::size_t i = 0; i < out.net.size(); ++i) {
+    const Eigen::Vector2f& k = out.net.keypoints[i];
+    out.uv[i] = {(k.x() + 0.5) * sx - 0.5, (k.y() + 0.5) * sy - 0.5};
+  }
+}
+
+}  // namespace supervins

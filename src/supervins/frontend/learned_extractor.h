@@ -1,0 +1,65 @@
+#pragma once
+// A learned keypoint extractor as the learned tracker uses it: SuperPoint or XFeat run on the
+// image resized to a configured long side. Keypoints come out twice: in the pixels of the image
+// the network saw (what LightGlue must be given, with that image's size, so that its positional
+// encoding is normalised as in training) and mapped back to the original image's pixels (what
+// the estimator needs). SuperVINS normalises with the original size instead, which shifts the
+// positional encoding whenever the network input is resized.
+
+#include <filesystem>
+#include <memory>
+#include <vector>
+
+#include <Eigen/Core>
+#include <opencv2/core.hpp>
+
+#include "supervins/nn/features.h"
+#include "supervins/nn/superpoint.h"
+#include "supervins/nn/xfeat.h"
+
+namespace supervins {
+
+enum class LearnedExtractorKind { kSuperPoint, kXFeat };
+
+struct LearnedExtractorOptions {
+  LearnedExtractorKind kind = LearnedExtractorKind::kSuperPoint;
+  std::filesystem::path weights;
+  int long_side = 0;  ///< 0 = full size
+  int max_keypoints = 400;
+  float keypoint_threshold = 0.005f;  ///< SuperPoint only (XFeat keeps its official 0.05)
+  int nms_radius = 4;                 ///< SuperPoint only
+  nn::Precision precision = nn::Precision::kFp32;
+};
+
+/// One image's keypoints: `net` in network pixels (sorted by descending score, as the networks
+/// return them), `uv` the same points in original pixels.
+struct LearnedKeypoints {
+  nn::Features net;
+  std::vector<Eigen::Vector2d> uv;
+  Eigen::Vector2i net_size = Eigen::Vector2i::Zero();  ///< (width, height) the network saw
+
+  std::size_t size() const { return uv.size(); }
+};
+
+class LearnedExtractor {
+ public:
+  /// Loads the weights (InputError naming the file or tensor when they are absent or wrong).
+  explicit LearnedExtractor(const LearnedExtractorOptions& options);
+
+  /// Extracts from an 8-bit grey image into `out`, reusing its storage.
+  void extract(const cv::Mat& gray, LearnedKeypoints& out);
+
+  int descriptorDim() const;
+  const LearnedExtractorOptions& options() const { return options_; }
+
+  /// The size the network sees for an image of `size` (the long side scaled to long_side).
+  cv::Size networkSize(cv::Size size) const;
+
+ private:
+  LearnedExtractorOptions options_;
+  std::unique_ptr<nn::SuperPoint> superpoint_;
+  std::unique_ptr<nn::XFeat> xfeat_;
+  cv::Mat resized_;  // reused across frames
+};
+
+}  // namespace supervins

@@ -1,0 +1,402 @@
+#include "supervins/frontend/learned_feature_tracker.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+#include <utility>
+
+#include <fmt/format.h>
+
+#include "supervins/common/error.h"
+
+namespace supervins {
+
+namespace {
+
+template <typename T>
+void keepFlagged(std::vector<T>& values, const std::vector<std::uint8_t>& keep) {
+  std::size_t out = 0;
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    if (keep[i]) values[out++] = std::move(values[i]);
+  }
+  values.resize(out);
+}
+
+Eigen::Vector2d toEigen(const cv::Point2f& p) { return {static_cast<double>(p.x), static_cast<double>(p.y)}; }
+
+cv::Point2f toPoint(const Eigen::Vector2d& p) { return {static_cast<float>(p.x()), static_cast<float>(p.y())}; }
+
+double msSince(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+LearnedExtractorOptions extractorOptions(const LearnedTrackerConfig& c, const LearnedNetworks& n) {
+  LearnedExtractorOptions o;
+  o.kind = n.extractor;
+  o.weights = n.extractor_weights;
+  o.long_side = c.long_side;
+  o.max_keypoints = c.max_keypoints;
+  o.keypoint_threshold = static_cast<float>(c.keypoint_threshold);
+  o.nms_radius = c.nms_radius;
+  o.precision = nn::parsePrecision(c.precision);
+  return o;
+}
+
+nn::LightGlueConfig matcherConfig(const FrontendConfig& c, const std::filesystem::path& weights) {
+  nn::LightGlueConfig g = nn::LightGlueConfig::fromWeights(weights);
+  // The score threshold of the matching enhancement is LightGlue's own filter: both keep mutual
+  // best matches whose probability reaches it.
+  g.filter_threshold = static_cast<float>(c.match_score_threshold);
+  // fromWeights switched adaptive depth / width off when the file lacks their heads; keep that.
+  if (g.depth_confidence > 0.0f) g.depth_confidence = static_cast<float>(c.learned.depth_confidence);
+  if (g.width_confidence > 0.0f) g.width_confidence = static_cast<float>(c.learned.width_confidence);
+  return g;
+}
+
+}  // namespace
+
+void LearnedFeatureTracker::LostTracks::clear() {
+  ids.clear();
+  lengths.clear();
+  keypoints.clear();
+  descriptors.clear();
+  xy.clear();
+  age.clear();
+  matched.clear();
+}
+
+LearnedFeatureTracker::LearnedFeatureTracker(const FrontendConfig& config, TrackerCameras cameras,
+                                             const LearnedNetworks& networks)
+    : config_(config),
+      learned_(config.learned),
+      cameras_(std::move(cameras)),
+      name_(networks.name),
+      extractor_((config.validate(), config.learned.validate(), extractorOptions(config.learned, networks))),
+      matcher_(networks.matcher_weights, matcherConfig(config, networks.matcher_weights)),
+      homography_ransac_(
+          features::HomographyRansacOptions{config.ransac_reproj_threshold, config.virtual_focal_px, 0.995}),
+      fundamental_ransac_(
+          features::FundamentalRansacOptions{config.ransac_reproj_threshold, config.virtual_focal_px, 0.99}) {
+  if (!cameras_.cam0) throw std::invalid_argument("LearnedFeatureTracker: cam0 is required");
+  if (matcher_.config().input_dim != extractor_.descriptorDim())
+    throw ConfigError(networks.matcher_weights.string(), "matcher_weight_path",
+                      fmt::format("this matcher takes {}-d descriptors, the extractor {} gives {}-d",
+                                  matcher_.config().input_dim, networks.extractor_weights.string(),
+                                  extractor_.descriptorDim()));
+  if (cameras_.cam1 && config_.stereo_epipolar_threshold_px > 0.0)
+    epipolar_check_.emplace(cameras_.T_cam0_cam1, config_.stereo_epipolar_threshold_px, config_.virtual_focal_px);
+  if (config_.equalize) clahe_ = cv::createCLAHE(3.0, cv::Size(8, 8));
+}
+
+void LearnedFeatureTracker::checkImage(const cv::Mat& image, const camera::CameraModel& camera,
+                                       const char* which) const {
+  if (image.empty()) throw InputError(fmt::format("front end: the {} image is empty", which));
+  if (image.type() != CV_8UC1)
+    throw InputError(
+        fmt::format("front end: the {} image must be 8-bit grey, found OpenCV type {}", which, image.type()));
+  if (image.cols != camera.width() || image.rows != camera.height())
+    throw InputError(fmt::format("front end: the {} image is {}x{}, the calibration says {}x{}", which, image.cols,
+                                 image.rows, camera.width(), camera.height()));
+}
+
+const cv::Mat& LearnedFeatureTracker::prepare(const cv::Mat& image, cv::Mat& buffer) const {
+  if (!clahe_) return image;
+  clahe_->apply(image, buffer);
+  return buffer;
+}
+
+FeatureFrame LearnedFeatureTracker::track(const StereoImages& images) {
+  checkImage(images.left, *cameras_.cam0, "left");
+  const bool has_right = !images.right.empty();
+  if (has_right && !cameras_.cam1)
+    throw std::invalid_argument("LearnedFeatureTracker: a right image was given to a monocular tracker");
+  if (has_right) checkImage(images.right, *cameras_.cam1, "right");
+  if (previous_t_ && images.t <= *previous_t_)
+    throw InputError(fmt::format("front end: frame time stamp {} is not after the previous one ({})",
+                                 formatSeconds(images.t), formatSeconds(*previous_t_)));
+  const double dt = previous_t_ ? toSeconds(images.t - *previous_t_) : 0.0;
+
+  stats_ = TrackingStats{};
+  learned_stats_ = LearnedTrackingStats{};
+  auto t0 = std::chrono::steady_clock::now();
+  extractor_.extract(prepare(images.left, equalized_left_), current_);
+  learned_stats_.extract_ms = msSince(t0);
+  learned_stats_.keypoints = static_cast<int>(current_.size());
+
+  t0 = std::chrono::steady_clock::now();
+  matchToReference();
+  learned_stats_.match_ms = msSince(t0);
+  rejectWithRansac();
+  applySpreadMask();
+  rememberLostTracks();
+  detectNewFeatures(images.left.size());
+
+  if (has_right && learned_.stereo) {
+    t0 = std::chrono::steady_clock::now();
+    matchRight(prepare(images.right, equalized_right_));
+    learned_stats_.stereo_ms = msSince(t0);
+  } else {
+    right_status_.assign(ids_.size(), 0);
+  }
+
+  FeatureFrame frame = makeFrame(images.t, dt);
+  becomeReference();
+  previous_t_ = images.t;
+  return frame;
+}
+
+void LearnedFeatureTracker::matchToReference() {
+  ids_.clear();
+  track_lengths_.clear();
+  keypoint_index_.clear();
+  uv_.clear();
+  xy_.clear();
+  previous_xy_.clear();
+  recovered_.clear();
+  previous_matched_.assign(previous_ids_.size(), 0);
+  lost_.matched.assign(lost_.ids.size(), 0);
+  if (reference_keypoints_.empty() || current_.size() == 0) return;
+
+  // The recently lost tracks join the previous frame's keypoints as extra reference points.
+  reference_keypoints_.resize(reference_frame_points_);
+  reference_descriptors_.resize(reference_frame_points_ * static_cast<std::size_t>(extractor_.descriptorDim()));
+  reference_keypoints_.insert(reference_keypoints_.end(), lost_.keypoints.begin(), lost_.keypoints.end());
+  reference_descriptors_.insert(reference_descriptors_.end(), lost_.descriptors.begin(), lost_.descriptors.end());
+
+  matcher_.match(reference_keypoints_, reference_descriptors_.data(), reference_size_, current_.net.keypoints,
+                 current_.net.descriptors.data(), current_.net_size, match_result_);
+  learned_stats_.matches = static_cast<int>(match_result_.matches.size());
+
+  for (const nn::Match& m : match_result_.matches) {
+    const auto r = static_cast<std::size_t>(m.index0);
+    const auto j = static_cast<std::size_t>(m.index1);
+    if (r < reference_frame_points_) {
+      const int t = reference_track_[r];
+      if (t < 0) continue;  // an untracked keypoint of the previous frame
+      const auto ti = static_cast<std::size_t>(t);
+      previous_matched_[ti] = 1;
+      ids_.push_back(previous_ids_[ti]);
+      track_lengths_.push_back(previous_lengths_[ti] + 1);
+      previous_xy_.push_back(previous_track_xy_[ti]);
+      recovered_.push_back(0);
+    } else {
+      const std::size_t l = r - reference_frame_points_;
+      lost_.matched[l] = 1;
+      ids_.push_back(lost_.ids[l]);
+      track_lengths_.push_back(lost_.lengths[l] + 1);
+      previous_xy_.push_back(lost_.xy[l]);
+      recovered_.push_back(1);
+    }
+    keypoint_index_.push_back(static_cast<int>(j));
+    uv_.push_back(toPoint(current_.uv[j]));
+    xy_.push_back(cameras_.cam0->liftToNormalizedPlane(current_.uv[j]));
+  }
+  stats_.tracked = static_cast<int>(ids_.size());
+}
+
+void LearnedFeatureTracker::keepTracks(const std::vector<std::uint8_t>& keep) {
+  keepFlagged(ids_, keep);
+  keepFlagged(track_lengths_, keep);
+  keepFlagged(keypoint_index_, keep);
+  keepFlagged(uv_, keep);
+  keepFlagged(xy_, keep);
+  keepFlagged(previous_xy_, keep);
+  keepFlagged(recovered_, keep);
+}
+
+void LearnedFeatureTracker::rejectWithRansac() {
+  if (ids_.empty() || learned_.ransac_model == LearnedRansacModel::kNone) return;
+  if (learned_.ransac_model == LearnedRansacModel::kHomography) {
+    homography_ransac_.reject(previous_xy_, xy_, status_);
+  } else {
+    fundamental_ransac_.reject(previous_xy_, xy_, cv::Size(cameras_.cam0->width(), cameras_.cam0->height()), status_);
+  }
+  const auto kept = static_cast<int>(std::count(status_.begin(), status_.end(), std::uint8_t{1}));
+  stats_.rejected_ransac = static_cast<int>(ids_.size()) - kept;
+  if (stats_.rejected_ransac > 0) keepTracks(status_);
+}
+
+void LearnedFeatureTracker::applySpreadMask() {
+  spread_mask_.build(cv::Size(cameras_.cam0->width(), cameras_.cam0->height()), config_.min_dist, uv_,
+                     track_lengths_, status_);
+  const auto kept = static_cast<int>(std::count(status_.begin(), status_.end(), std::uint8_t{1}));
+  stats_.dropped_by_mask = static_cast<int>(ids_.size()) - kept;
+  if (stats_.dropped_by_mask > 0) keepTracks(status_);
+  learned_stats_.recovered = static_cast<int>(std::count(recovered_.begin(), recovered_.end(), std::uint8_t{1}));
+}
+
+void LearnedFeatureTracker::rememberLostTracks() {
+  // Tracks of the previous frame that LightGlue did not match, and older lost tracks that are
+  // still young enough, stay available for recovery. Tracks removed on purpose (RANSAC
+  // outliers, masked) are not lost: their match was found and refused.
+  next_lost_.clear();
+  if (learned_.recovery_frames <= 0) {
+    std::swap(lost_, next_lost_);
+    return;
+  }
+  const auto dim = static_cast<std::size_t>(extractor_.descriptorDim());
+  auto remember = [&](FeatureId id, int length, const Eigen::Vector2f& keypoint, const float* descriptor,
+                      const Eigen::Vector2d& xy, int age) {
+    next_lost_.ids.push_back(id);
+    next_lost_.lengths.push_back(length);
+    next_lost_.keypoints.push_back(keypoint);
+    next_lost_.descriptors.insert(next_lost_.descriptors.end(), descriptor, descriptor + dim);
+    next_lost_.xy.push_back(xy);
+    next_lost_.age.push_back(age);
+  };
+  for (std::size_t t = 0; t < previous_ids_.size(); ++t) {
+    if (previous_matched_[t]) continue;
+    const auto k = static_cast<std::size_t>(previous_keypoint_index_[t]);
+    remember(previous_ids_[t], previous_lengths_[t], reference_keypoints_[k], reference_descriptors_.data() + k * dim,
+             previous_track_xy_[t], 1);
+  }
+  for (std::size_t l = 0; l < lost_.ids.size(); ++l) {
+    if (lost_.matched[l] || lost_.age[l] + 1 > learned_.recovery_frames) continue;
+    remember(lost_.ids[l], lost_.lengths[l], lost_.keypoints[l], lost_.descriptors.data() + l * dim, lost_.xy[l],
+             lost_.age[l] + 1);
+  }
+  std::swap(lost_, next_lost_);
+}
+
+void LearnedFeatureTracker::detectNewFeatures(cv::Size image_size) {
+  const std::size_t before = ids_.size();
+  if (static_cast<int>(before) >= config_.max_cnt) return;
+  spread_mask_.freeMask().copyTo(free_mask_);  // keeps its allocation from frame to frame
+  used_.assign(current_.size(), 0);
+  for (const int k : keypoint_index_) used_[static_cast<std::size_t>(k)] = 1;
+  const int radius = static_cast<int>(std::lround(config_.min_dist));
+  // Keypoints come in descending score, so the strongest free ones become tracks.
+  for (std::size_t k = 0; k < current_.size() && static_cast<int>(ids_.size()) < config_.max_cnt; ++k) {
+    if (used_[k]) continue;
+    const Eigen::Vector2d& uv = current_.uv[k];
+    const int x = static_cast<int>(std::lround(uv.x()));
+    const int y = static_cast<int>(std::lround(uv.y()));
+    if (x < 0 || y < 0 || x >= image_size.width || y >= image_size.height) continue;
+    if (free_mask_.at<std::uint8_t>(y, x) == 0) continue;
+    if (radius > 0) cv::circle(free_mask_, cv::Point(x, y), radius, cv::Scalar(0), cv::FILLED);
+    const Eigen::Vector2d xy = cameras_.cam0->liftToNormalizedPlane(uv);
+    ids_.push_back(next_id_++);
+    track_lengths_.push_back(1);
+    keypoint_index_.push_back(static_cast<int>(k));
+    uv_.push_back(toPoint(uv));
+    xy_.push_back(xy);
+    previous_xy_.push_back(xy);
+    recovered_.push_back(0);
+  }
+  stats_.detected = static_cast<int>(ids_.size() - before);
+}
+
+void LearnedFeatureTracker::matchRight(const cv::Mat& right_image) {
+  extractor_.extract(right_image, right_);
+  const std::size_t n = ids_.size();
+  right_status_.assign(n, 0);
+  right_uv_.resize(n);
+  right_xy_.resize(n);
+  if (n == 0 || right_.size() == 0) return;
+  // Only the tracks go to the matcher: the other left keypoints would cost attention and give
+  // nothing to the estimator.
+  const auto dim = static_cast<std::size_t>(extractor_.descriptorDim());
+  subset_keypoints_.resize(n);
+  subset_descriptors_.resize(n * dim);
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto k = static_cast<std::size_t>(keypoint_index_[i]);
+    subset_keypoints_[i] = current_.net.keypoints[k];
+    std::copy_n(current_.net.descriptors.data() + k * dim, dim, subset_descriptors_.data() + i * dim);
+  }
+  matcher_.match(subset_keypoints_, subset_descriptors_.data(), current_.net_size, right_.net.keypoints,
+                 right_.net.descriptors.data(), right_.net_size, match_result_);
+  for (const nn::Match& m : match_result_.matches) {
+    const auto i = static_cast<std::size_t>(m.index0);
+    const Eigen::Vector2d& uv = right_.uv[static_cast<std::size_t>(m.index1)];
+    right_uv_[i] = toPoint(uv);
+    right_xy_[i] = cameras_.cam1->liftToNormalizedPlane(uv);
+    if (epipolar_check_ && !epipolar_check_->accepts(xy_[i], right_xy_[i])) {
+      ++stats_.stereo_rejected;
+      continue;
+    }
+    right_status_[i] = 1;
+    ++stats_.stereo_matched;
+  }
+}
+
+FeatureFrame LearnedFeatureTracker::makeFrame(TimestampNs t, double dt) {
+  order_.resize(ids_.size());
+  for (std::size_t i = 0; i < order_.size(); ++i) order_[i] = i;
+  std::sort(order_.begin(), order_.end(), [this](std::size_t a, std::size_t b) { return ids_[a] < ids_[b]; });
+
+  FeatureFrame frame;
+  frame.t = t;
+  frame.observations.reserve(ids_.size() * 2);
+  current_right_.clear();
+  std::size_t previous_right = 0;  // merge cursor: both lists ascend by id
+  for (const std::size_t i : order_) {
+    FeatureObservation left;
+    left.id = ids_[i];
+    left.camera = 0;
+    left.uv = toEigen(uv_[i]);
+    left.xy = xy_[i];
+    // A recovered track skipped frames: its displacement is not one frame's velocity.
+    if (dt > 0.0 && track_lengths_[i] > 1 && !recovered_[i]) left.velocity = (xy_[i] - previous_xy_[i]) / dt;
+    frame.observations.push_back(left);
+    if (!right_status_[i]) continue;
+    FeatureObservation right;
+    right.id = ids_[i];
+    right.camera = 1;
+    right.uv = toEigen(right_uv_[i]);
+    right.xy = right_xy_[i];
+    while (previous_right < previous_right_.size() && previous_right_[previous_right].first < ids_[i])
+      ++previous_right;
+    if (dt > 0.0 && previous_right < previous_right_.size() && previous_right_[previous_right].first == ids_[i])
+      right.velocity = (right_xy_[i] - previous_right_[previous_right].second) / dt;
+    frame.observations.push_back(right);
+    current_right_.emplace_back(ids_[i], right_xy_[i]);
+  }
+  std::swap(previous_right_, current_right_);
+  return frame;
+}
+
+void LearnedFeatureTracker::becomeReference() {
+  reference_keypoints_.assign(current_.net.keypoints.begin(), current_.net.keypoints.end());
+  reference_descriptors_.assign(current_.net.descriptors.begin(), current_.net.descriptors.end());
+  reference_size_ = current_.net_size;
+  reference_frame_points_ = current_.size();
+  reference_track_.assign(current_.size(), -1);
+  for (std::size_t t = 0; t < keypoint_index_.size(); ++t)
+    reference_track_[static_cast<std::size_t>(keypoint_index_[t])] = static_cast<int>(t);
+  previous_ids_ = ids_;
+  previous_lengths_ = track_lengths_;
+  previous_keypoint_index_ = keypoint_index_;
+  previous_track_xy_ = xy_;
+}
+
+std::unique_ptr<FeatureTracker> makeLearnedFeatureTracker(const std::string& name, const FrontendConfig& config,
+                                                          const TrackerCameras& cameras) {
+  LearnedNetworks networks;
+  networks.name = name;
+  auto require = [&](const std::string& path, const char* key, const std::string& hint) {
+    if (path.empty())
+      throw ConfigError("front end config", key, fmt::format("the '{}' front end needs {} ({})", name, key, hint));
+    if (!std::filesystem::is_regular_file(path))
+      throw ConfigError("front end config", key, fmt::format("'{}' does not exist ({})", path, hint));
+    return std::filesystem::path(path);
+  };
+  if (name == "superpoint") {
+    const std::string hint = "the shipped weights are models/*_supervins.safetensors, see config/models.yaml";
+    networks.extractor = LearnedExtractorKind::kSuperPoint;
+    networks.extractor_weights = require(config.extractor_weight_path, "extractor_weight_path", hint);
+    networks.matcher_weights = require(config.matcher_weight_path, "matcher_weight_path", hint);
+  } else if (name == "xfeat") {
+    const std::string hint =
+        "convert ../shared/weights/xfeat_lightglue_onnx/{xfeat_1024_640x360,lighterglue_L3}.onnx with "
+        "/usr/bin/python3 training/onnx_to_safetensors.py IN.onnx OUT.safetensors";
+    networks.extractor = LearnedExtractorKind::kXFeat;
+    networks.extractor_weights = require(config.learned.xfeat_weight_path, "xfeat_weight_path", hint);
+    networks.matcher_weights = require(config.learned.lighterglue_weight_path, "lighterglue_weight_path", hint);
+  } else {
+    throw ConfigError("command line", "frontend", fmt::format("'{}' is not a learned front end", name));
+  }
+  return std::make_unique<LearnedFeatureTracker>(config, cameras, networks);
+}
+
+}  // namespace supervins

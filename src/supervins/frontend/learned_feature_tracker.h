@@ -1,0 +1,170 @@
+#pragma once
+// The SuperVINS front end: a learned extractor (SuperPoint, or XFeat) on every frame, LightGlue
+// matching to the previous frame, track ids carried through the matches, and the paper's
+// matching enhancement:
+//   - LightGlue's match-probability threshold (`matche_score_threshold`);
+//   - RANSAC with a strict threshold (`ransacReprojThreshold`): a homography on the normalised
+//     plane as in the paper, or a fundamental matrix (`learned_ransac_model`);
+//   - a mask of radius r (`min_dist`): no two tracks closer than r (longer tracks win), new
+//     points only outside the masks, topped up to `max_cnt`.
+// Beyond SuperVINS:
+//   - the networks may see a downscaled image (`learned_long_side`); keypoints are mapped back
+//     to original pixels, and LightGlue normalises positions with the size the network saw;
+//   - recovery: a track LightGlue misses in one frame is offered again, with its last descriptor
+//     and position, to the next `recovery_frames` frames in the same LightGlue call, so that a
+//     point missed once keeps its id (SuperVINS starts a new track). The tracker cannot know the
+//     estimator's keyframes (the data flow goes one way), so this memory of recently lost
+//     tracks is what stands in for "the last keyframe"; being one call, it costs only the few
+//     extra points;
+//   - stereo: left tracks matched to the right image's keypoints by LightGlue, then the
+//     calibrated epipolar check (`stereo_epipolar_threshold`).
+// All per-frame buffers are members and are reused; the networks reuse theirs.
+
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <opencv2/imgproc.hpp>
+
+#include "supervins/features/fundamental_ransac.h"
+#include "supervins/features/homography_ransac.h"
+#include "supervins/features/spread_mask.h"
+#include "supervins/features/stereo_epipolar_check.h"
+#include "supervins/frontend/feature_tracker.h"
+#include "supervins/frontend/frontend_config.h"
+#include "supervins/frontend/learned_extractor.h"
+#include "supervins/nn/lightglue.h"
+
+namespace supervins {
+
+/// Which networks a learned tracker runs.
+struct LearnedNetworks {
+  std::string name = "superpoint";  ///< the tracker's name()
+  LearnedExtractorKind extractor = LearnedExtractorKind::kSuperPoint;
+  std::filesystem::path extractor_weights;
+  std::filesystem::path matcher_weights;
+};
+
+/// What the learned parts of the last track() call did, beyond TrackingStats.
+struct LearnedTrackingStats {
+  int keypoints = 0;        ///< extracted in the left image
+  int matches = 0;          ///< LightGlue matches above the score threshold (previous frame + recovery)
+  int recovered = 0;        ///< of the tracked, ids recovered after being missed
+  double extract_ms = 0.0;  ///< left (and right) extraction
+  double match_ms = 0.0;    ///< temporal LightGlue
+  double stereo_ms = 0.0;   ///< left-right LightGlue and the epipolar check
+};
+
+class LearnedFeatureTracker final : public FeatureTracker {
+ public:
+  /// Loads the networks. Throws ConfigError for an invalid config or networks that do not fit
+  /// together (descriptor sizes), InputError for missing or malformed weight files,
+  /// std::invalid_argument for a missing cam0.
+  LearnedFeatureTracker(const FrontendConfig& config, TrackerCameras cameras, const LearnedNetworks& networks);
+
+  std::string name() const override { return name_; }
+  FeatureFrame track(const StereoImages& images) override;
+  const TrackingStats& lastStats() const override { return stats_; }
+  const LearnedTrackingStats& lastLearnedStats() const { return learned_stats_; }
+
+ private:
+  void checkImage(const cv::Mat& image, const camera::CameraModel& camera, const char* which) const;
+  const cv::Mat& prepare(const cv::Mat& image, cv::Mat& buffer) const;
+  void matchToReference();
+  void rejectWithRansac();
+  void applySpreadMask();
+  void rememberLostTracks();
+  void detectNewFeatures(cv::Size image_size);
+  void matchRight(const cv::Mat& right_image);
+  FeatureFrame makeFrame(TimestampNs t, double dt);
+  void becomeReference();
+
+  /// Keeps the tracks whose flag is set, in order.
+  void keepTracks(const std::vector<std::uint8_t>& keep);
+
+  FrontendConfig config_;
+  LearnedTrackerConfig learned_;
+  TrackerCameras cameras_;
+  std::string name_;
+  LearnedExtractor extractor_;
+  nn::LightGlue matcher_;
+  features::SpreadMask spread_mask_;
+  features::HomographyRansac homography_ransac_;
+  features::FundamentalRansac fundamental_ransac_;
+  std::optional<features::StereoEpipolarCheck> epipolar_check_;
+  cv::Ptr<cv::CLAHE> clahe_;  // null unless config.equalize
+
+  FeatureId next_id_ = 0;
+  std::optional<TimestampNs> previous_t_;
+  TrackingStats stats_;
+  LearnedTrackingStats learned_stats_;
+
+  cv::Mat equalized_left_, equalized_right_;
+  LearnedKeypoints current_;  // this frame's left keypoints
+  LearnedKeypoints right_;
+
+  // The reference LightGlue matches against: the previous frame's keypoints (with the track each
+  // one carries, or -1), then the recently lost tracks.
+  std::vector<Eigen::Vector2f> reference_keypoints_;
+  std::vector<float> reference_descriptors_;
+  std::vector<int> reference_track_;
+  Eigen::Vector2i reference_size_ = Eigen::Vector2i::Zero();
+  std::size_t reference_frame_points_ = 0;  ///< how many of the reference points are the previous frame's
+
+  // The current tracks, in parallel arrays (unsorted; sorted by id only in the output).
+  std::vector<FeatureId> ids_;
+  std::vector<int> track_lengths_;
+  std::vector<int> keypoint_index_;  ///< index into current_ (this frame's keypoints)
+  std::vector<cv::Point2f> uv_;
+  std::vector<Eigen::Vector2d> xy_;
+  std::vector<Eigen::Vector2d> previous_xy_;  ///< where it was last seen (normalised plane)
+  std::vector<std::uint8_t> recovered_;
+
+  // The previous frame's tracks (the source of this frame's matches).
+  std::vector<FeatureId> previous_ids_;
+  std::vector<int> previous_lengths_;
+  std::vector<int> previous_keypoint_index_;
+  std::vector<Eigen::Vector2d> previous_track_xy_;
+  std::vector<std::uint8_t> previous_matched_;
+
+  // Recently lost tracks: last descriptor (in network pixels) and how many frames ago.
+  struct LostTracks {
+    std::vector<FeatureId> ids;
+    std::vector<int> lengths;
+    std::vector<Eigen::Vector2f> keypoints;
+    std::vector<float> descriptors;
+    std::vector<Eigen::Vector2d> xy;
+    std::vector<int> age;
+    std::vector<std::uint8_t> matched;
+    void clear();
+  };
+  LostTracks lost_, next_lost_;
+
+  // Right-image matches of the current tracks (parallel to ids_), and the previous frame's right
+  // observations sorted by id, for their velocities.
+  std::vector<std::uint8_t> right_status_;
+  std::vector<cv::Point2f> right_uv_;
+  std::vector<Eigen::Vector2d> right_xy_;
+  std::vector<std::pair<FeatureId, Eigen::Vector2d>> previous_right_;
+  std::vector<std::pair<FeatureId, Eigen::Vector2d>> current_right_;
+
+  // Scratch.
+  nn::MatchResult match_result_;
+  std::vector<Eigen::Vector2f> subset_keypoints_;
+  std::vector<float> subset_descriptors_;
+  std::vector<std::uint8_t> status_;
+  std::vector<std::uint8_t> used_;
+  std::vector<std::size_t> order_;
+  cv::Mat free_mask_;
+};
+
+/// Builds the learned tracker named `name` ("superpoint": extractor_weight_path +
+/// matcher_weight_path; "xfeat": xfeat_weight_path + lighterglue_weight_path) from `config`.
+/// Throws ConfigError naming the key when a weight path is not set or the file is absent.
+std::unique_ptr<FeatureTracker> makeLearnedFeatureTracker(const std::string& name, const FrontendConfig& config,
+                                                          const TrackerCameras& cameras);
+
+}  // namespace supervins

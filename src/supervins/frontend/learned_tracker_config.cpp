@@ -1,0 +1,87 @@
+#include "supervins/frontend/learned_tracker_config.h"
+
+#include <fmt/format.h>
+
+#include "supervins/common/error.h"
+#include "supervins/common/yaml_file.h"
+
+namespace supervins {
+
+namespace {
+
+std::filesystem::path resolved(const std::filesystem::path& dir, const std::string& value) {
+  const std::filesystem::path p(value);
+  return p.is_absolute() ? p : dir / p;
+}
+
+bool readSwitch(const YamlFile& yaml, const std::string& key, bool fallback) {
+  if (!yaml.has(key)) return fallback;
+  const std::string text = yaml.getString(key);
+  if (text == "1" || text == "true" || text == "True") return true;
+  if (text == "0" || text == "false" || text == "False") return false;
+  yaml.fail(key, fmt::format("expected 0 or 1, found '{}'", text));
+}
+
+}  // namespace
+
+void LearnedTrackerConfig::validate(const std::string& source) const {
+  auto fail = [&source](const char* key, const std::string& what) { throw ConfigError(source, key, what); };
+  // Below 64 px the 8x8-cell networks see fewer than 8 cells across.
+  if (long_side != 0 && long_side < 64)
+    fail("learned_long_side", fmt::format("must be 0 (full size) or at least 64, found {}", long_side));
+  if (max_keypoints < 8) fail("learned_max_keypoints", fmt::format("must be at least 8, found {}", max_keypoints));
+  if (!(keypoint_threshold >= 0.0 && keypoint_threshold < 1.0))
+    fail("superpoint_keypoint_threshold", fmt::format("must be in [0, 1), found {}", keypoint_threshold));
+  if (nms_radius < 0 || nms_radius > 32)
+    fail("superpoint_nms_radius", fmt::format("must be in [0, 32], found {}", nms_radius));
+  if (!(depth_confidence <= 1.0))
+    fail("lightglue_depth_confidence", fmt::format("must be at most 1, found {}", depth_confidence));
+  if (!(width_confidence <= 1.0))
+    fail("lightglue_width_confidence", fmt::format("must be at most 1, found {}", width_confidence));
+  if (recovery_frames < 0 || recovery_frames > 100)
+    fail("recovery_frames", fmt::format("must be in [0, 100], found {}", recovery_frames));
+  if (precision != "fp32" && precision != "bf16")
+    fail("nn_precision", fmt::format("must be fp32 or bf16, found '{}'", precision));
+}
+
+const std::set<std::string>& learnedTrackerConfigKeys() {
+  static const std::set<std::string> keys = {
+      "learned_long_side",          "learned_max_keypoints",      "superpoint_keypoint_threshold",
+      "superpoint_nms_radius",      "lightglue_depth_confidence", "lightglue_width_confidence",
+      "learned_ransac_model",       "recovery_frames",            "learned_stereo",
+      "nn_precision",               "xfeat_weight_path",          "lighterglue_weight_path"};
+  return keys;
+}
+
+LearnedTrackerConfig readLearnedTrackerConfig(const YamlFile& yaml, const std::filesystem::path& dir,
+                                              const LearnedTrackerConfig& defaults) {
+  LearnedTrackerConfig c = defaults;
+  c.long_side = yaml.getInt("learned_long_side", c.long_side);
+  c.max_keypoints = yaml.getInt("learned_max_keypoints", c.max_keypoints);
+  c.keypoint_threshold = yaml.getDouble("superpoint_keypoint_threshold", c.keypoint_threshold);
+  c.nms_radius = yaml.getInt("superpoint_nms_radius", c.nms_radius);
+  c.depth_confidence = yaml.getDouble("lightglue_depth_confidence", c.depth_confidence);
+  c.width_confidence = yaml.getDouble("lightglue_width_confidence", c.width_confidence);
+  if (yaml.has("learned_ransac_model")) {
+    const std::string model = yaml.getString("learned_ransac_model");
+    if (model == "homography") {
+      c.ransac_model = LearnedRansacModel::kHomography;
+    } else if (model == "fundamental") {
+      c.ransac_model = LearnedRansacModel::kFundamental;
+    } else if (model == "none") {
+      c.ransac_model = LearnedRansacModel::kNone;
+    } else {
+      yaml.fail("learned_ransac_model", fmt::format("must be homography, fundamental or none, found '{}'", model));
+    }
+  }
+  c.recovery_frames = yaml.getInt("recovery_frames", c.recovery_frames);
+  c.stereo = readSwitch(yaml, "learned_stereo", c.stereo);
+  c.precision = yaml.getString("nn_precision", c.precision);
+  if (yaml.has("xfeat_weight_path")) c.xfeat_weight_path = resolved(dir, yaml.getString("xfeat_weight_path")).string();
+  if (yaml.has("lighterglue_weight_path"))
+    c.lighterglue_weight_path = resolved(dir, yaml.getString("lighterglue_weight_path")).string();
+  c.validate(yaml.path());
+  return c;
+}
+
+}  // namespace supervins

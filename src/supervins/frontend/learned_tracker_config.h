@@ -1,0 +1,70 @@
+#pragma once
+// Settings of the learned front end (LearnedFeatureTracker) that VINS-Fusion / SuperVINS files do
+// not have. SuperVINS' own keys (max_cnt, min_dist, matche_score_threshold, ransacReprojThreshold,
+// extractor_weight_path, matcher_weight_path, F_threshold) stay in FrontendConfig; these are ours,
+// read from the same config file under the key written beside each field. Defaults are the
+// real-time setting measured in docs/benchmarks.md ("Learned front end (end to end)").
+
+#include <filesystem>
+#include <set>
+#include <string>
+
+namespace supervins {
+
+class YamlFile;
+
+/// The two-view model of the matching enhancement's RANSAC.
+enum class LearnedRansacModel {
+  kHomography,   ///< homography on the normalised plane, as in the SuperVINS paper
+  kFundamental,  ///< fundamental matrix (VINS' rejectWithF), exact for any rigid scene
+  kNone,         ///< no RANSAC (for tests and ablations)
+};
+
+struct LearnedTrackerConfig {
+  /// `learned_long_side` [px]: the image is resized so that its longer side has this many
+  /// pixels before the networks see it; keypoints are mapped back to the original pixels.
+  /// 0 keeps the full resolution. 376 halves EuRoC's 752x480: SuperPoint costs ~4x less.
+  int long_side = 376;
+  /// `learned_max_keypoints`: top-k keypoints per image (extractor output, LightGlue input).
+  /// More than max_cnt so that new tracks can be chosen outside the masks.
+  int max_keypoints = 400;
+  /// `superpoint_keypoint_threshold`, `superpoint_nms_radius` [px of the network image]: the
+  /// detector settings the shipped weights were evaluated with (config/models.yaml).
+  double keypoint_threshold = 0.005;
+  int nms_radius = 4;
+  /// `lightglue_depth_confidence`, `lightglue_width_confidence`: LightGlue's adaptive depth and
+  /// width (<= 0 disables either), as the official defaults.
+  double depth_confidence = 0.95;
+  double width_confidence = 0.99;
+  /// `learned_ransac_model`: "homography" (paper), "fundamental" or "none". The threshold is
+  /// ransacReprojThreshold, in pixels of the virtual focal length (as F_threshold).
+  LearnedRansacModel ransac_model = LearnedRansacModel::kHomography;
+  /// `recovery_frames`: a track that LightGlue missed is offered again, with its last descriptor
+  /// and position, for this many following frames, so that a point lost for one frame keeps its
+  /// id (SuperVINS loses it). 0 disables recovery.
+  int recovery_frames = 2;
+  /// `learned_stereo`: in stereo, match left tracks to the right image with LightGlue (+ the
+  /// epipolar check, stereo_epipolar_threshold). 0 runs the learned tracker monocular even when
+  /// a right image comes (halves the cost).
+  bool stereo = true;
+  /// `nn_precision`: "fp32" or "bf16" convolutions (bf16 only pays on CPUs with AVX512-BF16).
+  std::string precision = "fp32";
+  /// `xfeat_weight_path`, `lighterglue_weight_path`: the `xfeat` front end's networks
+  /// (safetensors converted from ../shared/weights by training/onnx_to_safetensors.py),
+  /// resolved against the config file's folder. Empty when the config does not name them.
+  std::string xfeat_weight_path;
+  std::string lighterglue_weight_path;
+
+  /// Throws ConfigError(source, key, what) for the first out-of-range value.
+  void validate(const std::string& source = "front end config") const;
+};
+
+/// The keys above, so that a config reader does not report them as unknown.
+const std::set<std::string>& learnedTrackerConfigKeys();
+
+/// Reads the keys above from `yaml` (missing keys keep `defaults`); relative weight paths are
+/// resolved against `dir`. Throws ConfigError naming the file and key.
+LearnedTrackerConfig readLearnedTrackerConfig(const YamlFile& yaml, const std::filesystem::path& dir,
+                                              const LearnedTrackerConfig& defaults = {});
+
+}  // namespace supervins
