@@ -6,6 +6,7 @@
 #include <opencv2/core.hpp>
 
 #include "commands/commands.h"
+#include "commands/run_loop.h"
 #include "supervins/config/vins_config.h"
 #include "supervins/io/atomic_file.h"
 #include "supervins/io/euroc_dataset.h"
@@ -29,6 +30,7 @@ struct RunArguments {
   std::string stats;
   std::size_t max_frames = 0;
   double progress_s = 2.0;
+  LoopArguments loop;
 };
 
 void runOdometry(const RunArguments& args) {
@@ -53,12 +55,18 @@ void runOdometry(const RunArguments& args) {
   // Deterministic runs keep OpenCV to the calling thread as well: its parallel loops give the
   // same numbers, but one thread makes the run's timing comparable and free of scheduling.
   if (args.deterministic) cv::setNumThreads(1);
+  std::unique_ptr<LoopStage> loop_stage;
+  if (args.loop.enabled()) {
+    loop_stage = makeLoopStage(dataset, config, args.loop, args.deterministic);
+    options.on_estimator_update = [&loop_stage](const EstimatorUpdate& update) { loop_stage->observe(update); };
+  }
 
   spdlog::info("run: {} ({} frames{}), {} + IMU, {} front end, {}", dataset.root().string(), dataset.frames().size(),
                args.max_frames > 0 ? fmt::format(", first {}", args.max_frames) : "",
                config.estimator.num_cameras == 2 ? "stereo" : "mono", args.frontend,
                args.deterministic ? "deterministic (one thread)" : "front end and estimator in two threads");
   const RunResult result = runVioPipeline(dataset, config, options);
+  if (loop_stage) loop_stage->finish();
   fmt::print("{}", formatRunReport(result));
 
   if (!args.stats.empty()) {
@@ -70,6 +78,7 @@ void runOdometry(const RunArguments& args) {
         fmt::format("the estimator never initialised in {} frames; no trajectory written", result.frames_tracked));
   writeTum(args.out, result.trajectory);
   fmt::print("wrote {} ({} poses)\n", args.out, result.trajectory.size());
+  if (loop_stage) writeLoopOutputs(*loop_stage, result, args.loop);
 }
 
 }  // namespace
@@ -96,6 +105,7 @@ void registerRunCommand(CLI::App& app) {
   cmd->add_option("--progress", args->progress_s, "Seconds between progress lines (0 = none)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
+  addLoopOptions(*cmd, args->loop);
   cmd->callback([args] { runOdometry(*args); });
 }
 

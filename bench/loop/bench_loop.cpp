@@ -218,6 +218,8 @@ void BM_VerifyCandidate(benchmark::State& state) {
   }
   state.counters["matches"] = static_cast<double>(matches.size());
   state.counters["inliers"] = inliers;
+  // What the stage keeps per keyframe of 500 features (256-d float descriptors dominate).
+  state.counters["keyframe_KB"] = static_cast<double>(candidate.memoryBytes()) / 1e3;
 }
 BENCHMARK(BM_VerifyCandidate)->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond);
 

@@ -1,10 +1,14 @@
 #include "supervins/loop/descriptor_extractor.h"
 
+#include <algorithm>
+#include <stdexcept>
+
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 #include <opencv2/features2d.hpp>
 
 #include "supervins/common/error.h"
+#include "supervins/nn/dense_ops.h"
 #include "supervins/nn/superpoint.h"
 #include "supervins/nn/xfeat.h"
 
@@ -55,7 +59,33 @@ class SuperPointExtractor final : public DescriptorExtractor {
     kind_.dimension = c.descriptor_dim;
   }
   const DescriptorKind& kind() const override { return kind_; }
-  void extract(const cv::Mat& gray, nn::Features& out) override { network_.detectAndDescribe(gray, out); }
+  void extract(const cv::Mat& gray, nn::Features& out) override {
+    network_.detectAndDescribe(gray, out);
+    image_width_ = out.image_width;
+    image_height_ = out.image_height;
+  }
+  // The same bilinear sampling of the (already normalised) dense descriptor map that
+  // detectAndDescribe applies at its own keypoints, so both kinds of point share one space.
+  bool describeAt(const std::vector<Eigen::Vector2f>& pixels, std::vector<float>& out) override {
+    const int dim = network_.config().descriptor_dim;
+    out.resize(pixels.size() * static_cast<std::size_t>(dim));
+    if (pixels.empty()) return true;
+    if (image_width_ == 0) throw std::logic_error("SuperPointExtractor::describeAt before extract");
+    const int hc = network_.cellsHigh(), wc = network_.cellsWide();
+    constexpr float kCell = 8.f;
+    const float sx = static_cast<float>(wc) * kCell - kCell / 2 - 0.5f;
+    const float sy = static_cast<float>(hc) * kCell - kCell / 2 - 0.5f;
+    for (std::size_t i = 0; i < pixels.size(); ++i) {
+      const float x = std::clamp(pixels[i].x(), 0.f, static_cast<float>(image_width_ - 1));
+      const float y = std::clamp(pixels[i].y(), 0.f, static_cast<float>(image_height_ - 1));
+      const float gx = ((x - kCell / 2 + 0.5f) / sx) * 2.f - 1.f;
+      const float gy = ((y - kCell / 2 + 0.5f) / sy) * 2.f - 1.f;
+      nn::gridSampleBilinear(network_.denseDescriptors(), hc, wc, dim, gx, gy, true,
+                             out.data() + i * static_cast<std::size_t>(dim));
+    }
+    nn::l2NormalizeRows(out.data(), static_cast<std::int64_t>(pixels.size()), dim);
+    return true;
+  }
 
  private:
   static nn::SuperPointConfig configFor(const std::filesystem::path& weights, int max_features) {
@@ -65,6 +95,8 @@ class SuperPointExtractor final : public DescriptorExtractor {
   }
   nn::SuperPoint network_;
   DescriptorKind kind_;
+  int image_width_ = 0;
+  int image_height_ = 0;
 };
 
 // XFeat with its official post-processing (64-d descriptors).

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include <Eigen/Core>
 #include <opencv2/core/mat.hpp>
 
 #include "supervins/loop/descriptor_kind.h"
@@ -22,6 +23,11 @@ class DescriptorExtractor {
   /// Keypoints (pixels) and their L2-normalised descriptors of an 8-bit grey image; reuses
   /// `out`'s storage.
   virtual void extract(const cv::Mat& gray, nn::Features& out) = 0;
+  /// Descriptors of the image last given to extract() at arbitrary pixels (the features the
+  /// estimator has 3D points for: loop verification needs descriptors exactly there), written
+  /// row-major and L2-normalised into `out`. Returns false when this extractor cannot describe
+  /// arbitrary points; the caller then falls back to the nearest extracted keypoint.
+  virtual bool describeAt(const std::vector<Eigen::Vector2f>& /*pixels*/, std::vector<float>& /*out*/) { return false; }
 };
 
 struct DescriptorExtractorOptions {

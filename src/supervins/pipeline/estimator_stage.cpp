@@ -67,6 +67,7 @@ void EstimatorStage::process(PendingFrame& pending) {
   td_seconds_ = update_.td;
   last_landmarks_ = update_.num_tracked_landmarks;
   report(update_);
+  if (options_.on_estimator_update) options_.on_estimator_update(update_);
   if (update_.has_pose) {
     StampedPose pose = update_.T_world_body;
     pose.t = update_.t;

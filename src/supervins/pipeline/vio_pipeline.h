@@ -11,6 +11,7 @@
 //    same trajectory (the front end and the estimator have no other source of randomness).
 
 #include <cstddef>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -39,6 +40,9 @@ struct PipelineOptions {
   /// Fewer front-end features than this is reported as the front end losing track (and again
   /// when it recovers). 0 disables the report.
   int min_features_warning = 20;
+  /// Called in the estimator's thread after every estimator update (loop closure watches the
+  /// window through it); must be quick. Empty: nothing is called.
+  std::function<void(const EstimatorUpdate&)> on_estimator_update;
 };
 
 /// Something worth telling the user, at camera time t.

@@ -1,0 +1,73 @@
+#include "commands/run_loop.h"
+
+#include <filesystem>
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include "supervins/io/trajectory_io.h"
+#include "supervins/loop/loop_output.h"
+#include "supervins/loop/shipped_models.h"
+
+namespace supervins::app {
+
+void addLoopOptions(CLI::App& cmd, LoopArguments& args) {
+  args.vocabulary = loop::shippedVocabularyPath().string();
+  args.extractor.name = "superpoint";
+  args.extractor.weights = loop::shippedSuperPointWeightsPath();
+  // VINS-Fusion describes 500 extra corners per keyframe for its bag of words; SuperPoint's
+  // strongest 600 cost about the same time here and leave room for the tracked features.
+  args.extractor.max_features = 600;
+  cmd.add_option("--out-loop", args.out_loop,
+                 "Also run loop closure and write the loop-corrected trajectory here (TUM, beside --out)");
+  cmd.add_option("--loop-events", args.loop_events,
+                 "Loop events as CSV (default with --out-loop: its name with .loops.csv)");
+  cmd.add_option("--vocabulary", args.vocabulary, "Bag-of-words vocabulary for loop closure (supervins vocab train)")
+      ->capture_default_str();
+  cmd.add_option("--loop-extractor", args.extractor.name, "Descriptor extractor for loop closure")
+      ->check(CLI::IsMember(loop::descriptorExtractorNames()))
+      ->capture_default_str();
+  cmd.add_option("--loop-weights", args.extractor.weights, "Weights of the loop extractor (safetensors)")
+      ->capture_default_str();
+  cmd.add_option("--loop-features", args.extractor.max_features, "Keypoints per keyframe for loop closure")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd.add_option("--load-map", args.load_map, "Map to relocalise into (written by --save-map)")
+      ->check(CLI::ExistingFile);
+  cmd.add_option("--save-map", args.save_map, "Write the pose graph and keyframe database here at the end");
+}
+
+std::unique_ptr<LoopStage> makeLoopStage(const EurocDataset& dataset, const VinsConfig& config,
+                                         const LoopArguments& args, bool deterministic) {
+  LoopStageOptions options;
+  options.vocabulary = args.vocabulary;
+  options.extractor = args.extractor;
+  options.load_map = args.load_map;
+  options.deterministic = deterministic;
+  auto stage = std::make_unique<LoopStage>(dataset, config, options);
+  spdlog::info("loop closure: vocabulary {}, {} descriptors", args.vocabulary, stage->kind().describe());
+  return stage;
+}
+
+void writeLoopOutputs(LoopStage& stage, const RunResult& result, const LoopArguments& args) {
+  fmt::print("{}\n", stage.summary());
+  if (!args.out_loop.empty()) {
+    const Trajectory corrected = stage.correctedTrajectory(result.trajectory);
+    writeTum(args.out_loop, corrected);
+    fmt::print("wrote {} ({} poses, loop-corrected)\n", args.out_loop, corrected.size());
+  }
+  std::filesystem::path events = args.loop_events;
+  if (events.empty() && !args.out_loop.empty())
+    events = std::filesystem::path(args.out_loop).replace_extension(".loops.csv");
+  if (!events.empty()) {
+    const auto list = stage.events();
+    loop::writeLoopEvents(events, list);
+    fmt::print("wrote {} ({} loop events)\n", events.string(), list.size());
+  }
+  if (!args.save_map.empty()) {
+    stage.saveMap(args.save_map);
+    fmt::print("wrote {} (map: {} keyframes)\n", args.save_map, stage.stats().keyframes + stage.stats().map_keyframes);
+  }
+}
+
+}  // namespace supervins::app

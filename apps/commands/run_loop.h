@@ -1,0 +1,35 @@
+#pragma once
+// The loop-closure part of `supervins run`: its options, building the stage, and its outputs
+// (the loop-corrected trajectory, the loop events, the map). Loop closure runs when any of its
+// outputs or a map is asked for; a plain run stays pure VIO.
+
+#include <memory>
+#include <string>
+
+#include <CLI/CLI.hpp>
+
+#include "supervins/config/vins_config.h"
+#include "supervins/io/euroc_dataset.h"
+#include "supervins/loop/descriptor_extractor.h"
+#include "supervins/pipeline/loop_stage.h"
+#include "supervins/pipeline/vio_pipeline.h"
+
+namespace supervins::app {
+
+struct LoopArguments {
+  std::string vocabulary;  ///< default: the shipped one (set by addLoopOptions)
+  loop::DescriptorExtractorOptions extractor;
+  std::string out_loop;
+  std::string loop_events;
+  std::string load_map;
+  std::string save_map;
+  bool enabled() const { return !out_loop.empty() || !loop_events.empty() || !load_map.empty() || !save_map.empty(); }
+};
+
+void addLoopOptions(CLI::App& cmd, LoopArguments& args);
+std::unique_ptr<LoopStage> makeLoopStage(const EurocDataset& dataset, const VinsConfig& config,
+                                         const LoopArguments& args, bool deterministic);
+/// Prints the summary line and writes --out-loop, the events CSV and --save-map.
+void writeLoopOutputs(LoopStage& stage, const RunResult& result, const LoopArguments& args);
+
+}  // namespace supervins::app

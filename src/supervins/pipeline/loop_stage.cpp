@@ -1,0 +1,245 @@
+#include "supervins/pipeline/loop_stage.h"
+
+#include <algorithm>
+#include <limits>
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include "supervins/camera/camera_factory.h"
+#include "supervins/common/error.h"
+#include "supervins/loop/four_dof.h"
+#include "supervins/loop/vocabulary.h"
+
+namespace supervins {
+
+namespace {
+
+std::shared_ptr<const loop::Vocabulary> loadVocabulary(const std::filesystem::path& path) {
+  if (path.empty()) throw ConfigError("command line", "vocabulary", "loop closure needs a vocabulary file");
+  return std::make_shared<const loop::Vocabulary>(loop::Vocabulary::load(path));
+}
+
+}  // namespace
+
+LoopStage::LoopStage(const EurocDataset& dataset, const VinsConfig& config, LoopStageOptions options)
+    : dataset_(dataset), cam0_calibration_(config.cameras.at(0)), options_(std::move(options)) {
+  cam0_ = camera::makeCameraModel(cam0_calibration_);
+  T_body_cam_ = config.estimator.T_body_cam.at(0);
+  auto vocabulary = loadVocabulary(options_.vocabulary);
+  extractor_ = loop::makeDescriptorExtractor(options_.extractor);
+  if (!(vocabulary->kind() == extractor_->kind()))
+    throw InputError(options_.vocabulary.string(), 0,
+                     fmt::format("the vocabulary was trained on {} descriptors, but the loop extractor gives {}; "
+                                 "train one for it with `supervins vocab train` or pass the matching --vocabulary",
+                                 vocabulary->kind().describe(), extractor_->kind().describe()));
+
+  loop::LoopClosureConfig loop_config = options_.loop;
+  loop_config.asynchronous = !options_.deterministic;
+  const Eigen::Vector4d& k = cam0_calibration_.intrinsics;
+  loop_config.verifier.focal_length_px = 0.5 * (k[0] + k[1]);
+  loop_ = std::make_unique<loop::LoopClosure>(std::move(vocabulary), loop_config);
+  if (!options_.load_map.empty()) {
+    loop_->loadMap(options_.load_map);
+    spdlog::info("loop: loaded map {} ({} keyframes)", options_.load_map.string(), loop_->stats().map_keyframes);
+  }
+  if (!options_.deterministic) {
+    queue_.emplace(options_.queue_capacity);
+    worker_ = std::thread([this] { workerLoop(); });
+  }
+}
+
+LoopStage::~LoopStage() {
+  if (worker_.joinable()) {
+    queue_->abandon();
+    worker_.join();
+  }
+}
+
+void LoopStage::observe(const EstimatorUpdate& update) {
+  if (finished_) return;
+  rethrowWorkerError();
+  if (update.status != EstimatorStatus::kTracking || update.window.empty()) {
+    // No trustworthy window (initialising, or a failure: its poses are dead reckoning). The
+    // keyframes of the last good window that were never marginalised are dropped with it.
+    previous_window_.clear();
+    return;
+  }
+  T_body_cam_ = update.T_body_cam0;
+  emitLeaving(previous_window_, update.window.front().t);
+  previous_window_ = update.window;  // copy-assignment reuses the elements' storage
+}
+
+void LoopStage::emitLeaving(const std::vector<WindowKeyframe>& previous, TimestampNs oldest_now) {
+  for (const WindowKeyframe& keyframe : previous) {
+    if (keyframe.t >= oldest_now) break;  // oldest first: the rest are still in the window
+    submit(keyframe);
+  }
+}
+
+void LoopStage::submit(const WindowKeyframe& keyframe) {
+  if (keyframe.t <= last_submitted_t_) return;
+  last_submitted_t_ = keyframe.t;
+  PendingKeyframe pending{keyframe, T_body_cam_};
+  if (options_.deterministic) {
+    describe(pending);
+  } else if (!queue_->push(std::move(pending))) {
+    rethrowWorkerError();
+  }
+}
+
+void LoopStage::finish() {
+  if (finished_) return;
+  finished_ = true;
+  rethrowWorkerError();
+  for (const WindowKeyframe& keyframe : previous_window_) submit(keyframe);
+  if (worker_.joinable()) {
+    queue_->close();
+    worker_.join();
+  }
+  rethrowWorkerError();
+  loop_->flush();
+}
+
+void LoopStage::workerLoop() {
+  try {
+    while (auto pending = queue_->pop()) describe(*pending);
+  } catch (...) {
+    worker_error_ = std::current_exception();
+    worker_failed_.store(true, std::memory_order_release);  // publishes worker_error_
+    queue_->abandon();
+  }
+}
+
+void LoopStage::rethrowWorkerError() {
+  if (!worker_failed_.load(std::memory_order_acquire)) return;
+  if (worker_.joinable()) worker_.join();
+  std::rethrow_exception(worker_error_);
+}
+
+const CameraFrameRef& LoopStage::frameAt(TimestampNs t) const {
+  const auto& frames = dataset_.frames();
+  auto it = std::lower_bound(frames.begin(), frames.end(), t,
+                             [](const CameraFrameRef& f, TimestampNs value) { return f.t < value; });
+  if (it == frames.end() || it->t != t)
+    throw std::logic_error(fmt::format("loop: keyframe t = {} ns is not a frame of the dataset", t));
+  return *it;
+}
+
+void LoopStage::describe(const PendingKeyframe& pending) {
+  const WindowKeyframe& keyframe = pending.keyframe;
+  image_ = dataset_.loadImage(frameAt(keyframe.t).left, cam0_calibration_);
+  extractor_->extract(image_, features_);
+  const int dim = extractor_->kind().dimension;
+
+  // The estimator's triangulated features: their pixels and 3D points.
+  landmark_pixels_.clear();
+  for (const WindowLandmarkObservation& o : keyframe.landmarks) landmark_pixels_.push_back(o.uv.cast<float>());
+  const bool sampled = extractor_->describeAt(landmark_pixels_, landmark_descriptors_);
+
+  loop::LoopKeyframeInput& in = input_;
+  in.t = keyframe.t;
+  in.T_world_body = keyframe.T_world_body.isometry();
+  in.T_body_cam = pending.T_body_cam;
+  in.image_size = Eigen::Vector2i(image_.cols, image_.rows);
+  in.pixels.clear();
+  in.normalized.clear();
+  in.points_world.clear();
+  std::vector<float>& rows = rows_;
+  rows.clear();
+  const double r2 = options_.duplicate_radius_px * options_.duplicate_radius_px;
+  constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+  // Which extracted keypoint each landmark is nearest to (within the radius); used to drop
+  // duplicates and, for extractors that cannot describe arbitrary points, to borrow the
+  // keypoint's descriptor for the landmark.
+  std::vector<int>& nearest = nearest_;
+  std::vector<char>& taken = taken_;
+  nearest.assign(keyframe.landmarks.size(), -1);
+  taken.assign(features_.size(), 0);
+  for (std::size_t j = 0; j < keyframe.landmarks.size(); ++j) {
+    double best = r2;
+    for (std::size_t i = 0; i < features_.size(); ++i) {
+      const double d2 = (features_.keypoints[i] - landmark_pixels_[j]).cast<double>().squaredNorm();
+      if (d2 <= best) {
+        best = d2;
+        nearest[j] = static_cast<int>(i);
+      }
+    }
+    if (nearest[j] >= 0) taken[static_cast<std::size_t>(nearest[j])] = 1;
+  }
+
+  for (std::size_t j = 0; j < keyframe.landmarks.size(); ++j) {
+    const WindowLandmarkObservation& o = keyframe.landmarks[j];
+    const float* d = nullptr;
+    if (sampled) {
+      d = landmark_descriptors_.data() + j * static_cast<std::size_t>(dim);
+    } else if (nearest[j] >= 0) {
+      d = features_.descriptor(static_cast<std::size_t>(nearest[j])).data();
+    } else {
+      continue;  // nothing describes this spot
+    }
+    if (!o.p_world.allFinite()) continue;
+    in.pixels.push_back(o.uv.cast<float>());
+    in.normalized.push_back(o.xy);
+    in.points_world.push_back(o.p_world);
+    rows.insert(rows.end(), d, d + dim);
+  }
+  for (std::size_t i = 0; i < features_.size(); ++i) {
+    if (taken[i] != 0) continue;
+    const Eigen::Vector3d ray = cam0_->unproject(features_.keypoints[i].cast<double>());
+    if (!(ray.z() > 1e-6)) continue;  // not on the normalised plane (wide fisheye edge)
+    in.pixels.push_back(features_.keypoints[i]);
+    in.normalized.push_back(ray.head<2>() / ray.z());
+    in.points_world.emplace_back(kNaN, kNaN, kNaN);
+    const auto d = features_.descriptor(i);
+    rows.insert(rows.end(), d.begin(), d.end());
+  }
+  in.descriptors =
+      Eigen::Map<const loop::DescriptorMatrix>(rows.data(), static_cast<Eigen::Index>(in.pixels.size()), dim);
+  loop_->addKeyframe(in);
+  keyframe_vio_.push_back(keyframe.T_world_body);
+  keyframe_vio_.back().t = keyframe.t;
+}
+
+Trajectory LoopStage::correctedTrajectory(const Trajectory& vio) const {
+  const Trajectory corrected = loop_->keyframeTrajectory();
+  if (corrected.empty() || keyframe_vio_.empty()) return vio;
+  // Per keyframe: the transform taking its VIO pose to its corrected one (4-DoF by the pose
+  // graph's construction), looked up by time.
+  std::vector<std::pair<TimestampNs, Eigen::Isometry3d>> deltas;
+  deltas.reserve(corrected.size());
+  std::size_t j = 0;
+  for (const StampedPose& c : corrected) {
+    while (j < keyframe_vio_.size() && keyframe_vio_[j].t < c.t) ++j;
+    if (j == keyframe_vio_.size() || keyframe_vio_[j].t != c.t) continue;
+    deltas.emplace_back(c.t, c.isometry() * keyframe_vio_[j].isometry().inverse());
+  }
+  if (deltas.empty()) return vio;
+  Trajectory out;
+  out.reserve(vio.size());
+  std::size_t k = 0;
+  for (const StampedPose& pose : vio) {
+    while (k + 1 < deltas.size() && deltas[k + 1].first <= pose.t) ++k;
+    const Eigen::Isometry3d T = deltas[k].second * pose.isometry();
+    StampedPose p;
+    p.t = pose.t;
+    p.p = T.translation();
+    p.q = Eigen::Quaterniond(T.linear()).normalized();
+    out.push_back(p);
+  }
+  return out;
+}
+
+std::string LoopStage::summary() const {
+  const loop::LoopClosureStats s = loop_->stats();
+  const double per_keyframe = s.keyframes > 0 ? s.detection_ms_total / static_cast<double>(s.keyframes) : 0.0;
+  return fmt::format(
+      "loop closure: {} keyframes{}, {} candidates, {} loops accepted, {} implausible rejected, {} pose-graph "
+      "optimisations (last {:.1f} ms), {:.1f} ms detection per keyframe{}",
+      s.keyframes, s.map_keyframes > 0 ? fmt::format(" (+{} from the map)", s.map_keyframes) : "", s.candidates,
+      s.accepted, s.implausible, s.optimisations, s.last_optimisation_ms, per_keyframe,
+      options_.load_map.empty() ? "" : (loop_->relocalised() ? ", relocalised in the map" : ", NOT relocalised"));
+}
+
+}  // namespace supervins

@@ -1,0 +1,132 @@
+#pragma once
+// Loop closure in a run: the arrow Estimator -> Loop. It watches the estimator's window after
+// every frame; a keyframe that has left the window (marginalised: its pose is as final as the
+// VIO gets) is described and handed to loop::LoopClosure. Descriptors come from the loop
+// extractor run on the keyframe's cam0 image (re-read from the dataset, so the front end needs
+// no change and works with any tracker): all its keypoints, plus descriptors sampled at the
+// estimator's triangulated features, which carry the 3D points PnP verification needs.
+//
+// Threads: in a normal run the estimator thread only copies the window (observe()); one
+// worker thread loads the image and extracts, and LoopClosure detects and optimises in its own
+// threads, so VIO never waits for loop closure. Deterministic: all of it in the caller's
+// thread, in order.
+//
+// At the end, the loop-corrected trajectory is the VIO trajectory with each pose moved by the
+// 4-DoF correction of the latest keyframe at or before it (the first keyframe's before it),
+// taken from the final, fully optimised pose graph.
+
+#include <atomic>
+#include <cstddef>
+#include <exception>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <opencv2/core/mat.hpp>
+
+#include "supervins/camera/camera_model.h"
+#include "supervins/common/pose.h"
+#include "supervins/config/vins_config.h"
+#include "supervins/estimator/estimator_update.h"
+#include "supervins/io/euroc_dataset.h"
+#include "supervins/loop/descriptor_extractor.h"
+#include "supervins/loop/loop_closure.h"
+#include "supervins/nn/features.h"
+#include "supervins/pipeline/bounded_queue.h"
+
+namespace supervins {
+
+struct LoopStageOptions {
+  /// Bag-of-words vocabulary (binary or text); its descriptor kind must be the extractor's.
+  std::filesystem::path vocabulary;
+  /// The descriptor source (name, weights, keypoints per keyframe).
+  loop::DescriptorExtractorOptions extractor;
+  /// A map to relocalise into (empty: none), loaded before the first keyframe.
+  std::filesystem::path load_map;
+  /// Everything in the caller's thread, in order (the run's --deterministic).
+  bool deterministic = false;
+  /// Extracted keypoints closer than this to a triangulated feature are dropped: the feature
+  /// (with its 3D point) stands for that spot, and two near-identical descriptors in one
+  /// keyframe would only make matches ambiguous. [px]
+  double duplicate_radius_px = 2.0;
+  /// Keyframes waiting for extraction before observe() blocks. Extraction takes tens of ms and
+  /// keyframes come at a few Hz; the queue only absorbs bursts.
+  std::size_t queue_capacity = 16;
+  loop::LoopClosureConfig loop;
+};
+
+class LoopStage {
+ public:
+  /// Loads the vocabulary (and the map), builds the extractor; throws InputError/ConfigError
+  /// for a bad file or a vocabulary made with other descriptors.
+  LoopStage(const EurocDataset& dataset, const VinsConfig& config, LoopStageOptions options);
+  ~LoopStage();
+  LoopStage(const LoopStage&) = delete;
+  LoopStage& operator=(const LoopStage&) = delete;
+
+  /// After each estimator update (estimator thread): hands on the keyframes that left the
+  /// window since the previous update.
+  void observe(const EstimatorUpdate& update);
+  /// The stream has ended: the keyframes still in the window are final too. Waits until every
+  /// keyframe is processed and the pose graph is optimised. Rethrows a worker error.
+  void finish();
+
+  /// `vio` moved by the final pose graph's corrections (see the file comment); `vio` itself if
+  /// no keyframe reached loop closure.
+  Trajectory correctedTrajectory(const Trajectory& vio) const;
+  std::vector<loop::LoopEvent> events() const { return loop_->events(); }
+  loop::LoopClosureStats stats() const { return loop_->stats(); }
+  bool relocalised() const { return loop_->relocalised(); }
+  void saveMap(const std::filesystem::path& path) { loop_->saveMap(path); }
+  /// One line: keyframes, candidates, accepted loops, optimisations, time per keyframe.
+  std::string summary() const;
+  const loop::DescriptorKind& kind() const { return extractor_->kind(); }
+
+ private:
+  struct PendingKeyframe {
+    WindowKeyframe keyframe;
+    Eigen::Isometry3d T_body_cam = Eigen::Isometry3d::Identity();
+  };
+
+  void emitLeaving(const std::vector<WindowKeyframe>& previous, TimestampNs oldest_now);
+  void submit(const WindowKeyframe& keyframe);
+  void describe(const PendingKeyframe& pending);
+  void workerLoop();
+  void rethrowWorkerError();
+  const CameraFrameRef& frameAt(TimestampNs t) const;
+
+  const EurocDataset& dataset_;
+  CameraCalibration cam0_calibration_;
+  std::unique_ptr<camera::CameraModel> cam0_;
+  LoopStageOptions options_;
+  std::unique_ptr<loop::DescriptorExtractor> extractor_;
+  std::unique_ptr<loop::LoopClosure> loop_;
+
+  // Estimator-thread state.
+  std::vector<WindowKeyframe> previous_window_;
+  Eigen::Isometry3d T_body_cam_ = Eigen::Isometry3d::Identity();
+  TimestampNs last_submitted_t_ = 0;
+  bool finished_ = false;
+
+  // Worker state (touched by the worker only, or by the caller when deterministic).
+  cv::Mat image_;
+  nn::Features features_;
+  std::vector<Eigen::Vector2f> landmark_pixels_;
+  std::vector<float> landmark_descriptors_;
+  std::vector<int> nearest_;  ///< per landmark: the extracted keypoint within the radius, or -1
+  std::vector<char> taken_;   ///< per keypoint: a landmark stands for it
+  std::vector<float> rows_;   ///< the keyframe's descriptors, row-major
+  loop::LoopKeyframeInput input_;
+  /// VIO body poses of the keyframes handed on, in time order (for correctedTrajectory).
+  Trajectory keyframe_vio_;
+
+  std::optional<BoundedQueue<PendingKeyframe>> queue_;
+  std::thread worker_;
+  std::exception_ptr worker_error_;
+  std::atomic<bool> worker_failed_{false};  ///< set after worker_error_ is stored
+};
+
+}  // namespace supervins
