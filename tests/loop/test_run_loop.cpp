@@ -1,0 +1,157 @@
+// Loop closure as `supervins run` uses it: the shipped vocabulary, bad vocabulary and map files
+// through the command, and a real run on the first 50 frames (2.5 s) of the EuRoC V1_01 clip
+// that saves a map, and a second run over the same frames that relocalises into it.
+
+#include <filesystem>
+#include <fstream>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "supervins/common/error.h"
+#include "supervins/io/trajectory_io.h"
+#include "supervins/loop/descriptor_extractor.h"
+#include "supervins/loop/loop_closure.h"
+#include "supervins/loop/shipped_models.h"
+#include "supervins/loop/vocabulary.h"
+#include "supervins/loop/vocabulary_trainer.h"
+#include "support/test_support.h"
+#include "synthetic_descriptors.h"
+
+namespace supervins::loop {
+namespace {
+
+namespace fs = std::filesystem;
+using supervins::test::runCommand;
+
+constexpr const char* kClip = "data/real/kimera_micro_euroc_V1_01";
+
+std::string runLine(const fs::path& clip, const fs::path& dir, const std::string& extra) {
+  return supervins::test::supervinsBinary().string() + " run --dataset " + clip.string() + " --config " +
+         (supervins::test::sourceDir() / "config/euroc_stereo_imu.yaml").string() +
+         " --progress 0 --deterministic --max-frames 50 --out " + (dir / "vio.tum").string() + " " + extra;
+}
+
+TEST(ShippedVocabulary, LoadsAndIsTheShippedExtractorsKind) {
+  const fs::path path = shippedVocabularyPath();
+  ASSERT_TRUE(fs::exists(path)) << path << " is not shipped (scripts/train_vocabulary.sh makes it)";
+  // The size limit for a file kept in the repository.
+  EXPECT_LE(fs::file_size(path), 30u * 1024 * 1024);
+  const Vocabulary vocabulary = Vocabulary::load(path);
+  // The descriptors `supervins run` feeds it by default: the shipped SuperPoint's.
+  DescriptorExtractorOptions options;
+  options.name = "superpoint";
+  options.weights = shippedSuperPointWeightsPath();
+  const auto extractor = makeDescriptorExtractor(options);
+  EXPECT_EQ(vocabulary.kind(), extractor->kind())
+      << "retrain the vocabulary (scripts/train_vocabulary.sh) after changing the SuperPoint weights";
+  // Trained with k = 10, L = 5: a real tree, not a stub (at most 10^5 words; far more than a
+  // level-3 tree's 10^3).
+  EXPECT_EQ(vocabulary.tree().branching, 10);
+  EXPECT_GT(vocabulary.wordCount(), 10000u);
+  EXPECT_LE(vocabulary.wordCount(), 100000u);
+  EXPECT_GT(vocabulary.tree().training_images, 100u);
+}
+
+TEST(RunLoop, ATruncatedVocabularyExitsWithOneNamingTheFile) {
+  SUPERVINS_REQUIRE_SHARED(clip, kClip);
+  const auto dir = supervins::test::scratchDir("run_loop_truncated");
+  const fs::path cut = dir / "cut.bin";
+  {
+    std::ifstream in(shippedVocabularyPath(), std::ios::binary);
+    std::vector<char> head(4096);
+    in.read(head.data(), static_cast<std::streamsize>(head.size()));
+    std::ofstream out(cut, std::ios::binary);
+    out.write(head.data(), in.gcount());
+  }
+  const auto r =
+      runCommand(runLine(clip, dir, "--out-loop " + (dir / "loop.tum").string() + " --vocabulary " + cut.string()));
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find(cut.string()), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir / "loop.tum"));
+  EXPECT_FALSE(fs::exists(dir / "vio.tum"));
+}
+
+TEST(RunLoop, AMapOfAnotherExtractorExitsWithOne) {
+  SUPERVINS_REQUIRE_SHARED(clip, kClip);
+  const auto dir = supervins::test::scratchDir("run_loop_other_map");
+  // A map made with 32-d "xfeat" descriptors (its own vocabulary, one keyframe).
+  std::mt19937_64 rng(3);
+  TrainingSet set(DescriptorKind{"xfeat", 32});
+  set.addImage(synthetic::randomDescriptors(300, 32, rng));
+  VocabularyTrainingOptions training;
+  training.levels = 2;
+  auto other = std::make_shared<const Vocabulary>(trainVocabulary(set, training));
+  LoopClosureConfig config;
+  config.asynchronous = false;
+  {
+    LoopClosure loop(other, config);
+    LoopKeyframeInput kf;
+    kf.t = 1;
+    kf.image_size = Eigen::Vector2i(752, 480);
+    kf.descriptors = synthetic::randomDescriptors(50, 32, rng);
+    for (int i = 0; i < 50; ++i) {
+      kf.pixels.emplace_back(10.f + static_cast<float>(i), 20.f);
+      kf.normalized.emplace_back(0.01 * i, 0.02);
+      kf.points_world.emplace_back(0.01 * i, 0.02, 1.0);
+    }
+    loop.addKeyframe(kf);
+    loop.saveMap(dir / "xfeat.map");
+  }
+  const auto r = runCommand(runLine(clip, dir, "--load-map " + (dir / "xfeat.map").string()));
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("xfeat (32-d)"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("xfeat.map"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir / "vio.tum"));
+}
+
+TEST(RunLoop, AVocabularyOfAnotherExtractorExitsWithOne) {
+  SUPERVINS_REQUIRE_SHARED(clip, kClip);
+  const auto dir = supervins::test::scratchDir("run_loop_other_vocabulary");
+  std::mt19937_64 rng(4);
+  TrainingSet set(DescriptorKind{"sift", 128});
+  set.addImage(synthetic::randomDescriptors(300, 128, rng));
+  VocabularyTrainingOptions training;
+  training.levels = 2;
+  trainVocabulary(set, training).save(dir / "sift.bin");
+  const auto r = runCommand(
+      runLine(clip, dir, "--out-loop " + (dir / "l.tum").string() + " --vocabulary " + (dir / "sift.bin").string()));
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("trained on sift (128-d) descriptors"), std::string::npos) << r.output;
+}
+
+// The first run saves its keyframes as a map; a second run over the very same frames must find
+// itself in it (relocalisation), and then its corrected trajectory lies on the first run's.
+TEST(RunLoop, ASavedMapOfTheClipRelocalisesASecondRun) {
+  SUPERVINS_REQUIRE_SHARED(clip, kClip);
+  const auto dir = supervins::test::scratchDir("run_loop_map");
+  const auto first = runCommand(
+      runLine(clip, dir, "--out-loop " + (dir / "loop1.tum").string() + " --save-map " + (dir / "clip.map").string()));
+  ASSERT_EQ(first.exit_code, 0) << first.output;
+  EXPECT_NE(first.output.find("loop closure: "), std::string::npos) << first.output;
+  ASSERT_TRUE(fs::exists(dir / "clip.map"));
+  ASSERT_TRUE(fs::exists(dir / "loop1.loops.csv"));
+  // A 2.5 s run cannot revisit a place 20 s older: the loop corrections are identity.
+  const Trajectory vio1 = readTum(dir / "vio.tum");
+  const Trajectory loop1 = readTum(dir / "loop1.tum");
+  ASSERT_EQ(vio1.size(), loop1.size());
+  for (std::size_t i = 0; i < vio1.size(); ++i) ASSERT_LT((vio1[i].p - loop1[i].p).norm(), 1e-9) << i;
+
+  const auto second = runCommand(
+      runLine(clip, dir, "--out-loop " + (dir / "loop2.tum").string() + " --load-map " + (dir / "clip.map").string()));
+  ASSERT_EQ(second.exit_code, 0) << second.output;
+  EXPECT_NE(second.output.find("relocalised in the map"), std::string::npos) << second.output;
+  const std::string events = supervins::test::readText(dir / "loop2.loops.csv");
+  EXPECT_NE(events.find("relocalisation"), std::string::npos) << events;
+  // The deterministic VIO of the second run is the first's; relocalised against its own
+  // keyframes, the correction must be close to identity: within 5 cm (PnP on ~100 inliers at
+  // 1-3 m gives centimetre-level relative poses; the pose graph spreads it over the run).
+  const Trajectory loop2 = readTum(dir / "loop2.tum");
+  ASSERT_EQ(loop2.size(), vio1.size());
+  double worst = 0.0;
+  for (std::size_t i = 0; i < vio1.size(); ++i) worst = std::max(worst, (loop2[i].p - vio1[i].p).norm());
+  EXPECT_LT(worst, 0.05);
+}
+
+}  // namespace
+}  // namespace supervins::loop
