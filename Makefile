@@ -43,6 +43,13 @@ bench-loop: configure
 	cmake --build $(BUILD) --target bench_loop -j$(JOBS)
 	./$(BUILD)/bin/bench_loop
 
+# The shipped loop-closure vocabulary, models/vocabulary_superpoint_supervins.bin, from the
+# shipped SuperPoint weights (scripts/train_vocabulary.sh; docs/benchmarks.md, "Loop closure").
+.PHONY: vocabulary
+vocabulary: configure
+	cmake --build $(BUILD) --target supervins -j$(JOBS)
+	SUPERVINS=$(BUILD)/bin/supervins scripts/train_vocabulary.sh
+
 # The simulated benchmark suite (bench/suites/sim.yaml, docs/simulator.md) into
 # $(BUILD)/sim-suite/<name>/; sequences already generated with the same configuration are
 # skipped. SIM_ARGS passes options, e.g. SIM_ARGS="--only V101_dark --duration 10".
