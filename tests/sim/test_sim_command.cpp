@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <set>
+#include <sstream>
 
 #include <fmt/format.h>
 #include <gtest/gtest.h>
@@ -176,6 +178,63 @@ TEST(SimCommand, FliesTheRealEurocTrajectoryWhenPresent) {
     EXPECT_LT((it->p - gt[k].pose.p).norm(), 0.02) << k;
     EXPECT_LT(so3::angleBetween(it->q, gt[k].pose.q), 0.02) << k;
   }
+}
+
+/// A suite entry: the tiny config indented under a list item with a name.
+std::string suiteEntry(const std::string& name, const std::string& preset, int seed) {
+  std::string entry = fmt::format("  - name: {}\n    seed: {}\n    duration_s: 0.2\n", name, seed);
+  std::stringstream lines(tinyConfig(preset));
+  std::string line;
+  while (std::getline(lines, line)) entry += "    " + line + "\n";
+  return entry;
+}
+
+TEST(SimCommand, SuiteGeneratesEverySequenceAndSkipsFinishedOnes) {
+  const fs::path dir = test::scratchDir("out");
+  test::writeText(dir / "suite.yaml",
+                  "description: tiny\nsequences:\n" + suiteEntry("one", "normal", 1) + suiteEntry("two", "dark", 2));
+  const std::string command = fmt::format("--suite {} --out {}", (dir / "suite.yaml").string(), (dir / "s").string());
+  runSim(command);
+  for (const std::string name : {"one", "two"}) {
+    const EurocDataset dataset(dir / "s" / name);
+    EXPECT_EQ(dataset.frames().size(), 5u) << name;
+  }
+  const std::string again = runSim(command);
+  EXPECT_NE(again.find("one is up to date"), std::string::npos) << again;
+  EXPECT_NE(again.find("two is up to date"), std::string::npos) << again;
+  // --only picks sequences, and names it does not know are errors.
+  const auto unknown =
+      test::runCommand(fmt::format("{} sim {} --only three", test::supervinsBinary().string(), command));
+  EXPECT_EQ(unknown.exit_code, 1);
+  EXPECT_NE(unknown.output.find("three"), std::string::npos) << unknown.output;
+  // Two sequences with one name are an error naming the entry.
+  test::writeText(dir / "twice.yaml", "sequences:\n" + suiteEntry("one", "normal", 1) + suiteEntry("one", "dark", 2));
+  const auto twice = test::runCommand(fmt::format("{} sim --suite {} --out {}", test::supervinsBinary().string(),
+                                                  (dir / "twice.yaml").string(), (dir / "t").string()));
+  EXPECT_EQ(twice.exit_code, 1);
+  EXPECT_NE(twice.output.find("sequences[1].name"), std::string::npos) << twice.output;
+}
+
+TEST(SimCommand, TheBenchmarkSuiteIsValid) {
+  // bench/suites/sim.yaml parses, has at least 8 sequences of 60 s covering every preset on
+  // Vicon-room and machine-hall motion, each with its own name and an explicit seed.
+  const auto suite = loadSimSuite(test::sourceDir() / "bench" / "suites" / "sim.yaml");
+  ASSERT_GE(suite.size(), 8u);
+  std::set<std::string> v_presets, mh_presets;
+  for (const auto& s : suite) {
+    EXPECT_EQ(s.config.duration_s, 60.0) << s.name;
+    EXPECT_EQ(s.config.motion.trajectory.rfind("euroc:", 0), 0u) << s.name << ": motion from real EuRoC ground truth";
+    const bool machine_hall = s.config.motion.trajectory.find("MH_") != std::string::npos;
+    (machine_hall ? mh_presets : v_presets).insert(s.config.preset);
+  }
+  for (const auto& preset : presetNames()) {
+    EXPECT_TRUE(v_presets.count(preset)) << preset << " on V motion";
+    EXPECT_TRUE(mh_presets.count(preset)) << preset << " on MH motion";
+  }
+  const std::string text = test::readText(test::sourceDir() / "bench" / "suites" / "sim.yaml");
+  std::size_t seeds = 0;
+  for (std::size_t at = text.find("seed:"); at != std::string::npos; at = text.find("seed:", at + 1)) ++seeds;
+  EXPECT_EQ(seeds, suite.size()) << "every sequence states its seed";
 }
 
 }  // namespace

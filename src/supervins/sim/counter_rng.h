@@ -47,17 +47,17 @@ class CounterRng {
   /// Integer uniform in [0, n).
   std::uint64_t below(std::uint64_t n) { return static_cast<std::uint64_t>(uniform() * static_cast<double>(n)); }
 
-  /// Standard normal (Box-Muller; the second value of each pair is kept for the next call).
+  /// Standard normal (Box-Muller). The pair's second value is kept for the next call and only
+  /// computed if asked for: most generators here draw a single normal.
   double normal() {
     if (has_spare_) {
       has_spare_ = false;
-      return spare_;
+      return spare_radius_ * std::sin(spare_angle_);
     }
-    const double radius = std::sqrt(-2.0 * std::log(uniform()));
-    const double angle = 2.0 * std::numbers::pi * uniform();
-    spare_ = radius * std::sin(angle);
+    spare_radius_ = std::sqrt(-2.0 * std::log(uniform()));
+    spare_angle_ = 2.0 * std::numbers::pi * uniform();
     has_spare_ = true;
-    return radius * std::cos(angle);
+    return spare_radius_ * std::cos(spare_angle_);
   }
 
   /// Poisson-distributed count with the given mean: sequential inversion for small means and
@@ -66,7 +66,8 @@ class CounterRng {
 
  private:
   std::uint64_t state_;
-  double spare_ = 0.0;
+  double spare_radius_ = 0.0;
+  double spare_angle_ = 0.0;
   bool has_spare_ = false;
 };
 

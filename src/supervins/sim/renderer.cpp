@@ -1,6 +1,7 @@
 #include "supervins/sim/renderer.h"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -12,7 +13,17 @@ namespace supervins::sim {
 namespace {
 
 constexpr std::size_t kMaxBoxes = 1024;
+
 constexpr int kMaxTilePixels = CameraRays::kTileSize * CameraRays::kTileSize;
+
+/// log2 to within 0.005 (a quadratic on the mantissa): plenty for choosing a mip level, and
+/// several times cheaper than std::log2 in the per-pixel loop.
+inline float fastLog2(float x) {
+  const auto bits = std::bit_cast<std::uint32_t>(x);
+  const auto exponent = static_cast<float>(static_cast<int>(bits >> 23) - 128);  // the quadratic adds the 1
+  const float m = std::bit_cast<float>((bits & 0x007FFFFFu) | 0x3F800000u);      // mantissa in [1, 2)
+  return exponent + ((-0.34484843f * m + 2.02466578f) * m - 0.67487759f);
+}
 
 /// Slab test of every ray of a tile against one box seen from outside; keeps the nearest hit.
 /// The box's numbers are copied to locals so that the compiler knows the stores to best_t
@@ -215,7 +226,7 @@ void Renderer::renderTile(const CameraRays& rays, const RayTile& tile, std::span
       const float inverse_cos = ray_length[i] / std::max(std::abs(d[axis]), 1e-6f);
       const float stretch = std::min(inverse_cos, options_.max_anisotropy);
       const float texels = footprint[i] * footprint_scale * t * stretch * m.texels_per_metre;
-      const float lod = std::log2(std::max(texels, 1e-6f));
+      const float lod = fastLog2(std::max(texels, 1e-6f));
       accumulated[i] += m.brightness * m.texture->sample(su, sv, lod);
     }
   }

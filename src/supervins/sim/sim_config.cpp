@@ -354,7 +354,10 @@ struct FieldWriter {
 
   void operator()(const std::string& key, double field) { entries.emplace_back(key, fmt::format("{}", field)); }
   void operator()(const std::string& key, float field) { entries.emplace_back(key, fmt::format("{}", field)); }
-  void operator()(const std::string& key, int field) { entries.emplace_back(key, fmt::format("{}", field)); }
+  void operator()(const std::string& key, int field) {
+    if (key == "threads") return;  // does not change a byte of the output; not part of the record
+    entries.emplace_back(key, fmt::format("{}", field));
+  }
   void operator()(const std::string& key, std::uint64_t field) { entries.emplace_back(key, fmt::format("{}", field)); }
   void operator()(const std::string& key, bool field) { entries.emplace_back(key, field ? "true" : "false"); }
   void operator()(const std::string& key, const std::string& field) { entries.emplace_back(key, quoted(field)); }
