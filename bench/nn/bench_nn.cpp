@@ -9,9 +9,15 @@
 //     $SUPERVINS_LIGHTGLUE_WEIGHTS (with $SUPERVINS_SUPERPOINT_WEIGHTS for the matching extractor).
 // Random weights cost exactly what trained ones cost; they only make adaptive exits meaningless.
 //
-//   ./build/bin/bench_nn --benchmark_min_time=2
+// Time is reported twice: wall time (what a caller waits) and process CPU time. On a shared
+// machine the wall time mostly measures the scheduler's share, so rates and "% of peak" are
+// computed from CPU time on both sides (network and GEMM peak), which the load barely moves.
+// Threads per network call: $SUPERVINS_NN_THREADS (default 1, as the networks' configs).
+//
+//   ./build/bin/bench_nn --benchmark_min_time=2 --benchmark_repetitions=3
 
 #include <sys/resource.h>
+#include <time.h>
 
 #include <algorithm>
 #include <atomic>
@@ -20,6 +26,8 @@
 #include <filesystem>
 #include <new>
 #include <random>
+#include <set>
+#include <utility>
 
 #include <benchmark/benchmark.h>
 #include <fmt/format.h>
@@ -27,6 +35,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "supervins/nn/compute_threads.h"
 #include "supervins/nn/lightglue.h"
 #include "supervins/nn/safetensors.h"
 #include "supervins/nn/superpoint.h"
@@ -68,18 +77,39 @@ long minorFaults() {
   return u.ru_minflt;
 }
 
-double secondsOf(const std::function<void()>& f, int repeats) {
-  const auto t0 = std::chrono::steady_clock::now();
-  for (int i = 0; i < repeats; ++i) f();
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / repeats;
+double cpuSeconds() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
 }
 
-/// GEMM peak through oneDNN's matmul, 1024^3, best of 5 runs. Measured once per process.
+/// Compute threads per network call (and for the GEMM peak): $SUPERVINS_NN_THREADS, default 1.
+int benchThreads() {
+  const char* env = std::getenv("SUPERVINS_NN_THREADS");
+  return env != nullptr ? std::max(1, std::atoi(env)) : 1;
+}
+
+/// Wall and CPU seconds of one call of f, averaged over `repeats`.
+struct Seconds {
+  double wall = 0, cpu = 0;
+};
+Seconds secondsOf(const std::function<void()>& f, int repeats) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const double c0 = cpuSeconds();
+  for (int i = 0; i < repeats; ++i) f();
+  return {std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / repeats,
+          (cpuSeconds() - c0) / repeats};
+}
+
+/// GEMM peak through oneDNN's matmul, 1024^3, with the networks' thread count: best of 7 runs,
+/// by wall time and by CPU time. Measured once per process.
 struct Peak {
-  double fp32 = 0, bf16 = 0;
+  double fp32 = 0, bf16 = 0;          ///< GFLOP per wall second
+  double fp32_cpu = 0, bf16_cpu = 0;  ///< GFLOP per CPU second
 };
 const Peak& peak() {
   static const Peak p = [] {
+    const ComputeThreads threads(benchThreads());
     Peak result;
     dnnl::engine engine(dnnl::engine::kind::cpu, 0);
     dnnl::stream stream(engine);
@@ -92,26 +122,38 @@ const Peak& peak() {
       dnnl::matmul mm(pd);
       dnnl::memory ma(a, engine), mb(pd.weights_desc(), engine), mc(c, engine);
       const std::unordered_map<int, dnnl::memory> args{{DNNL_ARG_SRC, ma}, {DNNL_ARG_WEIGHTS, mb}, {DNNL_ARG_DST, mc}};
-      double best = 1e9;
-      for (int r = 0; r < 5; ++r)
-        best = std::min(best, secondsOf(
-                                  [&] {
-                                    mm.execute(stream, args);
-                                    stream.wait();
-                                  },
-                                  3));
-      (type == dt::f32 ? result.fp32 : result.bf16) = 2.0 * n * n * n / best * 1e-9;
+      double best_wall = 1e9, best_cpu = 1e9;
+      for (int r = 0; r < 7; ++r) {
+        const Seconds t = secondsOf(
+            [&] {
+              mm.execute(stream, args);
+              stream.wait();
+            },
+            3);
+        best_wall = std::min(best_wall, t.wall);
+        best_cpu = std::min(best_cpu, t.cpu);
+      }
+      const double gflop = 2.0 * n * n * n * 1e-9;
+      (type == dt::f32 ? result.fp32 : result.bf16) = gflop / best_wall;
+      (type == dt::f32 ? result.fp32_cpu : result.bf16_cpu) = gflop / best_cpu;
     }
     return result;
   }();
   return p;
 }
 
+double loadAverage() {
+  double load[1] = {0};
+  return getloadavg(load, 1) == 1 ? load[0] : -1;
+}
+
 void BM_GemmPeak(benchmark::State& state) {
   const bool bf16 = state.range(0) == 1;
   for (auto _ : state) benchmark::DoNotOptimize(peak());
   state.counters["GFLOP/s"] = bf16 ? peak().bf16 : peak().fp32;
-  state.SetLabel(bf16 ? "bf16 matmul 1024^3" : "fp32 matmul 1024^3");
+  state.counters["GFLOP/cpu_s"] = bf16 ? peak().bf16_cpu : peak().fp32_cpu;
+  state.counters["load"] = loadAverage();
+  state.SetLabel(fmt::format("{} matmul 1024^3, {} thread(s)", bf16 ? "bf16" : "fp32", benchThreads()));
 }
 BENCHMARK(BM_GemmPeak)->Arg(0)->Arg(1)->Iterations(1)->Unit(benchmark::kMillisecond);
 
@@ -157,6 +199,7 @@ void BM_SuperPoint(benchmark::State& state) {
   SuperPointConfig config;
   config.max_keypoints = 1024;
   config.precision = bf16 ? Precision::kBf16 : Precision::kFp32;
+  config.threads = benchThreads();
   SuperPoint net(randomSuperPoint(), config);
   const cv::Mat image = benchImage(width, height);
   Features features;
@@ -165,20 +208,25 @@ void BM_SuperPoint(benchmark::State& state) {
   const std::size_t buffers = net.bufferAllocations();
   const long allocs0 = g_allocations.load(), faults0 = minorFaults();
   double network_ms = 0, post_ms = 0;
+  const double cpu0 = cpuSeconds();
   for (auto _ : state) {
     net.detectAndDescribe(image, features);
     network_ms += net.lastNetworkMs();
     post_ms += net.lastPostprocessMs();
   }
   const double frames = static_cast<double>(state.iterations());
+  const double cpu_s = (cpuSeconds() - cpu0) / frames;
   const double gflop = net.convGflop();
   state.counters["network_ms"] = network_ms / frames;
   state.counters["postprocess_ms"] = post_ms / frames;
+  state.counters["cpu_ms"] = cpu_s * 1e3;
   state.counters["conv_GFLOP"] = gflop;
-  state.counters["conv_GFLOP/s"] = gflop / (network_ms / frames * 1e-3);
-  const double roof = bf16 ? peak().bf16 : peak().fp32;
-  state.counters["%_of_peak"] = 100.0 * gflop / (network_ms / frames * 1e-3) / roof;
-  state.counters["%_of_fp32_peak"] = 100.0 * gflop / (network_ms / frames * 1e-3) / peak().fp32;
+  // Per CPU second of the whole call (post-processing included, so a lower bound for the convs).
+  state.counters["conv_GFLOP/cpu_s"] = gflop / cpu_s;
+  const double roof = bf16 ? peak().bf16_cpu : peak().fp32_cpu;
+  state.counters["%_of_peak"] = 100.0 * gflop / cpu_s / roof;
+  state.counters["%_of_fp32_peak"] = 100.0 * gflop / cpu_s / peak().fp32_cpu;
+  state.counters["load"] = loadAverage();
   state.counters["allocs/frame"] = static_cast<double>(g_allocations.load() - allocs0) / frames;
   state.counters["page_faults/frame"] = static_cast<double>(minorFaults() - faults0) / frames;
   state.counters["buffer_reallocs"] = static_cast<double>(net.bufferAllocations() - buffers);
@@ -264,19 +312,24 @@ void reportMatching(benchmark::State& state, LightGlue& glue, const Features& a,
   const std::size_t buffers = glue.bufferAllocations();
   const long allocs0 = g_allocations.load(), faults0 = minorFaults();
   double gflop = 0;
+  const double cpu0 = cpuSeconds();
   for (auto _ : state) {
     glue.match(a, b, result);
     gflop += glue.lastGflop();
   }
   const double frames = static_cast<double>(state.iterations());
+  const double cpu_s = (cpuSeconds() - cpu0) / frames;
   state.counters["GFLOP"] = gflop / frames;
-  state.counters["GFLOP/s"] = benchmark::Counter(gflop, benchmark::Counter::kIsRate);
+  state.counters["cpu_ms"] = cpu_s * 1e3;
+  state.counters["GFLOP/cpu_s"] = gflop / frames / cpu_s;
+  state.counters["%_of_fp32_peak"] = 100.0 * gflop / frames / cpu_s / peak().fp32_cpu;
+  state.counters["load"] = loadAverage();
   state.counters["matches"] = static_cast<double>(result.matches.size());
   state.counters["layers"] = result.stop_layer;
   state.counters["allocs/frame"] = static_cast<double>(g_allocations.load() - allocs0) / frames;
   state.counters["page_faults/frame"] = static_cast<double>(minorFaults() - faults0) / frames;
   state.counters["buffer_reallocs"] = static_cast<double>(glue.bufferAllocations() - buffers);
-  state.counters["fp32_peak_GFLOP/s"] = peak().fp32;
+  state.counters["fp32_peak_GFLOP/cpu_s"] = peak().fp32_cpu;
 }
 
 void BM_LightGlueOfficialSize(benchmark::State& state) {
@@ -284,6 +337,7 @@ void BM_LightGlueOfficialSize(benchmark::State& state) {
   LightGlueConfig config;  // 9 layers, 256-d, 4 heads
   config.depth_confidence = -1;
   config.width_confidence = -1;
+  config.threads = benchThreads();
   LightGlue glue(randomLightGlue(), config);
   const Features a = randomFeatures(n, 256, 3), b = randomFeatures(n, 256, 4);
   reportMatching(state, glue, a, b);
@@ -310,6 +364,7 @@ void BM_LighterGlueL3RealFrames(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
   XFeatConfig xconfig;
   xconfig.max_keypoints = n;
+  xconfig.threads = benchThreads();
   XFeat xfeat(xf, xconfig);
   const fs::path data = sharedDir() / "data/real/kimera_micro_euroc_V1_01/mav0/cam0/data";
   std::vector<fs::path> files;
@@ -317,49 +372,116 @@ void BM_LighterGlueL3RealFrames(benchmark::State& state) {
   std::sort(files.begin(), files.end());
   const Features a = xfeat.detectAndDescribe(cv::imread(files.at(20).string(), cv::IMREAD_GRAYSCALE));
   const Features b = xfeat.detectAndDescribe(cv::imread(files.at(21).string(), cv::IMREAD_GRAYSCALE));
-  LightGlue glue(lg, LightGlueConfig::fromWeights(lg));
+  auto lconfig = LightGlueConfig::fromWeights(lg);
+  lconfig.threads = benchThreads();
+  LightGlue glue(lg, lconfig);
   reportMatching(state, glue, a, b);
   state.SetLabel(fmt::format("LighterGlue-L3, XFeat on V1_01 frames 20/21, {} + {} keypoints", a.size(), b.size()));
 }
 BENCHMARK(BM_LighterGlueL3RealFrames)->Arg(256)->Arg(512)->Arg(1024)->Unit(benchmark::kMillisecond)->UseRealTime();
 
-/// Adaptive depth and width against full depth, with trained weights that have confidence heads.
-void BM_LightGlueAdaptive(benchmark::State& state) {
-  const char* lg = std::getenv("SUPERVINS_LIGHTGLUE_WEIGHTS");
-  const char* sp = std::getenv("SUPERVINS_SUPERPOINT_WEIGHTS");
-  if (lg == nullptr || sp == nullptr) {
-    state.SkipWithError("set SUPERVINS_LIGHTGLUE_WEIGHTS and SUPERVINS_SUPERPOINT_WEIGHTS to trained weights");
+/// A weights file of models/, or the path in $env.
+fs::path modelFile(const char* env, const char* name) {
+  const char* path = std::getenv(env);
+  return path != nullptr ? fs::path(path) : fs::path(SUPERVINS_MODELS_DIR) / name;
+}
+
+/// cam0 frames of a simulator sequence: $SUPERVINS_NN_SEQUENCE, else the suite's V101_normal.
+std::vector<fs::path> simulatorFrames() {
+  const char* env = std::getenv("SUPERVINS_NN_SEQUENCE");
+  const fs::path sequence = env != nullptr ? fs::path(env) : fs::path(SUPERVINS_SIM_SUITE_DIR) / "V101_normal";
+  std::vector<fs::path> files;
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(sequence / "mav0/cam0/data", ec))
+    if (e.path().extension() == ".png") files.push_back(e.path());
+  std::sort(files.begin(), files.end());
+  return files;
+}
+
+/// Adaptive depth and width against full depth on consecutive simulator frames, with the
+/// project's trained weights (models/, confidence heads included): both run on the same pairs
+/// in every iteration, so the speed-up is a ratio within one run. "retained" is the share of the
+/// full-depth matches (index pairs) that the adaptive run also returns.
+void BM_LightGlueAdaptiveVsFull(benchmark::State& state) {
+  const fs::path lg = modelFile("SUPERVINS_LIGHTGLUE_WEIGHTS", "lightglue_supervins.safetensors");
+  const fs::path sp = modelFile("SUPERVINS_SUPERPOINT_WEIGHTS", "superpoint_supervins.safetensors");
+  const std::vector<fs::path> files = simulatorFrames();
+  constexpr int kPairs = 10;
+  if (!fs::exists(lg) || !fs::exists(sp) || files.size() < kPairs + 1) {
+    state.SkipWithError(
+        "needs models/*.safetensors and a simulator sequence ($SUPERVINS_NN_SEQUENCE, e.g. from "
+        "`supervins sim --preset normal --duration 5 --out DIR`)");
     return;
   }
   const int n = static_cast<int>(state.range(0));
-  const bool adaptive = state.range(1) == 1;
   auto spc = SuperPointConfig::fromWeights(sp);
   spc.max_keypoints = n;
+  spc.threads = benchThreads();
   SuperPoint net(sp, spc);
-  const fs::path data = sharedDir() / "data/real/kimera_micro_euroc_V1_01/mav0/cam0/data";
-  std::vector<fs::path> files;
-  for (const auto& e : fs::directory_iterator(data)) files.push_back(e.path());
-  std::sort(files.begin(), files.end());
-  const Features a = net.detectAndDescribe(cv::imread(files.at(20).string(), cv::IMREAD_GRAYSCALE));
-  const Features b = net.detectAndDescribe(cv::imread(files.at(21).string(), cv::IMREAD_GRAYSCALE));
-  auto config = LightGlueConfig::fromWeights(lg);
-  if (!adaptive) {
-    config.depth_confidence = -1;
-    config.width_confidence = -1;
+  // 5 s into the sequence when it is that long (past the start-up motion), else its start.
+  const std::size_t first = std::min<std::size_t>(100, files.size() - kPairs - 1);
+  std::vector<Features> features;
+  for (int i = 0; i <= kPairs; ++i)
+    features.push_back(net.detectAndDescribe(cv::imread(files[first + i].string(), cv::IMREAD_GRAYSCALE)));
+  auto adaptive_config = LightGlueConfig::fromWeights(lg);
+  adaptive_config.threads = benchThreads();
+  if (adaptive_config.depth_confidence <= 0 && adaptive_config.width_confidence <= 0) {
+    state.SkipWithError("the LightGlue weights have no confidence heads");
+    return;
   }
-  LightGlue glue(lg, config);
-  reportMatching(state, glue, a, b);
-  state.SetLabel(fmt::format("{} on V1_01 frames 20/21", adaptive ? "adaptive" : "full depth"));
+  auto full_config = adaptive_config;
+  full_config.depth_confidence = -1;
+  full_config.width_confidence = -1;
+  LightGlue full(lg, full_config), adaptive(lg, adaptive_config);
+  std::vector<MatchResult> full_result(kPairs), adaptive_result(kPairs);
+  for (int i = 0; i < kPairs; ++i) {  // warm-up: primitives of every bucketed shape
+    full.match(features[i], features[i + 1], full_result[i]);
+    adaptive.match(features[i], features[i + 1], adaptive_result[i]);
+  }
+  Seconds full_time, adaptive_time;
+  for (auto _ : state) {
+    const Seconds f = secondsOf(
+        [&] {
+          for (int i = 0; i < kPairs; ++i) full.match(features[i], features[i + 1], full_result[i]);
+        },
+        1);
+    const Seconds a = secondsOf(
+        [&] {
+          for (int i = 0; i < kPairs; ++i) adaptive.match(features[i], features[i + 1], adaptive_result[i]);
+        },
+        1);
+    full_time.wall += f.wall;
+    full_time.cpu += f.cpu;
+    adaptive_time.wall += a.wall;
+    adaptive_time.cpu += a.cpu;
+  }
+  double full_matches = 0, adaptive_matches = 0, retained = 0, layers = 0, kept = 0, points = 0;
+  for (int i = 0; i < kPairs; ++i) {
+    std::set<std::pair<int, int>> reference;
+    for (const Match& m : full_result[i].matches) reference.emplace(m.index0, m.index1);
+    for (const Match& m : adaptive_result[i].matches) retained += reference.count({m.index0, m.index1});
+    full_matches += static_cast<double>(full_result[i].matches.size());
+    adaptive_matches += static_cast<double>(adaptive_result[i].matches.size());
+    layers += adaptive_result[i].stop_layer;
+    kept += adaptive_result[i].kept0 + adaptive_result[i].kept1;
+    points += static_cast<double>(features[i].size() + features[i + 1].size());
+  }
+  const double calls = static_cast<double>(state.iterations()) * kPairs;
+  state.counters["full_cpu_ms"] = full_time.cpu / calls * 1e3;
+  state.counters["adaptive_cpu_ms"] = adaptive_time.cpu / calls * 1e3;
+  state.counters["speedup_cpu"] = full_time.cpu / adaptive_time.cpu;
+  state.counters["speedup_wall"] = full_time.wall / adaptive_time.wall;
+  state.counters["full_matches"] = full_matches / kPairs;
+  state.counters["adaptive_matches"] = adaptive_matches / kPairs;
+  state.counters["retained"] = retained / full_matches;
+  state.counters["stop_layer"] = layers / kPairs;
+  state.counters["kept_share"] = kept / points;
+  state.counters["load"] = loadAverage();
+  state.SetLabel(fmt::format(
+      "project weights, {} consecutive pairs from frame {} of {}, {:.0f} keypoints/frame", kPairs, first,
+      files[first].parent_path().parent_path().parent_path().parent_path().filename().string(), points / (2 * kPairs)));
 }
-BENCHMARK(BM_LightGlueAdaptive)
-    ->Args({256, 0})
-    ->Args({256, 1})
-    ->Args({512, 0})
-    ->Args({512, 1})
-    ->Args({1024, 0})
-    ->Args({1024, 1})
-    ->Unit(benchmark::kMillisecond)
-    ->UseRealTime();
+BENCHMARK(BM_LightGlueAdaptiveVsFull)->Arg(512)->Arg(1024)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_XFeat(benchmark::State& state) {
   const fs::path xf = fs::temp_directory_path() / "supervins_bench_xfeat.safetensors";
@@ -369,6 +491,7 @@ void BM_XFeat(benchmark::State& state) {
   }
   XFeatConfig config;
   config.max_keypoints = 1024;
+  config.threads = benchThreads();
   XFeat xfeat(xf, config);
   const cv::Mat image = benchImage(752, 480);
   Features f;

@@ -1,7 +1,9 @@
 supervins_test(test_nn
   SOURCES nn_test_support.cpp test_superpoint_parity.cpp test_lightglue_parity.cpp test_onnx_parity.cpp
-    test_weight_errors.cpp test_features_command.cpp
+    test_weight_errors.cpp test_features_command.cpp test_compute_threads.cpp
   DEPS supervins::nn opencv_imgcodecs opencv_imgproc)
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+target_link_libraries(test_nn PRIVATE OpenMP::OpenMP_CXX)  # omp_get_max_threads in test_compute_threads
 
 # ONNX Runtime (npm onnxruntime-node) is the oracle of the third-party-weight parity tests only.
 # It is installed into the build folder when npm is available; without it those tests skip with

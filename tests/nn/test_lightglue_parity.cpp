@@ -84,6 +84,19 @@ TEST_F(LightGlueParity, FullDepthSuperPointSizeMatchesPyTorch) {
   expectParity(dir, config, 20);
 }
 
+TEST_F(LightGlueParity, TwoComputeThreadsMatchPyTorch) {
+  // The same case on two OpenMP threads: oneDNN splits the products differently, the result
+  // must stay within the same bounds.
+  const auto dir = supervins::test::scratchDir("case");
+  test::makeCase("lightglue", dir, "--layers 3 --points 300,250 --seed 1");
+  LightGlueConfig config;
+  config.n_layers = 3;
+  config.depth_confidence = -1;
+  config.width_confidence = -1;
+  config.threads = 2;
+  expectParity(dir, config, 20);
+}
+
 TEST_F(LightGlueParity, LighterGlueShapeWithInputProjectionMatchesPyTorch) {
   const auto dir = supervins::test::scratchDir("case");
   test::makeCase("lightglue", dir, "--layers 2 --input-dim 64 --dim 96 --heads 1 --points 200,230 --seed 2");

@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 
 #include "supervins/common/error.h"
+#include "supervins/nn/compute_threads.h"
 #include "supervins/nn/safetensors.h"
 #include "supervins/nn/sequence_ops.h"
 
@@ -23,6 +24,36 @@ int padRows(int n) {
 
 using RowMatrix = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 using MatrixMap = Eigen::Map<RowMatrix, 0, Eigen::OuterStride<>>;
+
+/// Regroups Wqkv's output rows from the official (head, head_dim, 3) interleaving to
+/// [q | k | v] with each head's head_dim channels contiguous: new row t*D + h*hd + j takes old
+/// row h*hd*3 + j*3 + t.
+LinearWeights regroupQkv(const LinearWeights& w, int heads, int head_dim) {
+  const int d = heads * head_dim;
+  LinearWeights out = w;
+  for (int t = 0; t < 3; ++t)
+    for (int h = 0; h < heads; ++h)
+      for (int j = 0; j < head_dim; ++j) {
+        const std::size_t to = static_cast<std::size_t>(t * d + h * head_dim + j);
+        const std::size_t from = static_cast<std::size_t>(h * head_dim * 3 + j * 3 + t);
+        std::copy_n(w.weight.begin() + static_cast<std::ptrdiff_t>(from * w.in), w.in,
+                    out.weight.begin() + static_cast<std::ptrdiff_t>(to * w.in));
+        out.bias[to] = w.bias[from];
+      }
+  return out;
+}
+
+/// Two Linear layers on the same input stacked into one: output [first | second].
+LinearWeights stackOutputs(const LinearWeights& first, const LinearWeights& second) {
+  LinearWeights out;
+  out.in = first.in;
+  out.out = first.out + second.out;
+  out.weight = first.weight;
+  out.weight.insert(out.weight.end(), second.weight.begin(), second.weight.end());
+  out.bias = first.bias;
+  out.bias.insert(out.bias.end(), second.bias.begin(), second.bias.end());
+  return out;
+}
 
 int layerCount(const SafetensorsFile& file) {
   int layers = 0;
@@ -72,14 +103,13 @@ LightGlue::LightGlue(const std::filesystem::path& weights, const LightGlueConfig
     auto& l = layers_[static_cast<std::size_t>(i)];
     const std::string s = fmt::format("transformers.{}.self_attn.", i),
                       c = fmt::format("transformers.{}.cross_attn.", i);
-    l.wqkv = loadLinear(file, s + "Wqkv", 3 * d, d);
+    l.wqkv = regroupQkv(loadLinear(file, s + "Wqkv", 3 * d, d), config.num_heads, head_dim_);
     l.out_proj = loadLinear(file, s + "out_proj", d, d);
     l.self_ffn0 = loadLinear(file, s + "ffn.0", 2 * d, 2 * d);
     l.self_ln_gamma = file.floats(s + "ffn.1.weight", {2 * d});
     l.self_ln_beta = file.floats(s + "ffn.1.bias", {2 * d});
     l.self_ffn3 = loadLinear(file, s + "ffn.3", d, 2 * d);
-    l.to_qk = loadLinear(file, c + "to_qk", d, d);
-    l.to_v = loadLinear(file, c + "to_v", d, d);
+    l.cross_qkv = stackOutputs(loadLinear(file, c + "to_qk", d, d), loadLinear(file, c + "to_v", d, d));
     l.to_out = loadLinear(file, c + "to_out", d, d);
     l.cross_ffn0 = loadLinear(file, c + "ffn.0", 2 * d, 2 * d);
     l.cross_ln_gamma = file.floats(c + "ffn.1.weight", {2 * d});
@@ -107,10 +137,10 @@ std::size_t LightGlue::bufferAllocations() const {
                   mdesc1_.allocations() + log_assignment_.allocations() + z0_.allocations() + z1_.allocations();
   for (const auto& s : state_) {
     for (const Tensor* t : {&s.input, &s.x, &s.cos, &s.sin, &s.cat, &s.hidden, &s.qkv, &s.q, &s.k, &s.v, &s.context,
-                            &s.token, &s.matchability})
+                            &s.merged, &s.message, &s.token, &s.matchability})
       n += t->allocations();
   }
-  return n + gemm_.cachedPrimitives();
+  return n + gemm_.cachedPrimitives() + gemm_.scratchpadAllocations();
 }
 
 void LightGlue::reserve(int n0, int n1) {
@@ -125,10 +155,12 @@ void LightGlue::reserve(int n0, int n1) {
     s.cat.resize({p, 2 * d});
     s.hidden.resize({p, 2 * d});
     s.qkv.resize({p, 3 * d});
-    s.q.resize({p, head_dim_});
-    s.k.resize({p, head_dim_});
+    s.q.resize({config_.num_heads, p, head_dim_});
+    s.k.resize({config_.num_heads, p, head_dim_});
     s.v.resize({config_.num_heads, p, head_dim_});
-    s.context.resize({p, d});
+    s.context.resize({config_.num_heads, p, head_dim_});
+    s.merged.resize({p, d});
+    s.message.resize({p, d});
     s.token.resize({p});
     s.matchability.resize({p});
   }
@@ -136,7 +168,7 @@ void LightGlue::reserve(int n0, int n1) {
   const int pm = std::max(p0, p1);
   sim_.resize({pm, pm});
   attn01_.resize({pm, pm});
-  attn10_.resize({pm, pm});
+  attn10_.resize({p1, p0});  // cross attention, image 1 attending to image 0
   mdesc0_.resize({p0, d});
   mdesc1_.resize({p1, d});
   log_assignment_.resize({n0 + 1, n1 + 1});
@@ -154,42 +186,37 @@ void LightGlue::ffn(const LinearWeights& w0, const std::vector<float>& gamma, co
                     const LinearWeights& w3, ImageState& s) {
   const int d = config_.descriptor_dim;
   const std::int64_t p = padRows(s.n);
-  // cat[:, :D] = x (the message is already in cat[:, D:]).
-  for (std::int64_t r = 0; r < p; ++r) std::memcpy(s.cat.data() + r * 2 * d, s.x.data() + r * d, sizeof(float) * d);
+  // cat = [x, message]: copied so that every product reads and writes dense matrices.
+  for (std::int64_t r = 0; r < p; ++r) {
+    std::memcpy(s.cat.data() + r * 2 * d, s.x.data() + r * d, sizeof(float) * d);
+    std::memcpy(s.cat.data() + r * 2 * d + d, s.message.data() + r * d, sizeof(float) * d);
+  }
   linear(s.cat.data(), p, 2 * d, w0, s.hidden.data(), 2 * d);
   layerNormRows(s.hidden.data(), p, 2 * d, 2 * d, gamma.data(), beta.data());
   geluRows(s.hidden.data(), p, 2 * d, 2 * d);
-  linear(s.hidden.data(), p, 2 * d, w3, s.context.data(), d);
-  Eigen::Map<Eigen::ArrayXf>(s.x.data(), p * d) += Eigen::Map<const Eigen::ArrayXf>(s.context.data(), p * d);
+  linear(s.hidden.data(), p, 2 * d, w3, s.message.data(), d);
+  Eigen::Map<Eigen::ArrayXf>(s.x.data(), p * d) += Eigen::Map<const Eigen::ArrayXf>(s.message.data(), p * d);
 }
 
 void LightGlue::selfBlock(const LayerWeights& lw, ImageState& s) {
   const int d = config_.descriptor_dim, hd = head_dim_, heads = config_.num_heads;
   const std::int64_t p = padRows(s.n);
+  const std::int64_t stride = p * hd;  // one head's [p x hd] block
   linear(s.x.data(), p, d, lw.wqkv, s.qkv.data(), 3 * d);
+  // Wqkv's rows are regrouped to [q | k | v] (regroupQkv): heads split by copies, q and k rotated.
+  splitHeads(s.qkv.data(), p, 3 * d, heads, hd, s.q.data(), stride, s.cos.data(), s.sin.data());
+  splitHeads(s.qkv.data() + d, p, 3 * d, heads, hd, s.k.data(), stride, s.cos.data(), s.sin.data());
+  splitHeads(s.qkv.data() + 2 * d, p, 3 * d, heads, hd, s.v.data(), stride);
   const float scale = 1.f / std::sqrt(static_cast<float>(hd));
   for (int h = 0; h < heads; ++h) {
-    // Wqkv's output is laid out (head, head_dim, 3): q, k and v interleaved per channel.
-    float* v_h = s.v.data() + static_cast<std::int64_t>(h) * p * hd;
-    for (std::int64_t r = 0; r < p; ++r) {
-      const float* src = s.qkv.data() + r * 3 * d + static_cast<std::int64_t>(h) * hd * 3;
-      float* q = s.q.data() + r * hd;
-      float* k = s.k.data() + r * hd;
-      float* v = v_h + r * hd;
-      for (int j = 0; j < hd; ++j) {
-        q[j] = src[3 * j];
-        k[j] = src[3 * j + 1];
-        v[j] = src[3 * j + 2];
-      }
-    }
-    applyRotary(s.q.data(), p, hd, hd, s.cos.data(), s.sin.data(), hd);
-    applyRotary(s.k.data(), p, hd, hd, s.cos.data(), s.sin.data(), hd);
-    gemm_.run(p, p, hd, s.q.data(), hd, false, s.k.data(), hd, true, sim_.data(), p, nullptr, scale);
+    gemm_.run(p, p, hd, s.q.data() + h * stride, hd, false, s.k.data() + h * stride, hd, true, sim_.data(), p, nullptr,
+              scale);
     softmaxRows(sim_.data(), p, s.n, static_cast<int>(p), p);
-    gemm_.run(p, hd, p, sim_.data(), p, false, v_h, hd, false, s.context.data() + h * hd, d);
+    gemm_.run(p, hd, p, sim_.data(), p, false, s.v.data() + h * stride, hd, false, s.context.data() + h * stride, hd);
     last_flops_ += 4.0 * s.n * s.n * hd;
   }
-  linear(s.context.data(), p, d, lw.out_proj, s.cat.data() + d, 2 * d);
+  mergeHeads(s.context.data(), p, heads, hd, stride, s.merged.data(), d);
+  linear(s.merged.data(), p, d, lw.out_proj, s.message.data(), d);
   ffn(lw.self_ffn0, lw.self_ln_gamma, lw.self_ln_beta, lw.self_ffn3, s);
 }
 
@@ -200,29 +227,30 @@ void LightGlue::crossBlock(const LayerWeights& lw) {
   const std::int64_t p0 = padRows(s0.n), p1 = padRows(s1.n);
   for (ImageState* s : {&s0, &s1}) {
     const std::int64_t p = padRows(s->n);
-    linear(s->x.data(), p, d, lw.to_qk, s->qkv.data(), 2 * d);
-    linear(s->x.data(), p, d, lw.to_v, s->qkv.data() + d, 2 * d);
+    linear(s->x.data(), p, d, lw.cross_qkv, s->qkv.data(), 2 * d);  // [qk | v]
+    splitHeads(s->qkv.data(), p, 2 * d, heads, hd, s->q.data(), p * hd);
+    splitHeads(s->qkv.data() + d, p, 2 * d, heads, hd, s->v.data(), p * hd);
   }
   const float scale = 1.f / std::sqrt(static_cast<float>(hd));
   for (int h = 0; h < heads; ++h) {
-    const float* qk0 = s0.qkv.data() + h * hd;
-    const float* qk1 = s1.qkv.data() + h * hd;
-    const float* v0 = s0.qkv.data() + d + h * hd;
-    const float* v1 = s1.qkv.data() + d + h * hd;
-    gemm_.run(p0, p1, hd, qk0, 2 * d, false, qk1, 2 * d, true, sim_.data(), p1, nullptr, scale);
-    std::memcpy(attn01_.data(), sim_.data(), sizeof(float) * static_cast<std::size_t>(p0 * p1));
+    const float* qk0 = s0.q.data() + h * p0 * hd;
+    const float* qk1 = s1.q.data() + h * p1 * hd;
+    // sim01 and its transpose: the transpose as a second (dense) product, which oneDNN runs on
+    // its brgemm kernels; a transposed operand would take the jit-gemm path (matmul.h).
+    gemm_.run(p0, p1, hd, qk0, hd, false, qk1, hd, true, attn01_.data(), p1, nullptr, scale);
+    gemm_.run(p1, p0, hd, qk1, hd, false, qk0, hd, true, attn10_.data(), p0, nullptr, scale);
     softmaxRows(attn01_.data(), p0, s1.n, static_cast<int>(p1), p1);
-    // Softmax of the transpose, kept untransposed: normalise each column over the real rows of
-    // image 0 and zero the padded rows, then multiply with a transposed operand.
-    std::memcpy(attn10_.data(), sim_.data(), sizeof(float) * static_cast<std::size_t>(p0 * p1));
-    softmaxColumns(attn10_.data(), s0.n, static_cast<int>(p1), p1);
-    std::fill(attn10_.data() + s0.n * p1, attn10_.data() + p0 * p1, 0.f);
-    gemm_.run(p0, hd, p1, attn01_.data(), p1, false, v1, 2 * d, false, s0.context.data() + h * hd, d);
-    gemm_.run(p1, hd, p0, attn10_.data(), p1, true, v0, 2 * d, false, s1.context.data() + h * hd, d);
+    softmaxRows(attn10_.data(), p1, s0.n, static_cast<int>(p0), p0);
+    gemm_.run(p0, hd, p1, attn01_.data(), p1, false, s1.v.data() + h * p1 * hd, hd, false,
+              s0.context.data() + h * p0 * hd, hd);
+    gemm_.run(p1, hd, p0, attn10_.data(), p0, false, s0.v.data() + h * p0 * hd, hd, false,
+              s1.context.data() + h * p1 * hd, hd);
     last_flops_ += 6.0 * s0.n * s1.n * hd;
   }
   for (ImageState* s : {&s0, &s1}) {
-    linear(s->context.data(), padRows(s->n), d, lw.to_out, s->cat.data() + d, 2 * d);
+    const std::int64_t p = padRows(s->n);
+    mergeHeads(s->context.data(), p, heads, hd, p * hd, s->merged.data(), d);
+    linear(s->merged.data(), p, d, lw.to_out, s->message.data(), d);
     ffn(lw.cross_ffn0, lw.cross_ln_gamma, lw.cross_ln_beta, lw.cross_ffn3, *s);
   }
 }
@@ -312,6 +340,7 @@ MatchResult LightGlue::match(const Features& f0, const Features& f1) {
 void LightGlue::match(std::span<const Eigen::Vector2f> keypoints0, const float* descriptors0, Eigen::Vector2i size0,
                       std::span<const Eigen::Vector2f> keypoints1, const float* descriptors1, Eigen::Vector2i size1,
                       MatchResult& out) {
+  const ComputeThreads threads(config_.threads);
   out.matches.clear();
   out.stop_layer = 0;
   last_flops_ = 0;

@@ -35,6 +35,7 @@ struct LightGlueConfig {
   float depth_confidence = 0.95f;  ///< early exit when this share of points is confident; <= 0 disables
   float width_confidence = 0.99f;  ///< prune points with matchability below 1 - this; <= 0 disables
   int pruning_min_keypoints = -1;  ///< prune only while an image has more points than this (official CPU: -1)
+  int threads = 1;                 ///< compute threads of one call (compute_threads.h)
 
   /// Dimensions, heads and layers read from a weights file, thresholds at their defaults;
   /// adaptive depth/width are switched off when the file lacks the heads they need.
@@ -79,7 +80,12 @@ class LightGlue {
 
  private:
   struct LayerWeights {
-    LinearWeights wqkv, out_proj, self_ffn0, self_ffn3, to_qk, to_v, to_out, cross_ffn0, cross_ffn3;
+    /// Wqkv with its output rows regrouped to [q | k | v], each head's channels contiguous
+    /// (the official layout interleaves them per channel), so heads split by plain copies.
+    LinearWeights wqkv;
+    LinearWeights out_proj, self_ffn0, self_ffn3;
+    LinearWeights cross_qkv;  ///< to_qk and to_v stacked: one product gives [qk | v]
+    LinearWeights to_out, cross_ffn0, cross_ffn3;
     std::vector<float> self_ln_gamma, self_ln_beta, cross_ln_gamma, cross_ln_beta;
     bool has_assignment = false;
     LinearWeights final_proj, matchability;
@@ -93,8 +99,10 @@ class LightGlue {
     Tensor cat;       ///< [rows, 2D] FFN input [x, message]
     Tensor hidden;    ///< [rows, 2D]
     Tensor qkv;       ///< [rows, 3D]; in cross attention [rows, 2D] for qk and v
-    Tensor q, k, v;   ///< [heads, rows, head_dim] contiguous per head
-    Tensor context;   ///< [rows, D]
+    Tensor q, k, v;   ///< [heads, rows, head_dim], dense per head (q and k rotated in self attention)
+    Tensor context;   ///< [heads, rows, head_dim] attention output per head
+    Tensor merged;    ///< [rows, D] heads merged back, input of the output projection
+    Tensor message;   ///< [rows, D] output projection, then the FFN's output
     Tensor token, matchability;
     int n = 0;
   };
@@ -119,7 +127,7 @@ class LightGlue {
   Matmul gemm_;
   ImageState state_[2];
   std::vector<int> index_[2];
-  Tensor sim_, attn01_, attn10_;
+  Tensor sim_, attn01_, attn10_;  ///< attention and assignment scores (largest padded sizes)
   Tensor mdesc0_, mdesc1_, log_assignment_, z0_, z1_;
   std::vector<int> keep_;
   double last_flops_ = 0;

@@ -2,6 +2,9 @@
 
 #include <bit>
 #include <functional>
+#include <stdexcept>
+
+#include <fmt/format.h>
 
 namespace supervins::nn {
 
@@ -41,6 +44,7 @@ void Matmul::run(std::int64_t m, std::int64_t n, std::int64_t k, const float* a,
     const memory::desc c_desc({m, n}, dt::f32, memory::dims{ldc, 1});
     const memory::desc bias_desc({1, n}, dt::f32, memory::dims{n, 1});
     dnnl::primitive_attr attr;
+    attr.set_scratchpad_mode(dnnl::scratchpad_mode::user);
     if (alpha != 1.f) attr.set_output_scales(0, {alpha});
     const auto desc = bias != nullptr ? dnnl::matmul::desc(a_desc, b_desc, bias_desc, c_desc)
                                       : dnnl::matmul::desc(a_desc, b_desc, c_desc);
@@ -49,10 +53,17 @@ void Matmul::run(std::int64_t m, std::int64_t n, std::int64_t k, const float* a,
     entry->a = memory(a_desc, engine_, DNNL_MEMORY_NONE);
     entry->b = memory(b_desc, engine_, DNNL_MEMORY_NONE);
     entry->c = memory(c_desc, engine_, DNNL_MEMORY_NONE);
-    entry->args = {{DNNL_ARG_SRC, entry->a}, {DNNL_ARG_WEIGHTS, entry->b}, {DNNL_ARG_DST, entry->c}};
+    entry->args = {{DNNL_ARG_SRC, entry->a.get()}, {DNNL_ARG_WEIGHTS, entry->b.get()}, {DNNL_ARG_DST, entry->c.get()}};
     if (bias != nullptr) {
       entry->bias = memory(bias_desc, engine_, DNNL_MEMORY_NONE);
-      entry->args.emplace(DNNL_ARG_BIAS, entry->bias);
+      entry->args.push_back({DNNL_ARG_BIAS, entry->bias.get()});
+    }
+    const memory::desc scratch_desc = pd.scratchpad_desc();
+    if (scratch_desc.get_size() > 0) {
+      const std::size_t floats = (scratch_desc.get_size() + sizeof(float) - 1) / sizeof(float);
+      if (floats > scratchpad_.capacity()) scratchpad_.reserve(floats);
+      entry->scratchpad = memory(scratch_desc, engine_, DNNL_MEMORY_NONE);
+      entry->args.push_back({DNNL_ARG_SCRATCHPAD, entry->scratchpad.get()});
     }
     it = cache_.emplace(key, std::move(entry)).first;
   }
@@ -61,8 +72,13 @@ void Matmul::run(std::int64_t m, std::int64_t n, std::int64_t k, const float* a,
   e.b.set_data_handle(const_cast<float*>(b));
   e.c.set_data_handle(c);
   if (bias != nullptr) e.bias.set_data_handle(const_cast<float*>(bias));
-  e.primitive.execute(stream_, e.args);
-  stream_.wait();
+  // The shared scratchpad may have moved when a later primitive grew it.
+  if (e.scratchpad) e.scratchpad.set_data_handle(scratchpad_.data());
+  // The C API with the prepared argument array: the C++ overload builds a vector per call.
+  const dnnl_status_t status =
+      dnnl_primitive_execute(e.primitive.get(), stream_.get(), static_cast<int>(e.args.size()), e.args.data());
+  if (status != dnnl_success)
+    throw std::runtime_error(fmt::format("Matmul: oneDNN execution failed ({})", static_cast<int>(status)));
 }
 
 }  // namespace supervins::nn

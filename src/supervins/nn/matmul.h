@@ -1,15 +1,24 @@
 #pragma once
 // Matrix products on oneDNN's matmul primitive, for the transformer (LightGlue). A primitive is
 // specialised to its shapes and strides, and creating one costs about a millisecond, so every
-// shape seen is cached together with its memory objects; a call only swaps data pointers and
-// executes, with no allocation. Callers keep the number of distinct shapes small by rounding
-// point counts up (LightGlue pads them to a multiple of 64).
+// shape seen is cached together with its memory objects and argument list; a call only swaps
+// data pointers and executes. The scratchpad is user-managed: one buffer shared by all cached
+// primitives (calls are sequential), grown only when a new primitive needs more, so that an
+// execution allocates no scratch memory. Callers keep the number of distinct shapes small by
+// rounding point counts up (LightGlue pads them to a multiple of 64).
+//
+// Keep operands dense (leading dimension = row length): oneDNN 2.6 then runs every LightGlue
+// product on its brgemm kernels (ONEDNN_VERBOSE=1 shows brg:avx512_core), where strided or
+// transposed operands were dispatched to the older jit-gemm path.
 
 #include <cstdint>
 #include <memory>
 #include <unordered_map>
+#include <vector>
 
 #include <oneapi/dnnl/dnnl.hpp>
+
+#include "supervins/nn/tensor.h"
 
 namespace supervins::nn {
 
@@ -28,6 +37,8 @@ class Matmul {
            float alpha = 1.f);
 
   std::size_t cachedPrimitives() const { return cache_.size(); }
+  /// Times the shared scratchpad grew (only when a new primitive needed more).
+  std::size_t scratchpadAllocations() const { return scratchpad_.allocations(); }
 
  private:
   struct Key {
@@ -41,13 +52,14 @@ class Matmul {
   };
   struct Entry {
     dnnl::matmul primitive;
-    dnnl::memory a, b, c, bias;
-    std::unordered_map<int, dnnl::memory> args;
+    dnnl::memory a, b, c, bias, scratchpad;
+    std::vector<dnnl_exec_arg_t> args;
   };
 
   dnnl::engine engine_;
   dnnl::stream stream_;
   std::unordered_map<Key, std::unique_ptr<Entry>, KeyHash> cache_;
+  Tensor scratchpad_;  ///< shared by all entries, as floats (64-byte aligned storage)
 };
 
 }  // namespace supervins::nn

@@ -93,4 +93,36 @@ void applyRotary(float* t, std::int64_t rows, int dim, std::int64_t ld, const fl
   }
 }
 
+void splitHeads(const float* src, std::int64_t rows, std::int64_t ld, int heads, int head_dim, float* dst,
+                std::int64_t head_stride, const float* cos, const float* sin) {
+  for (int h = 0; h < heads; ++h) {
+    for (std::int64_t r = 0; r < rows; ++r) {
+      const float* s = src + r * ld + static_cast<std::int64_t>(h) * head_dim;
+      float* o = dst + h * head_stride + r * head_dim;
+      if (cos == nullptr) {
+        std::copy(s, s + head_dim, o);
+        continue;
+      }
+      const float* c = cos + r * head_dim;
+      const float* sn = sin + r * head_dim;
+      // Same arithmetic as applyRotary, so both give identical results.
+      for (int j = 0; j < head_dim; j += 2) {
+        const float a = s[j], b = s[j + 1];
+        o[j] = a * c[j] - b * sn[j];
+        o[j + 1] = b * c[j + 1] + a * sn[j + 1];
+      }
+    }
+  }
+}
+
+void mergeHeads(const float* src, std::int64_t rows, int heads, int head_dim, std::int64_t head_stride, float* dst,
+                std::int64_t ld) {
+  for (std::int64_t r = 0; r < rows; ++r) {
+    for (int h = 0; h < heads; ++h) {
+      const float* s = src + h * head_stride + r * head_dim;
+      std::copy(s, s + head_dim, dst + r * ld + static_cast<std::int64_t>(h) * head_dim);
+    }
+  }
+}
+
 }  // namespace supervins::nn

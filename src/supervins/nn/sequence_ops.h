@@ -28,4 +28,13 @@ float sigmoid(float x);
 void applyRotary(float* t, std::int64_t rows, int dim, std::int64_t ld, const float* cos, const float* sin,
                  std::int64_t ld_enc);
 
+/// Splits `heads` blocks of `head_dim` columns of each of `rows` rows (row r at src + r * ld) into
+/// dense per-head matrices: dst[h * head_stride + r * head_dim + j] = src[r * ld + h * head_dim + j],
+/// with the rotary embedding applied on the way when `cos`/`sin` ([rows x head_dim]) are given.
+void splitHeads(const float* src, std::int64_t rows, std::int64_t ld, int heads, int head_dim, float* dst,
+                std::int64_t head_stride, const float* cos = nullptr, const float* sin = nullptr);
+/// The inverse of splitHeads without rotation: dst[r * ld + h * head_dim + j] = src[h * head_stride + ...].
+void mergeHeads(const float* src, std::int64_t rows, int heads, int head_dim, std::int64_t head_stride, float* dst,
+                std::int64_t ld);
+
 }  // namespace supervins::nn

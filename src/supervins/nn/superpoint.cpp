@@ -8,6 +8,7 @@
 #include <opencv2/core.hpp>
 
 #include "supervins/common/error.h"
+#include "supervins/nn/compute_threads.h"
 #include "supervins/nn/dense_ops.h"
 #include "supervins/nn/safetensors.h"
 #include "supervins/nn/weight_loading.h"
@@ -96,6 +97,7 @@ Features SuperPoint::detectAndDescribe(const cv::Mat& gray) {
 void SuperPoint::detectAndDescribe(const cv::Mat& gray, Features& out) {
   if (gray.empty() || gray.channels() != 1 || (gray.depth() != CV_8U && gray.depth() != CV_32F))
     throw InputError("SuperPoint: expected a non-empty 8-bit or float single-channel image");
+  const ComputeThreads threads(config_.threads);
   const int h = gray.rows, w = gray.cols;
   prepare(h, w);
   const int hp = graph_height_, wp = graph_width_;

@@ -34,6 +34,7 @@ struct SuperPointConfig {
   int remove_borders = 4;              ///< drop keypoints closer than this (px) to the border
   int max_keypoints = -1;              ///< keep the best k by score; -1 keeps all
   Precision precision = Precision::kFp32;
+  int threads = 1;  ///< compute threads of one call (compute_threads.h: 1 is fastest on a shared 2-core machine)
 
   /// The official configuration with widths and descriptor size read from a weights file.
   static SuperPointConfig fromWeights(const std::filesystem::path& weights);

@@ -8,6 +8,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "supervins/common/error.h"
+#include "supervins/nn/compute_threads.h"
 #include "supervins/nn/dense_ops.h"
 #include "supervins/nn/safetensors.h"
 #include "supervins/nn/weight_loading.h"
@@ -105,6 +106,7 @@ Features XFeat::detectAndDescribe(const cv::Mat& gray) {
 void XFeat::detectAndDescribe(const cv::Mat& gray, Features& out) {
   if (gray.empty() || gray.channels() != 1 || (gray.depth() != CV_8U && gray.depth() != CV_32F))
     throw InputError("XFeat: expected a non-empty 8-bit or float single-channel image");
+  const ComputeThreads threads(config_.threads);
   const int H = gray.rows, W = gray.cols;
   const int h = H / 32 * 32, w = W / 32 * 32;
   if (h == 0 || w == 0) throw InputError(fmt::format("XFeat: image {}x{} is smaller than 32x32", W, H));

@@ -25,6 +25,7 @@ struct XFeatConfig {
   int max_keypoints = 4096;           ///< official default top_k
   float detection_threshold = 0.05f;  ///< official default
   Precision precision = Precision::kFp32;
+  int threads = 1;  ///< compute threads of one call (compute_threads.h)
 };
 
 class XFeat {
