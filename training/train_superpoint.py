@@ -19,9 +19,16 @@ loss (~7, against ~1.2 for the detector) reshaped the shared encoder and the med
 detections to synthetic corners went from 1.0 px (MagicPoint) to 2.3 px. So `--synthetic` adds
 synthetic-shape images with their exact corner labels to every step (detector loss only),
 `--freeze` keeps the full- and half-resolution stages (which carry the sub-cell position) as
-MagicPoint trained them, and `--descriptor-weight` balances the two losses. With all three at
-LR 5e-4 the detector loss diverged after the warm-up (2.4 -> 44 by step 320, the synthetic term
-0.2 -> 8); the shipped recipe uses LR 2e-4 and `--clip-grad 1` (gradient-norm clipping).
+MagicPoint trained them, and `--descriptor-weight` balances the two losses.
+
+Freezing only conv1/conv2 was unstable: at LR 5e-4 the detector loss went 2.4 -> 146 by step 380
+(the synthetic term 0.2 -> 22), and at LR 2e-4 with `--clip-grad 1` it still rose (2.5 -> 5.9 by
+step 180, gradient norm 13 -> 428). The weights moved little (10-20 % in norm) but in directions
+that raise the gain of every unnormalised conv layer (no batch norm), so the activations grew
+layer after layer (conv4b 10 -> 330, logits 12 -> 2200). The round-2 recipe therefore freezes the
+whole encoder (`--freeze conv1,conv2,conv3,conv4`): it keeps MagicPoint's features exactly, the
+detector head learns the real photographs' pseudo labels (with the synthetic labels beside them)
+and the descriptor head learns on top of the fixed features.
 """
 
 import argparse
