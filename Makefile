@@ -59,3 +59,24 @@ SIM_ARGS ?=
 sim-suite: configure
 	cmake --build $(BUILD) --target supervins -j$(JOBS)
 	./$(BUILD)/bin/supervins sim --suite bench/suites/sim.yaml --out $(SIM_SUITE_OUT) $(SIM_ARGS)
+
+# End-to-end benchmark of every front end with the estimator (docs/benchmarks.md, "Learned front
+# end (end to end)"): the suite above (generated first when missing) plus the real V1_01 clip,
+# klt and superpoint, mono and stereo, 3 runs. SUITE_ARGS passes options, e.g.
+# SUITE_ARGS="--only V101_dark --runs 1".
+SUITE_ARGS ?=
+.PHONY: bench-suite
+bench-suite: sim-suite
+	/usr/bin/python3 bench/run_suite.py --supervins $(BUILD)/bin/supervins --sequences $(SIM_SUITE_OUT) \
+	    --out $(BUILD)/bench-suite --markdown $(BUILD)/bench-suite/table.md $(SUITE_ARGS)
+
+# End-to-end benchmark of the classical (KLT) front end with the estimator (docs/benchmarks.md,
+# "Classical front end + estimator (end to end)"): every suite sequence above (generated first
+# when missing), mono+IMU and stereo+IMU, 3 runs each, plus the real V1_01 clip; fails when an
+# issue-4 target on the `normal` sequences is missed. KLT_ARGS passes options, e.g.
+# KLT_ARGS="--only V101_normal --runs 1".
+KLT_ARGS ?=
+.PHONY: bench-klt
+bench-klt: sim-suite
+	/usr/bin/python3 bench/run_klt_suite.py --supervins $(BUILD)/bin/supervins --sequences $(SIM_SUITE_OUT) \
+	    --out $(BUILD)/bench-klt --markdown $(BUILD)/bench-klt/table.md --check $(KLT_ARGS)
