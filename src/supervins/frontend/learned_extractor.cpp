@@ -22,7 +22,9 @@ LearnedExtractor::LearnedExtractor(const LearnedExtractorOptions& options) : opt
   }
 }
 
-int LearnedExtractor::descriptorDim() const { return superpoint_ ? superpoint_->config().descriptor_dim : 64; }
+int LearnedExtractor::descriptorDim() const {
+  return superpoint_ ? superpoint_->config().descriptor_dim : 64;
+}
 
 cv::Size LearnedExtractor::networkSize(cv::Size size) const {
   const int long_side = std::max(size.width, size.height);

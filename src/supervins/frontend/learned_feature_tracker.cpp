@@ -23,9 +23,13 @@ void keepFlagged(std::vector<T>& values, const std::vector<std::uint8_t>& keep) 
   values.resize(out);
 }
 
-Eigen::Vector2d toEigen(const cv::Point2f& p) { return {static_cast<double>(p.x), static_cast<double>(p.y)}; }
+Eigen::Vector2d toEigen(const cv::Point2f& p) {
+  return {static_cast<double>(p.x), static_cast<double>(p.y)};
+}
 
-cv::Point2f toPoint(const Eigen::Vector2d& p) { return {static_cast<float>(p.x()), static_cast<float>(p.y())}; }
+cv::Point2f toPoint(const Eigen::Vector2d& p) {
+  return {static_cast<float>(p.x()), static_cast<float>(p.y())};
+}
 
 double msSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
@@ -80,10 +84,10 @@ LearnedFeatureTracker::LearnedFeatureTracker(const FrontendConfig& config, Track
           features::FundamentalRansacOptions{config.ransac_reproj_threshold, config.virtual_focal_px, 0.99}) {
   if (!cameras_.cam0) throw std::invalid_argument("LearnedFeatureTracker: cam0 is required");
   if (matcher_.config().input_dim != extractor_.descriptorDim())
-    throw ConfigError(networks.matcher_weights.string(), "matcher_weight_path",
-                      fmt::format("this matcher takes {}-d descriptors, the extractor {} gives {}-d",
-                                  matcher_.config().input_dim, networks.extractor_weights.string(),
-                                  extractor_.descriptorDim()));
+    throw ConfigError(
+        networks.matcher_weights.string(), "matcher_weight_path",
+        fmt::format("this matcher takes {}-d descriptors, the extractor {} gives {}-d", matcher_.config().input_dim,
+                    networks.extractor_weights.string(), extractor_.descriptorDim()));
   if (cameras_.cam1 && config_.stereo_epipolar_threshold_px > 0.0)
     epipolar_check_.emplace(cameras_.T_cam0_cam1, config_.stereo_epipolar_threshold_px, config_.virtual_focal_px);
   if (config_.equalize) clahe_ = cv::createCLAHE(3.0, cv::Size(8, 8));
@@ -218,8 +222,8 @@ void LearnedFeatureTracker::rejectWithRansac() {
 }
 
 void LearnedFeatureTracker::applySpreadMask() {
-  spread_mask_.build(cv::Size(cameras_.cam0->width(), cameras_.cam0->height()), config_.min_dist, uv_,
-                     track_lengths_, status_);
+  spread_mask_.build(cv::Size(cameras_.cam0->width(), cameras_.cam0->height()), config_.min_dist, uv_, track_lengths_,
+                     status_);
   const auto kept = static_cast<int>(std::count(status_.begin(), status_.end(), std::uint8_t{1}));
   stats_.dropped_by_mask = static_cast<int>(ids_.size()) - kept;
   if (stats_.dropped_by_mask > 0) keepTracks(status_);
@@ -345,8 +349,7 @@ FeatureFrame LearnedFeatureTracker::makeFrame(TimestampNs t, double dt) {
     right.camera = 1;
     right.uv = toEigen(right_uv_[i]);
     right.xy = right_xy_[i];
-    while (previous_right < previous_right_.size() && previous_right_[previous_right].first < ids_[i])
-      ++previous_right;
+    while (previous_right < previous_right_.size() && previous_right_[previous_right].first < ids_[i]) ++previous_right;
     if (dt > 0.0 && previous_right < previous_right_.size() && previous_right_[previous_right].first == ids_[i])
       right.velocity = (right_xy_[i] - previous_right_[previous_right].second) / dt;
     frame.observations.push_back(right);

@@ -45,11 +45,18 @@ void LearnedTrackerConfig::validate(const std::string& source) const {
 }
 
 const std::set<std::string>& learnedTrackerConfigKeys() {
-  static const std::set<std::string> keys = {
-      "learned_long_side",          "learned_max_keypoints",      "superpoint_keypoint_threshold",
-      "superpoint_nms_radius",      "lightglue_depth_confidence", "lightglue_width_confidence",
-      "learned_ransac_model",       "recovery_frames",            "learned_stereo",
-      "nn_precision",               "xfeat_weight_path",          "lighterglue_weight_path"};
+  static const std::set<std::string> keys = {"learned_long_side",
+                                             "learned_max_keypoints",
+                                             "superpoint_keypoint_threshold",
+                                             "superpoint_nms_radius",
+                                             "lightglue_depth_confidence",
+                                             "lightglue_width_confidence",
+                                             "learned_ransac_model",
+                                             "recovery_frames",
+                                             "learned_stereo",
+                                             "nn_precision",
+                                             "xfeat_weight_path",
+                                             "lighterglue_weight_path"};
   return keys;
 }
 

@@ -1,0 +1,42 @@
+%YAML:1.0
+# Simulated sequences (`supervins sim`, bench/suites/sim.yaml), stereo + IMU, the learned front end
+# (SuperPoint + LightGlue with the SuperVINS matching enhancement, the project's shipped weights).
+# Calibration comes from the sequence's own mav0/*/sensor.yaml, as in sim_stereo_imu.yaml.
+#   supervins run --frontend superpoint --dataset <sequence> --config config/sim_stereo_imu_superpoint.yaml --out traj.tum
+
+imu: 1
+num_of_cam: 2
+
+estimate_extrinsic: 0   # the simulator's extrinsics are exact
+multiple_thread: 1
+
+#feature tracker parameters (SuperVINS' keys)
+max_cnt: 150
+min_dist: 20                  # the mask radius r [px]
+freq: 0
+F_threshold: 1.0              # used by --frontend klt only
+show_track: 0
+flow_back: 1                  # used by --frontend klt only
+matche_score_threshold: 0.2   # LightGlue match probability
+ransacReprojThreshold: 3.0    # matching-enhancement RANSAC threshold [px of a 460 px focal length]
+extractor_weight_path: "../models/superpoint_supervins.safetensors"
+matcher_weight_path: "../models/lightglue_supervins.safetensors"
+
+#learned front end (ours, src/supervins/frontend/learned_tracker_config.h)
+learned_long_side: 376        # the networks see 376x240 (half of 752x480)
+learned_max_keypoints: 400
+superpoint_keypoint_threshold: 0.005
+superpoint_nms_radius: 4
+learned_ransac_model: homography
+recovery_frames: 2
+learned_stereo: 1
+
+#optimization parameters
+max_solver_time: 0.04
+max_num_iterations: 8
+keyframe_parallax: 10.0
+
+g_norm: 9.81            # the simulator's gravity
+
+estimate_td: 0          # simulated camera and IMU share one clock
+td: 0.0

@@ -1,0 +1,423 @@
+// The learned front end (extractor + LightGlue with the matching enhancement) on synthetic frames
+// with known motion. The expectations come from the warps that made the frames, not from earlier
+// runs of the tracker.
+//
+// The tracking tests run the `xfeat` front end with the real pretrained XFeat + LighterGlue-L3
+// (../shared/weights, converted to safetensors at test time; skipped when absent): the shipped
+// round-1 SuperPoint (models/, MODEL_CARD.md) puts most keypoints on the 8x8 cell borders and
+// repeats only ~12 % of them under a 4 px shift (measured on these textures), too weak to test
+// the tracker's own logic against ground truth. The shipped weights are checked for what does
+// not depend on their quality: they load, track, keep ids fresh, and the mask radius holds.
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <memory>
+#include <optional>
+#include <set>
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "supervins/camera/pinhole_radtan.h"
+#include "supervins/common/error.h"
+#include "supervins/features/homography_ransac.h"
+#include "supervins/frontend/learned_feature_tracker.h"
+#include "support/test_support.h"
+#include "synthetic_images.h"
+
+namespace supervins {
+namespace {
+
+constexpr int kWidth = 752;
+constexpr int kHeight = 480;
+constexpr double kFocal = 460.0;
+constexpr TimestampNs kFrameNs = 50'000'000;  // 20 Hz
+
+std::shared_ptr<const camera::CameraModel> distortionFreeCamera() {
+  return std::make_shared<camera::PinholeRadtan>(kWidth, kHeight, Eigen::Vector4d(kFocal, kFocal, 376.0, 240.0),
+                                                 std::array<double, 4>{0.0, 0.0, 0.0, 0.0});
+}
+
+TrackerCameras monoCameras() {
+  return TrackerCameras{distortionFreeCamera(), nullptr, Eigen::Isometry3d::Identity()};
+}
+
+TrackerCameras stereoCameras(double baseline) {
+  Eigen::Isometry3d T_l_r = Eigen::Isometry3d::Identity();
+  T_l_r.translation() = Eigen::Vector3d(baseline, 0.0, 0.0);
+  return TrackerCameras{distortionFreeCamera(), distortionFreeCamera(), T_l_r};
+}
+
+// The shipped weights, as config/models.yaml names them.
+FrontendConfig shippedConfig() {
+  FrontendConfig c;
+  c.extractor_weight_path = (test::sourceDir() / "models" / "superpoint_supervins.safetensors").string();
+  c.matcher_weight_path = (test::sourceDir() / "models" / "lightglue_supervins.safetensors").string();
+  c.max_cnt = 150;
+  c.min_dist = 20.0;
+  c.match_score_threshold = 0.2;
+  c.ransac_reproj_threshold = 3.0;
+  c.learned.long_side = 376;
+  c.learned.max_keypoints = 400;
+  return c;
+}
+
+std::unique_ptr<LearnedFeatureTracker> makeTracker(const FrontendConfig& c, const TrackerCameras& cameras) {
+  LearnedNetworks n;
+  n.extractor_weights = c.extractor_weight_path;
+  n.matcher_weights = c.matcher_weight_path;
+  if (!c.learned.xfeat_weight_path.empty()) {
+    n.name = "xfeat";
+    n.extractor = LearnedExtractorKind::kXFeat;
+    n.extractor_weights = c.learned.xfeat_weight_path;
+    n.matcher_weights = c.learned.lighterglue_weight_path;
+  }
+  return std::make_unique<LearnedFeatureTracker>(c, cameras, n);
+}
+
+// XFeat + LighterGlue-L3 converted once per test run into a scratch folder; nullopt when
+// ../shared or Debian's python3-onnx is absent.
+std::optional<FrontendConfig> xfeatConfig() {
+  const auto shared = test::sharedDir();
+  if (!shared) return std::nullopt;
+  const auto weights = *shared / "weights" / "xfeat_lightglue_onnx";
+  if (!std::filesystem::exists(weights / "lighterglue_L3.onnx")) return std::nullopt;
+  static const std::filesystem::path dir = test::scratchDir("learned_xfeat");
+  const auto script = (test::sourceDir() / "training" / "onnx_to_safetensors.py").string();
+  for (const auto& [onnx, out] : {std::pair{"xfeat_1024_640x360.onnx", "xfeat.safetensors"},
+                                  std::pair{"lighterglue_L3.onnx", "lighterglue_l3.safetensors"}}) {
+    if (std::filesystem::exists(dir / out)) continue;
+    const auto r = test::runCommand("/usr/bin/python3 " + script + " " + (weights / onnx).string() + " " +
+                                    (dir / out).string() + " 2>&1");
+    if (r.exit_code != 0) return std::nullopt;
+  }
+  FrontendConfig c = shippedConfig();
+  c.learned.xfeat_weight_path = (dir / "xfeat.safetensors").string();
+  c.learned.lighterglue_weight_path = (dir / "lighterglue_l3.safetensors").string();
+  return c;
+}
+
+#define REQUIRE_XFEAT(config)                                                  \
+  const std::optional<FrontendConfig> config##_maybe = xfeatConfig();          \
+  const cv::Mat real_scene = realScene();                                      \
+  if (!config##_maybe || real_scene.empty())                                   \
+    GTEST_SKIP() << "../shared (XFeat weights, V1_01) or python3-onnx absent"; \
+  FrontendConfig config = *config##_maybe
+
+std::map<FeatureId, Eigen::Vector2d> pixelsById(const FeatureFrame& frame, int camera) {
+  std::map<FeatureId, Eigen::Vector2d> out;
+  for (const auto& o : frame.observations)
+    if (o.camera == camera) out[o.id] = o.uv;
+  return out;
+}
+
+Eigen::Vector2d apply(const cv::Matx33d& H, const Eigen::Vector2d& p) {
+  const cv::Vec3d q = H * cv::Vec3d(p.x(), p.y(), 1.0);
+  return {q[0] / q[2], q[1] / q[2]};
+}
+
+// A textured scene: the blurred-noise texture of the KLT tests (blob size 4 px, so that the
+// 2x-downscaled network image still has corners).
+cv::Mat scene(std::uint32_t seed = 11) {
+  return test::makeTexture(kWidth + 80, kHeight + 80, seed, 4.0);
+}
+
+// A real scene for the pretrained networks: frame 20 of the V1_01 clip (../shared), scaled by
+// ~1.1 to leave the 40 px margin view() pans in. Empty when the clip is absent.
+cv::Mat realScene() {
+  const auto shared = test::sharedDir();
+  if (!shared) return {};
+  std::vector<std::filesystem::path> files;
+  const auto dir = *shared / "data" / "real" / "kimera_micro_euroc_V1_01" / "mav0" / "cam0" / "data";
+  if (!std::filesystem::is_directory(dir)) return {};
+  for (const auto& e : std::filesystem::directory_iterator(dir)) files.push_back(e.path());
+  std::sort(files.begin(), files.end());
+  if (files.size() <= 20) return {};
+  const cv::Mat frame = cv::imread(files[20].string(), cv::IMREAD_GRAYSCALE);
+  cv::Mat out;
+  if (!frame.empty()) cv::resize(frame, out, cv::Size(kWidth + 80, kHeight + 80), 0, 0, cv::INTER_LINEAR);
+  return out;
+}
+
+cv::Mat view(const cv::Mat& texture, double dx, double dy) {
+  return test::shifted(texture, dx - 40.0, dy - 40.0, cv::Size(kWidth, kHeight));
+}
+
+std::vector<double> sortedErrors(const FeatureFrame& a, const FeatureFrame& b, const cv::Matx33d& H) {
+  const auto before = pixelsById(a, 0);
+  std::vector<double> errors;
+  for (const auto& [id, uv] : pixelsById(b, 0)) {
+    const auto it = before.find(id);
+    if (it != before.end()) errors.push_back((uv - apply(H, it->second)).norm());
+  }
+  std::sort(errors.begin(), errors.end());
+  return errors;
+}
+
+TEST(LearnedFeatureTracker, TracksFollowAKnownHomography) {
+  REQUIRE_XFEAT(config);
+  const cv::Mat texture = view(real_scene, 0, 0);
+  const double a = 2.0 * M_PI / 180.0;
+  const double s = 1.02;
+  const cv::Matx33d to_centre(1, 0, -376, 0, 1, -240, 0, 0, 1);
+  const cv::Matx33d from_centre(1, 0, 376 + 6.3, 0, 1, 240 - 3.7, 0, 0, 1);
+  const cv::Matx33d rotate_zoom(s * std::cos(a), -s * std::sin(a), 0, s * std::sin(a), s * std::cos(a), 0, 0, 0, 1);
+  const cv::Matx33d H = from_centre * rotate_zoom * to_centre;
+
+  auto tracker = makeTracker(config, monoCameras());
+  const FeatureFrame first = tracker->track({0, texture, {}});
+  const FeatureFrame second = tracker->track({kFrameNs, test::warpByHomography(texture, H, texture.size()), {}});
+  ASSERT_GE(first.observations.size(), 100U) << "the texture should give plenty of keypoints";
+  const auto errors = sortedErrors(first, second, H);
+  std::cout << "tracked " << errors.size() << " of " << first.observations.size() << ", median error "
+            << (errors.empty() ? -1 : errors[errors.size() / 2]) << " px, max " << (errors.empty() ? -1 : errors.back())
+            << ", ransac rejected " << tracker->lastStats().rejected_ransac << "\n";
+  // LighterGlue-L3 is the first half of LighterGlue: on this pair about half of its matches of
+  // XFeat's top-400 fall within 2 px of the truth (measured with the networks alone), so RANSAC
+  // leaves roughly a third of the tracks; a quarter is the floor.
+  ASSERT_GE(errors.size(), 0.25 * first.observations.size());
+  EXPECT_LT(errors[errors.size() / 2], 1.5);
+  // Survivors fit RANSAC's model within its 3 px threshold; that model, fitted to noisy
+  // keypoints, may differ from the true H by up to ~1 px inside the image: 90 % within 4 px.
+  EXPECT_LT(errors[errors.size() * 9 / 10], 4.0);
+}
+
+// Five frames of a 4 px/frame pan; returns how many ids were carried from one frame to the next
+// (over the four pairs), and how many of those moved by the true motion.
+std::pair<int, int> checkIdsAndMaskRadius(const FrontendConfig& config, const cv::Mat& texture) {
+  auto tracker = makeTracker(config, monoCameras());
+  std::map<FeatureId, int> seen;  // id -> frames seen in
+  std::map<FeatureId, Eigen::Vector2d> previous;
+  int carried = 0, carried_right = 0;
+  std::set<FeatureId> all_ids;
+  FeatureId largest_before = 0;
+  for (int k = 0; k < 5; ++k) {
+    const FeatureFrame frame = tracker->track({k * kFrameNs, view(texture, -4.0 * k, 1.5 * k), {}});
+    const auto& stats = tracker->lastStats();
+    // New ids are fresh: larger than every id handed out before.
+    int fresh = 0;
+    for (const auto& o : frame.observations) {
+      ++seen[o.id];
+      if (all_ids.insert(o.id).second) {
+        ++fresh;
+        if (k > 0) {
+          EXPECT_GT(o.id, largest_before);
+        }
+      }
+    }
+    EXPECT_EQ(fresh, stats.detected) << "frame " << k;
+    EXPECT_LE(static_cast<int>(frame.observations.size()), config.max_cnt);
+    for (const auto& o : frame.observations) largest_before = std::max(largest_before, o.id);
+    // A carried id must be the same point: moved by the pan (-4, 1.5) px, within RANSAC's 3 px
+    // threshold plus ~1 px for the two independent detections' localisation.
+    for (const auto& o : frame.observations) {
+      const auto it = previous.find(o.id);
+      if (it == previous.end()) continue;
+      ++carried;
+      if ((o.uv - it->second - Eigen::Vector2d(-4.0, 1.5)).norm() < 4.0) ++carried_right;
+    }
+    previous = pixelsById(frame, 0);
+    // Sorted by id, as the estimator expects.
+    for (std::size_t i = 1; i < frame.observations.size(); ++i)
+      EXPECT_LT(frame.observations[i - 1].id, frame.observations[i].id);
+    // The mask radius: no two tracks closer than min_dist. The masks are rasterised discs on
+    // integer pixels and a point is tested at its rounded pixel, so two kept points may come
+    // within min_dist - 1.5 px (0.71 px of rounding each, plus the disc's edge pixel), not closer.
+    for (std::size_t i = 0; i < frame.observations.size(); ++i)
+      for (std::size_t j = i + 1; j < frame.observations.size(); ++j)
+        EXPECT_GE((frame.observations[i].uv - frame.observations[j].uv).norm(), config.min_dist - 1.5);
+    if (k > 0) {
+      EXPECT_GT(stats.tracked, 0);
+    }
+  }
+  int persistent = 0;
+  for (const auto& [id, n] : seen) persistent += n == 5 ? 1 : 0;
+  std::cout << "ids seen in all 5 frames: " << persistent << " of " << seen.size() << "; carried " << carried << ", "
+            << carried_right << " of them by the true motion\n";
+  return {carried, carried_right};
+}
+
+TEST(LearnedFeatureTracker, IdsPersistAndTheMaskRadiusHolds) {
+  REQUIRE_XFEAT(config);
+  // Four frame pairs of up to 150 tracks each: with about half of the matches right (see
+  // TracksFollowAKnownHomography), at least a quarter of the 600 track slots are carried on,
+  // and RANSAC must have left almost only right ones: 95 % by the true motion.
+  const auto [carried, right] = checkIdsAndMaskRadius(config, real_scene);
+  EXPECT_GE(carried, 150);
+  EXPECT_GE(right, 0.95 * carried);
+}
+
+TEST(LearnedFeatureTracker, ShippedWeightsTrackWithFreshIdsAndTheMaskRadius) {
+  // The id, sorting, max_cnt and mask-radius checks hold whatever the weights' quality.
+  checkIdsAndMaskRadius(shippedConfig(), scene());
+}
+
+// An independently moving block (12 px down, against a 5 px left pan of the background) gives
+// LightGlue correct matches that no single homography explains; RANSAC must remove them.
+TEST(LearnedFeatureTracker, RansacRemovesAnIndependentlyMovingObject) {
+  REQUIRE_XFEAT(xfeat);
+  const cv::Mat background = real_scene;
+  const cv::Mat mover_texture = scene(29);
+  const cv::Rect box(250, 140, 220, 200);
+  auto make = [&](double bg_dx, double mover_dy) {
+    cv::Mat image = view(background, bg_dx, 0.0);
+    cv::Mat mover = test::shifted(mover_texture, -40.0, mover_dy - 40.0, box.size());
+    mover.copyTo(image(box));
+    return image;
+  };
+  for (const bool ransac : {false, true}) {
+    FrontendConfig config = xfeat;
+    config.learned.ransac_model = ransac ? LearnedRansacModel::kHomography : LearnedRansacModel::kNone;
+    auto tracker = makeTracker(config, monoCameras());
+    const FeatureFrame first = tracker->track({0, make(0.0, 0.0), {}});
+    const FeatureFrame second = tracker->track({kFrameNs, make(-5.0, 12.0), {}});
+    const auto before = pixelsById(first, 0);
+    int background_tracks = 0, mover_tracks = 0;
+    for (const auto& [id, uv] : pixelsById(second, 0)) {
+      const auto it = before.find(id);
+      if (it == before.end()) continue;
+      const Eigen::Vector2d motion = uv - it->second;
+      // Classify by the motion the images were made with (a wrong match fits neither).
+      if ((motion - Eigen::Vector2d(-5, 0)).norm() < 3.0) ++background_tracks;
+      if ((motion - Eigen::Vector2d(0, 12)).norm() < 3.0) ++mover_tracks;
+    }
+    std::cout << (ransac ? "with" : "without") << " RANSAC: background " << background_tracks << ", mover "
+              << mover_tracks << ", rejected " << tracker->lastStats().rejected_ransac << "\n";
+    EXPECT_GE(background_tracks, 40);
+    if (ransac) {
+      EXPECT_EQ(mover_tracks, 0);
+      EXPECT_GT(tracker->lastStats().rejected_ransac, 0);
+    } else {
+      // The control: without RANSAC the mover's tracks are there to be removed.
+      EXPECT_GE(mover_tracks, 5);
+    }
+  }
+}
+
+// A region that goes blank for one frame (an occlusion, a flash) loses its tracks; when it comes
+// back, recovery gives those points their old ids. Without recovery they come back as new ids.
+TEST(LearnedFeatureTracker, PointsMissedForOneFrameAreRecovered) {
+  REQUIRE_XFEAT(xfeat);
+  const cv::Mat& texture = real_scene;
+  const cv::Rect hidden(0, 0, kWidth / 2, kHeight);
+  for (const int recovery_frames : {0, 2}) {
+    FrontendConfig config = xfeat;
+    config.learned.recovery_frames = recovery_frames;
+    auto tracker = makeTracker(config, monoCameras());
+    const FeatureFrame first = tracker->track({0, view(texture, 0, 0), {}});
+    cv::Mat occluded = view(texture, -3.0, 0.0);
+    occluded(hidden).setTo(cv::Scalar(128));
+    const FeatureFrame second = tracker->track({kFrameNs, occluded, {}});
+    const FeatureFrame third = tracker->track({2 * kFrameNs, view(texture, -6.0, 0.0), {}});
+    const auto a = pixelsById(first, 0);
+    const auto b = pixelsById(second, 0);
+    int returned = 0, returned_right = 0;
+    for (const auto& [id, uv] : pixelsById(third, 0)) {
+      if (b.count(id) || !a.count(id)) continue;  // only ids missed in the second frame
+      ++returned;
+      if ((uv - a.at(id) - Eigen::Vector2d(-6, 0)).norm() < 3.0) ++returned_right;
+    }
+    std::cout << "recovery_frames " << recovery_frames << ": " << returned << " ids back (" << returned_right
+              << " at the right place), recovered stat " << tracker->lastLearnedStats().recovered << "\n";
+    if (recovery_frames == 0) {
+      EXPECT_EQ(returned, 0);
+    } else {
+      EXPECT_GE(returned, 20);
+      // A recovered id must be the same point: at its first-frame position moved by the 6 px pan.
+      EXPECT_GE(returned_right, 0.9 * returned);
+      EXPECT_EQ(tracker->lastLearnedStats().recovered, returned);
+    }
+  }
+}
+
+// Stereo on a fronto-parallel plane at depth Z: the right image is the left one moved by the
+// disparity f * b / Z, so every right observation must sit that far left of its left one.
+TEST(LearnedFeatureTracker, StereoMatchesFollowTheDisparityAndTheEpipolarLine) {
+  REQUIRE_XFEAT(config);
+  const cv::Mat& texture = real_scene;
+  const double baseline = 0.11, depth = 5.06;
+  const double disparity = kFocal * baseline / depth;  // 10 px
+  auto tracker = makeTracker(config, stereoCameras(baseline));
+  const FeatureFrame frame = tracker->track({0, view(texture, 0, 0), view(texture, -disparity, 0)});
+  const auto left = pixelsById(frame, 0);
+  const auto right = pixelsById(frame, 1);
+  std::vector<double> errors;
+  for (const auto& [id, uv] : right) errors.push_back((uv - left.at(id) - Eigen::Vector2d(-disparity, 0)).norm());
+  std::sort(errors.begin(), errors.end());
+  std::cout << right.size() << " of " << left.size() << " in the right image, median error "
+            << (errors.empty() ? -1 : errors[errors.size() / 2]) << ", max " << (errors.empty() ? -1 : errors.back())
+            << ", epipolar rejected " << tracker->lastStats().stereo_rejected << "\n";
+  // About half of LighterGlue-L3's matches are right (see TracksFollowAKnownHomography), and the
+  // epipolar check removes the off-line ones: at least a third of the tracks are found.
+  EXPECT_GE(right.size(), left.size() / 3);
+  ASSERT_FALSE(errors.empty());
+  EXPECT_LT(errors[errors.size() / 2], 1.5);
+  // Along the epipolar line the check cannot see a wrong match; those are the matcher's. The
+  // large majority must be at the true disparity.
+  EXPECT_LT(errors[errors.size() * 3 / 4], 2.0);
+  // The epipolar check (2 px of the 460 px virtual focal length = 2 px here) bounds the
+  // vertical error; horizontally a match may be off by the keypoints' localisation error.
+  for (const auto& [id, uv] : right) EXPECT_LT(std::abs(uv.y() - left.at(id).y()), 2.0 + 1e-6);
+}
+
+TEST(HomographyRansac, RemovesInjectedOutliers) {
+  // 200 points on the normalised plane moved by a known homography, 40 of them replaced by
+  // points 5-40 virtual px away from where the model puts them.
+  cv::RNG rng(7);
+  const Eigen::Matrix3d H = (Eigen::Matrix3d() << 1.01, -0.02, 0.01, 0.02, 0.99, -0.005, 0.001, 0.0, 1.0).finished();
+  std::vector<Eigen::Vector2d> a, b;
+  std::vector<bool> outlier;
+  for (int i = 0; i < 200; ++i) {
+    const Eigen::Vector2d p(rng.uniform(-0.8, 0.8), rng.uniform(-0.5, 0.5));
+    Eigen::Vector2d q = (H * p.homogeneous()).hnormalized();
+    q += Eigen::Vector2d(rng.gaussian(0.2), rng.gaussian(0.2)) / kFocal;  // 0.2 px noise
+    const bool bad = i % 5 == 0;
+    if (bad) {
+      const double angle = rng.uniform(0.0, 2 * M_PI), dist = rng.uniform(5.0, 40.0) / kFocal;
+      q += dist * Eigen::Vector2d(std::cos(angle), std::sin(angle));
+    }
+    a.push_back(p);
+    b.push_back(q);
+    outlier.push_back(bad);
+  }
+  features::HomographyRansac ransac({1.0, kFocal, 0.995});
+  std::vector<std::uint8_t> inliers;
+  ransac.reject(a, b, inliers);
+  int kept_outliers = 0, lost_inliers = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    kept_outliers += outlier[i] && inliers[i] ? 1 : 0;
+    lost_inliers += !outlier[i] && !inliers[i] ? 1 : 0;
+  }
+  EXPECT_EQ(kept_outliers, 0);
+  // 0.2 px noise against a 1 px threshold: the noise alone loses almost none, but the model is
+  // fitted from noisy minimal samples, so inliers near the threshold may fall out: at most 5 %.
+  EXPECT_LE(lost_inliers, 8);
+}
+
+TEST(LearnedFeatureTracker, MissingWeightsNameTheKey) {
+  FrontendConfig config = shippedConfig();
+  config.extractor_weight_path = "/nonexistent/superpoint.safetensors";
+  try {
+    makeLearnedFeatureTracker("superpoint", config, monoCameras());
+    FAIL() << "expected a ConfigError";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("extractor_weight_path"), std::string::npos) << e.what();
+  }
+  try {
+    makeLearnedFeatureTracker("xfeat", config, monoCameras());
+    FAIL() << "expected a ConfigError";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("xfeat_weight_path"), std::string::npos) << e.what();
+  }
+}
+
+TEST(LearnedFeatureTracker, WrongImageSizeIsAnInputError) {
+  auto tracker = makeTracker(shippedConfig(), monoCameras());
+  EXPECT_THROW(tracker->track({0, cv::Mat(100, 100, CV_8UC1, cv::Scalar(0)), {}}), InputError);
+}
+
+}  // namespace
+}  // namespace supervins
