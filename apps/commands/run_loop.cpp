@@ -50,6 +50,17 @@ std::unique_ptr<LoopStage> makeLoopStage(const EurocDataset& dataset, const Vins
 }
 
 void writeLoopOutputs(LoopStage& stage, const RunResult& result, const LoopArguments& args) {
+  const auto list = stage.events();
+  const TimestampNs t0 = result.first_frame_t.value_or(0);
+  for (const loop::LoopEvent& e : list) {
+    // A map keyframe's time is of another recording: shown as it is, not relative to this run.
+    const std::string candidate = e.candidate_session == 0
+                                      ? fmt::format("map keyframe at {:.3f} s", toSeconds(e.candidate_t))
+                                      : fmt::format("keyframe at t={:.2f} s", toSeconds(e.candidate_t - t0));
+    spdlog::info("{} at t={:.2f} s with {}: {} inliers of {} matches, score {:.3f} ({:.2f} normalised)",
+                 e.kind == loop::LoopEvent::Kind::kRelocalisation ? "relocalisation" : "loop",
+                 toSeconds(e.query_t - t0), candidate, e.inliers, e.matches, e.score, e.normalised_score);
+  }
   fmt::print("{}\n", stage.summary());
   if (!args.out_loop.empty()) {
     const Trajectory corrected = stage.correctedTrajectory(result.trajectory);
@@ -60,7 +71,6 @@ void writeLoopOutputs(LoopStage& stage, const RunResult& result, const LoopArgum
   if (events.empty() && !args.out_loop.empty())
     events = std::filesystem::path(args.out_loop).replace_extension(".loops.csv");
   if (!events.empty()) {
-    const auto list = stage.events();
     loop::writeLoopEvents(events, list);
     fmt::print("wrote {} ({} loop events)\n", events.string(), list.size());
   }

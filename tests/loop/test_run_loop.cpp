@@ -2,11 +2,15 @@
 // through the command, and a real run on the first 50 frames (2.5 s) of the EuRoC V1_01 clip
 // that saves a map, and a second run over the same frames that relocalises into it.
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <random>
 
 #include <gtest/gtest.h>
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "supervins/common/error.h"
 #include "supervins/io/trajectory_io.h"
@@ -51,6 +55,65 @@ TEST(ShippedVocabulary, LoadsAndIsTheShippedExtractorsKind) {
   EXPECT_GT(vocabulary.wordCount(), 10000u);
   EXPECT_LE(vocabulary.wordCount(), 100000u);
   EXPECT_GT(vocabulary.tree().training_images, 100u);
+}
+
+// describeAt is how triangulated features get descriptors: it must give a keypoint's own
+// descriptor at the keypoint, and follow the image content when the image moves.
+TEST(SuperPointExtractor, DescribesArbitraryPointsInTheKeypointsSpace) {
+  DescriptorExtractorOptions options;
+  options.name = "superpoint";
+  options.weights = shippedSuperPointWeightsPath();
+  options.max_features = 300;
+  const auto extractor = makeDescriptorExtractor(options);
+  cv::Mat noise(240, 320, CV_8UC1);
+  cv::RNG rng(5);
+  rng.fill(noise, cv::RNG::UNIFORM, 0, 255);
+  cv::GaussianBlur(noise, noise, cv::Size(0, 0), 2.0);
+  cv::normalize(noise, noise, 0, 255, cv::NORM_MINMAX);
+  const int shift = 13;  // not a multiple of the 8-px descriptor cell
+  const cv::Mat a = noise(cv::Rect(shift, 0, 300, 240)).clone();
+  const cv::Mat b = noise(cv::Rect(0, 0, 300, 240)).clone();  // b(x) = a(x - shift)
+
+  nn::Features fb;
+  extractor->extract(b, fb);
+  ASSERT_GT(fb.size(), 50u);
+  std::vector<float> sampled;
+  ASSERT_TRUE(extractor->describeAt(fb.keypoints, sampled));
+  ASSERT_EQ(sampled.size(), fb.descriptors.size());
+  float worst = 0.f;
+  for (std::size_t i = 0; i < sampled.size(); ++i) worst = std::max(worst, std::abs(sampled[i] - fb.descriptors[i]));
+  EXPECT_LT(worst, 1e-5f);  // the same bilinear sampling of the same map: float rounding only
+
+  // The same points described in `a`, where they sit `shift` px further left, must look like
+  // b's descriptors (mean cosine well above that of the unshifted, wrong spots).
+  std::vector<Eigen::Vector2f> moved, unmoved;
+  std::vector<std::size_t> kept;
+  for (std::size_t i = 0; i < fb.size(); ++i) {
+    const Eigen::Vector2f p = fb.keypoints[i] - Eigen::Vector2f(static_cast<float>(shift), 0.f);
+    if (p.x() < 8.f) continue;  // near a's border the network sees different context
+    moved.push_back(p);
+    unmoved.push_back(fb.keypoints[i]);
+    kept.push_back(i);
+  }
+  ASSERT_GT(kept.size(), 30u);
+  nn::Features fa;
+  extractor->extract(a, fa);
+  std::vector<float> at_moved, at_unmoved;
+  ASSERT_TRUE(extractor->describeAt(moved, at_moved));
+  ASSERT_TRUE(extractor->describeAt(unmoved, at_unmoved));
+  const int dim = fb.descriptor_dim;
+  double right = 0.0, wrong = 0.0;
+  for (std::size_t k = 0; k < kept.size(); ++k) {
+    for (int j = 0; j < dim; ++j) {
+      const float d = fb.descriptors[kept[k] * static_cast<std::size_t>(dim) + static_cast<std::size_t>(j)];
+      right += d * at_moved[k * static_cast<std::size_t>(dim) + static_cast<std::size_t>(j)];
+      wrong += d * at_unmoved[k * static_cast<std::size_t>(dim) + static_cast<std::size_t>(j)];
+    }
+  }
+  right /= static_cast<double>(kept.size());
+  wrong /= static_cast<double>(kept.size());
+  EXPECT_GT(right, 0.8) << "wrong spots: " << wrong;
+  EXPECT_LT(wrong, right - 0.3);
 }
 
 TEST(RunLoop, ATruncatedVocabularyExitsWithOneNamingTheFile) {

@@ -224,7 +224,9 @@ void LoopClosure::process(const LoopKeyframeInput& input) {
     }
     const VerificationOutcome outcome = verifier_.verify(query, old, matches_, R_query, R_old);
     if (!outcome.loop) {
-      spdlog::debug("loop: candidate {} for keyframe {} rejected: {}", candidate->keyframe, index, outcome.rejection);
+      spdlog::debug("loop: candidate {} (t={:.3f}) for keyframe {} (t={:.3f}) rejected, {} putative matches: {}",
+                    candidate->keyframe, toSeconds(old.t), index, toSeconds(query.t), matches_.size(),
+                    outcome.rejection);
     } else {
       LoopEvent event;
       event.query = index;

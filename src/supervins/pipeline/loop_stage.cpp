@@ -150,9 +150,8 @@ void LoopStage::describe(const PendingKeyframe& pending) {
   const double r2 = options_.duplicate_radius_px * options_.duplicate_radius_px;
   constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-  // Which extracted keypoint each landmark is nearest to (within the radius); used to drop
-  // duplicates and, for extractors that cannot describe arbitrary points, to borrow the
-  // keypoint's descriptor for the landmark.
+  // Keypoints within the radius of a landmark are dropped (duplicates of it), and the nearest
+  // one lends its descriptor to the landmark when the extractor cannot describe arbitrary points.
   std::vector<int>& nearest = nearest_;
   std::vector<char>& taken = taken_;
   nearest.assign(keyframe.landmarks.size(), -1);
@@ -161,12 +160,13 @@ void LoopStage::describe(const PendingKeyframe& pending) {
     double best = r2;
     for (std::size_t i = 0; i < features_.size(); ++i) {
       const double d2 = (features_.keypoints[i] - landmark_pixels_[j]).cast<double>().squaredNorm();
+      if (d2 > r2) continue;
+      taken[i] = 1;
       if (d2 <= best) {
         best = d2;
         nearest[j] = static_cast<int>(i);
       }
     }
-    if (nearest[j] >= 0) taken[static_cast<std::size_t>(nearest[j])] = 1;
   }
 
   for (std::size_t j = 0; j < keyframe.landmarks.size(); ++j) {

@@ -49,9 +49,11 @@ struct LoopStageOptions {
   /// Everything in the caller's thread, in order (the run's --deterministic).
   bool deterministic = false;
   /// Extracted keypoints closer than this to a triangulated feature are dropped: the feature
-  /// (with its 3D point) stands for that spot, and two near-identical descriptors in one
-  /// keyframe would only make matches ambiguous. [px]
-  double duplicate_radius_px = 2.0;
+  /// (with its 3D point) stands for that spot. SuperPoint's descriptors are interpolated from
+  /// an 8-px grid, so a keypoint a few pixels from a feature has nearly its descriptor, and the
+  /// ratio test would then reject the feature's matches (best and second best alike): one
+  /// cell's width keeps the two apart. [px]
+  double duplicate_radius_px = 8.0;
   /// Keyframes waiting for extraction before observe() blocks. Extraction takes tens of ms and
   /// keyframes come at a few Hz; the queue only absorbs bursts.
   std::size_t queue_capacity = 16;
