@@ -37,7 +37,9 @@
 
 #include "supervins/nn/compute_threads.h"
 #include "supervins/nn/lightglue.h"
+#include "supervins/nn/row_softmax.h"
 #include "supervins/nn/safetensors.h"
+#include "supervins/nn/sequence_ops.h"
 #include "supervins/nn/superpoint.h"
 #include "supervins/nn/xfeat.h"
 
@@ -379,6 +381,38 @@ void BM_LighterGlueL3RealFrames(benchmark::State& state) {
   state.SetLabel(fmt::format("LighterGlue-L3, XFeat on V1_01 frames 20/21, {} + {} keypoints", a.size(), b.size()));
 }
 BENCHMARK(BM_LighterGlueL3RealFrames)->Arg(256)->Arg(512)->Arg(1024)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+/// The attention softmax, rows x rows: oneDNN's softmax primitive (what LightGlue uses) against
+/// the Eigen row loop (sequence_ops.h softmaxRows), alternated within each iteration so that both
+/// see the same load.
+void BM_AttentionSoftmax(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  const ComputeThreads threads(benchThreads());
+  std::mt19937 rng(5);
+  std::normal_distribution<float> nd(0.f, 3.f);
+  std::vector<float> scores(static_cast<std::size_t>(n) * n), x(scores.size());
+  for (float& v : scores) v = nd(rng);
+  RowSoftmax onednn;
+  double eigen_cpu = 0, onednn_cpu = 0;
+  for (auto _ : state) {
+    std::copy(scores.begin(), scores.end(), x.begin());
+    double c0 = cpuSeconds();
+    softmaxRows(x.data(), n, n, n, n);
+    eigen_cpu += cpuSeconds() - c0;
+    std::copy(scores.begin(), scores.end(), x.begin());
+    c0 = cpuSeconds();
+    onednn.run(x.data(), n, n);
+    onednn_cpu += cpuSeconds() - c0;
+    benchmark::DoNotOptimize(x.data());
+  }
+  const double iterations = static_cast<double>(state.iterations());
+  state.counters["eigen_cpu_ms"] = eigen_cpu / iterations * 1e3;
+  state.counters["onednn_cpu_ms"] = onednn_cpu / iterations * 1e3;
+  state.counters["ns/element_onednn"] = onednn_cpu / iterations / (static_cast<double>(n) * n) * 1e9;
+  state.counters["speedup"] = eigen_cpu / onednn_cpu;
+  state.counters["load"] = loadAverage();
+}
+BENCHMARK(BM_AttentionSoftmax)->Arg(512)->Arg(1024)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 /// A weights file of models/, or the path in $env.
 fs::path modelFile(const char* env, const char* name) {

@@ -224,9 +224,15 @@ void ConvGraph::build() {
       }
     }
     if (n.is_output) {
-      user_outputs_[i] = memory({dims, dt::f32, tag::nhwc}, engine_);
-      steps_.push_back({dnnl::reorder(dnnl::reorder::primitive_desc(values_[i], user_outputs_[i])),
-                        {{DNNL_ARG_FROM, values_[i]}, {DNNL_ARG_TO, user_outputs_[i]}}});
+      const memory::desc user_desc(dims, dt::f32, tag::nhwc);
+      if (values_[i].get_desc() == user_desc) {
+        // Already float NHWC (the heads' convolutions choose it): read in place, no copy.
+        user_outputs_[i] = values_[i];
+      } else {
+        user_outputs_[i] = memory(user_desc, engine_);
+        steps_.push_back({dnnl::reorder(dnnl::reorder::primitive_desc(values_[i], user_outputs_[i])),
+                          {{DNNL_ARG_FROM, values_[i]}, {DNNL_ARG_TO, user_outputs_[i]}}});
+      }
     }
   }
   for (auto& step : weight_reorders) step.primitive.execute(stream_, step.args);

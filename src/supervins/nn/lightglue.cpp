@@ -18,6 +18,9 @@ namespace {
 /// Point counts are rounded up to this so that the matmul primitive cache stays small; padded
 /// rows are kept finite (zeroed storage, softmax weights of 0) and never reach the outputs.
 constexpr int kRowBucket = 64;
+/// Query rows per attention block (LightGlue::attend): 128 x 1024 scores are 512 KB, inside the
+/// dev machine's 1 MB L2 together with the keys and values of a head.
+constexpr std::int64_t kQueryBlock = 128;
 int padRows(int n) {
   return std::max(kRowBucket, (n + kRowBucket - 1) / kRowBucket * kRowBucket);
 }
@@ -133,14 +136,14 @@ LightGlue::LightGlue(const std::filesystem::path& weights, const LightGlueConfig
 }
 
 std::size_t LightGlue::bufferAllocations() const {
-  std::size_t n = sim_.allocations() + attn01_.allocations() + attn10_.allocations() + mdesc0_.allocations() +
-                  mdesc1_.allocations() + log_assignment_.allocations() + z0_.allocations() + z1_.allocations();
+  std::size_t n = sim_.allocations() + column_scores_.allocations() + mdesc0_.allocations() + mdesc1_.allocations() +
+                  log_assignment_.allocations() + z0_.allocations() + z1_.allocations();
   for (const auto& s : state_) {
     for (const Tensor* t : {&s.input, &s.x, &s.cos, &s.sin, &s.cat, &s.hidden, &s.qkv, &s.q, &s.k, &s.v, &s.context,
-                            &s.merged, &s.message, &s.token, &s.matchability})
+                            &s.merged, &s.message, &s.token, &s.matchability, &s.key_mask})
       n += t->allocations();
   }
-  return n + gemm_.cachedPrimitives() + gemm_.scratchpadAllocations();
+  return n + gemm_.cachedPrimitives() + gemm_.scratchpadAllocations() + softmax_.cachedPrimitives();
 }
 
 void LightGlue::reserve(int n0, int n1) {
@@ -162,13 +165,13 @@ void LightGlue::reserve(int n0, int n1) {
     s.merged.resize({p, d});
     s.message.resize({p, d});
     s.token.resize({p});
+    s.key_mask.resize({p});
     s.matchability.resize({p});
   }
   const int p0 = padRows(n0), p1 = padRows(n1);
   const int pm = std::max(p0, p1);
   sim_.resize({pm, pm});
-  attn01_.resize({pm, pm});
-  attn10_.resize({p1, p0});  // cross attention, image 1 attending to image 0
+  column_scores_.resize({p0, p1});
   mdesc0_.resize({p0, d});
   mdesc1_.resize({p1, d});
   log_assignment_.resize({n0 + 1, n1 + 1});
@@ -198,6 +201,29 @@ void LightGlue::ffn(const LinearWeights& w0, const std::vector<float>& gamma, co
   Eigen::Map<Eigen::ArrayXf>(s.x.data(), p * d) += Eigen::Map<const Eigen::ArrayXf>(s.message.data(), p * d);
 }
 
+void LightGlue::updateKeyMask(ImageState& s) {
+  // Added to the attention scores of padded keys: exp(-1e30 - max) underflows to the zero weight
+  // that a softmax over the real points alone gives them.
+  constexpr float kMasked = -1e30f;
+  const int p = padRows(s.n);
+  std::fill(s.key_mask.data(), s.key_mask.data() + s.n, 0.f);
+  std::fill(s.key_mask.data() + s.n, s.key_mask.data() + p, kMasked);
+}
+
+void LightGlue::attend(std::int64_t queries, const float* q, std::int64_t keys, const float* k, const float* v,
+                       const float* key_mask, float scale, float* out) {
+  // In blocks of query rows, so that a block's scores (kQueryBlock x keys) stay in the L2 cache
+  // from the product through the softmax to the product with v, instead of a queries x keys
+  // matrix streamed through memory three times.
+  const int hd = head_dim_;
+  for (std::int64_t r0 = 0; r0 < queries; r0 += kQueryBlock) {
+    const std::int64_t rows = std::min<std::int64_t>(kQueryBlock, queries - r0);
+    gemm_.run(rows, keys, hd, q + r0 * hd, hd, false, k, hd, true, sim_.data(), keys, nullptr, scale, key_mask);
+    softmax_.run(sim_.data(), rows, keys);
+    gemm_.run(rows, hd, keys, sim_.data(), keys, false, v, hd, false, out + r0 * hd, hd);
+  }
+}
+
 void LightGlue::selfBlock(const LayerWeights& lw, ImageState& s) {
   const int d = config_.descriptor_dim, hd = head_dim_, heads = config_.num_heads;
   const std::int64_t p = padRows(s.n);
@@ -208,11 +234,10 @@ void LightGlue::selfBlock(const LayerWeights& lw, ImageState& s) {
   splitHeads(s.qkv.data() + d, p, 3 * d, heads, hd, s.k.data(), stride, s.cos.data(), s.sin.data());
   splitHeads(s.qkv.data() + 2 * d, p, 3 * d, heads, hd, s.v.data(), stride);
   const float scale = 1.f / std::sqrt(static_cast<float>(hd));
+  updateKeyMask(s);
   for (int h = 0; h < heads; ++h) {
-    gemm_.run(p, p, hd, s.q.data() + h * stride, hd, false, s.k.data() + h * stride, hd, true, sim_.data(), p, nullptr,
-              scale);
-    softmaxRows(sim_.data(), p, s.n, static_cast<int>(p), p);
-    gemm_.run(p, hd, p, sim_.data(), p, false, s.v.data() + h * stride, hd, false, s.context.data() + h * stride, hd);
+    attend(p, s.q.data() + h * stride, p, s.k.data() + h * stride, s.v.data() + h * stride, s.key_mask.data(), scale,
+           s.context.data() + h * stride);
     last_flops_ += 4.0 * s.n * s.n * hd;
   }
   mergeHeads(s.context.data(), p, heads, hd, stride, s.merged.data(), d);
@@ -231,20 +256,17 @@ void LightGlue::crossBlock(const LayerWeights& lw) {
     splitHeads(s->qkv.data(), p, 2 * d, heads, hd, s->q.data(), p * hd);
     splitHeads(s->qkv.data() + d, p, 2 * d, heads, hd, s->v.data(), p * hd);
   }
+  updateKeyMask(s0);
+  updateKeyMask(s1);
   const float scale = 1.f / std::sqrt(static_cast<float>(hd));
   for (int h = 0; h < heads; ++h) {
     const float* qk0 = s0.q.data() + h * p0 * hd;
     const float* qk1 = s1.q.data() + h * p1 * hd;
-    // sim01 and its transpose: the transpose as a second (dense) product, which oneDNN runs on
-    // its brgemm kernels; a transposed operand would take the jit-gemm path (matmul.h).
-    gemm_.run(p0, p1, hd, qk0, hd, false, qk1, hd, true, attn01_.data(), p1, nullptr, scale);
-    gemm_.run(p1, p0, hd, qk1, hd, false, qk0, hd, true, attn10_.data(), p0, nullptr, scale);
-    softmaxRows(attn01_.data(), p0, s1.n, static_cast<int>(p1), p1);
-    softmaxRows(attn10_.data(), p1, s0.n, static_cast<int>(p0), p0);
-    gemm_.run(p0, hd, p1, attn01_.data(), p1, false, s1.v.data() + h * p1 * hd, hd, false,
-              s0.context.data() + h * p0 * hd, hd);
-    gemm_.run(p1, hd, p0, attn10_.data(), p0, false, s0.v.data() + h * p0 * hd, hd, false,
-              s1.context.data() + h * p1 * hd, hd);
+    // Both directions from their own product: the scores of image 1 attending to image 0 are the
+    // transpose of the first, recomputed (hd-deep, cheap) so that every operand stays dense and
+    // runs on oneDNN's brgemm kernels (a transposed operand takes the jit-gemm path, matmul.h).
+    attend(p0, qk0, p1, qk1, s1.v.data() + h * p1 * hd, s1.key_mask.data(), scale, s0.context.data() + h * p0 * hd);
+    attend(p1, qk1, p0, qk0, s0.v.data() + h * p0 * hd, s0.key_mask.data(), scale, s1.context.data() + h * p1 * hd);
     last_flops_ += 6.0 * s0.n * s1.n * hd;
   }
   for (ImageState* s : {&s0, &s1}) {
@@ -308,17 +330,24 @@ void LightGlue::assignment(const LayerWeights& lw) {
   log_assignment_.resize({n0 + 1, n1 + 1});
   float* la = log_assignment_.data();
   const std::int64_t ld = n1 + 1;
-  // scores0 into la, scores1 into attn01_ (free here), then la = (s0 + s1) + (lz0 + lz1).
+  // scores0 into la, scores1 into column_scores_, then la = (s0 + s1) + (lz0 + lz1).
   logSoftmaxRows(sim_.data(), n0, n1, p1, la, ld);
-  logSoftmaxColumns(sim_.data(), n0, n1, p1, attn01_.data(), p1);
+  logSoftmaxColumns(sim_.data(), n0, n1, p1, column_scores_.data(), p1);
+  // The dustbin row first, then z1 becomes log(sigmoid(z1)) in place: one log-sigmoid per point
+  // instead of one per assignment entry.
+  for (int j = 0; j < n1; ++j) {
+    const float z = z1_[static_cast<std::size_t>(j)];
+    la[n0 * ld + j] = logSigmoid(-z);
+    z1_[static_cast<std::size_t>(j)] = logSigmoid(z);
+  }
+  const float* lz1 = z1_.data();
   for (int i = 0; i < n0; ++i) {
     const float lz0 = logSigmoid(z0_[static_cast<std::size_t>(i)]);
     float* row = la + i * ld;
-    const float* s1row = attn01_.data() + static_cast<std::int64_t>(i) * p1;
-    for (int j = 0; j < n1; ++j) row[j] = (row[j] + s1row[j]) + (lz0 + logSigmoid(z1_[static_cast<std::size_t>(j)]));
+    const float* s1row = column_scores_.data() + static_cast<std::int64_t>(i) * p1;
+    for (int j = 0; j < n1; ++j) row[j] = (row[j] + s1row[j]) + (lz0 + lz1[j]);
     row[n1] = logSigmoid(-z0_[static_cast<std::size_t>(i)]);
   }
-  for (int j = 0; j < n1; ++j) la[n0 * ld + j] = logSigmoid(-z1_[static_cast<std::size_t>(j)]);
   la[n0 * ld + n1] = 0.f;
 }
 

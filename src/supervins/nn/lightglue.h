@@ -21,6 +21,7 @@
 
 #include "supervins/nn/features.h"
 #include "supervins/nn/matmul.h"
+#include "supervins/nn/row_softmax.h"
 #include "supervins/nn/tensor.h"
 #include "supervins/nn/weight_loading.h"
 
@@ -104,6 +105,7 @@ class LightGlue {
     Tensor merged;    ///< [rows, D] heads merged back, input of the output projection
     Tensor message;   ///< [rows, D] output projection, then the FFN's output
     Tensor token, matchability;
+    Tensor key_mask;  ///< [rows] 0 for real points, a large negative score offset for padding
     int n = 0;
   };
 
@@ -124,10 +126,17 @@ class LightGlue {
   std::vector<LayerWeights> layers_;
   std::vector<float> confidence_thresholds_;
 
+  void updateKeyMask(ImageState& s);
+  /// out[queries x hd] = softmax(scale * q k^T + key_mask) v for one head (dense operands).
+  void attend(std::int64_t queries, const float* q, std::int64_t keys, const float* k, const float* v,
+              const float* key_mask, float scale, float* out);
+
   Matmul gemm_;
+  RowSoftmax softmax_;
   ImageState state_[2];
   std::vector<int> index_[2];
-  Tensor sim_, attn01_, attn10_;  ///< attention and assignment scores (largest padded sizes)
+  Tensor sim_;            ///< attention scores of a query block; the assignment's scores
+  Tensor column_scores_;  ///< the assignment's log-softmax over columns
   Tensor mdesc0_, mdesc1_, log_assignment_, z0_, z1_;
   std::vector<int> keep_;
   double last_flops_ = 0;

@@ -24,7 +24,7 @@ std::size_t Matmul::KeyHash::operator()(const Key& k) const {
   mix(static_cast<std::uint64_t>(k.lda));
   mix(static_cast<std::uint64_t>(k.ldb));
   mix(static_cast<std::uint64_t>(k.ldc));
-  mix((k.a_t ? 1u : 0u) | (k.b_t ? 2u : 0u) | (k.bias ? 4u : 0u));
+  mix((k.a_t ? 1u : 0u) | (k.b_t ? 2u : 0u) | (k.bias ? 4u : 0u) | (k.offsets ? 8u : 0u));
   mix(std::bit_cast<std::uint32_t>(k.alpha));
   return h;
 }
@@ -34,8 +34,8 @@ Matmul::~Matmul() = default;
 
 void Matmul::run(std::int64_t m, std::int64_t n, std::int64_t k, const float* a, std::int64_t lda, bool a_transposed,
                  const float* b, std::int64_t ldb, bool b_transposed, float* c, std::int64_t ldc, const float* bias,
-                 float alpha) {
-  const Key key{m, n, k, lda, ldb, ldc, a_transposed, b_transposed, bias != nullptr, alpha};
+                 float alpha, const float* column_offsets) {
+  const Key key{m, n, k, lda, ldb, ldc, a_transposed, b_transposed, bias != nullptr, column_offsets != nullptr, alpha};
   auto it = cache_.find(key);
   if (it == cache_.end()) {
     auto entry = std::make_unique<Entry>();
@@ -46,6 +46,12 @@ void Matmul::run(std::int64_t m, std::int64_t n, std::int64_t k, const float* a,
     dnnl::primitive_attr attr;
     attr.set_scratchpad_mode(dnnl::scratchpad_mode::user);
     if (alpha != 1.f) attr.set_output_scales(0, {alpha});
+    const memory::desc offsets_desc({1, n}, dt::f32, memory::dims{n, 1});
+    if (column_offsets != nullptr) {
+      dnnl::post_ops ops;
+      ops.append_binary(dnnl::algorithm::binary_add, offsets_desc);
+      attr.set_post_ops(ops);
+    }
     const auto desc = bias != nullptr ? dnnl::matmul::desc(a_desc, b_desc, bias_desc, c_desc)
                                       : dnnl::matmul::desc(a_desc, b_desc, c_desc);
     const dnnl::matmul::primitive_desc pd(desc, attr, engine_);
@@ -57,6 +63,10 @@ void Matmul::run(std::int64_t m, std::int64_t n, std::int64_t k, const float* a,
     if (bias != nullptr) {
       entry->bias = memory(bias_desc, engine_, DNNL_MEMORY_NONE);
       entry->args.push_back({DNNL_ARG_BIAS, entry->bias.get()});
+    }
+    if (column_offsets != nullptr) {
+      entry->offsets = memory(offsets_desc, engine_, DNNL_MEMORY_NONE);
+      entry->args.push_back({DNNL_ARG_ATTR_MULTIPLE_POST_OP(0) | DNNL_ARG_SRC_1, entry->offsets.get()});
     }
     const memory::desc scratch_desc = pd.scratchpad_desc();
     if (scratch_desc.get_size() > 0) {
@@ -72,6 +82,7 @@ void Matmul::run(std::int64_t m, std::int64_t n, std::int64_t k, const float* a,
   e.b.set_data_handle(const_cast<float*>(b));
   e.c.set_data_handle(c);
   if (bias != nullptr) e.bias.set_data_handle(const_cast<float*>(bias));
+  if (column_offsets != nullptr) e.offsets.set_data_handle(const_cast<float*>(column_offsets));
   // The shared scratchpad may have moved when a later primitive grew it.
   if (e.scratchpad) e.scratchpad.set_data_handle(scratchpad_.data());
   // The C API with the prepared argument array: the C++ overload builds a vector per call.

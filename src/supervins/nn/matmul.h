@@ -31,10 +31,11 @@ class Matmul {
 
   /// C[M x N] = alpha * op(A) * op(B) (+ bias[N]), all float, row-major with leading dimensions.
   /// op(A) = A stored [M x K] (or [K x M] when `a_transposed`); op(B) = B stored [K x N] (or
-  /// [N x K], a torch Linear weight, when `b_transposed`).
+  /// [N x K], a torch Linear weight, when `b_transposed`). `column_offsets` (N floats), when
+  /// given, is added to every row after the scaling (a fused post-op: attention masks).
   void run(std::int64_t m, std::int64_t n, std::int64_t k, const float* a, std::int64_t lda, bool a_transposed,
            const float* b, std::int64_t ldb, bool b_transposed, float* c, std::int64_t ldc, const float* bias = nullptr,
-           float alpha = 1.f);
+           float alpha = 1.f, const float* column_offsets = nullptr);
 
   std::size_t cachedPrimitives() const { return cache_.size(); }
   /// Times the shared scratchpad grew (only when a new primitive needed more).
@@ -43,7 +44,7 @@ class Matmul {
  private:
   struct Key {
     std::int64_t m, n, k, lda, ldb, ldc;
-    bool a_t, b_t, bias;
+    bool a_t, b_t, bias, offsets;
     float alpha;
     bool operator==(const Key&) const = default;
   };
@@ -52,7 +53,7 @@ class Matmul {
   };
   struct Entry {
     dnnl::matmul primitive;
-    dnnl::memory a, b, c, bias, scratchpad;
+    dnnl::memory a, b, c, bias, offsets, scratchpad;
     std::vector<dnnl_exec_arg_t> args;
   };
 
