@@ -29,13 +29,19 @@ struct SyntheticVioOptions {
   bool stereo = false;
   int num_landmarks = 3000;
   int max_features = 150;
-  double pixel_noise = 0.0;  ///< std of the measured pixel [px]
+  double pixel_noise = 0.0;                ///< std of the measured pixel [px]
   ImuNoise imu_noise{0.0, 0.0, 0.0, 0.0};  ///< per-sample white noise of the readings (walks unused)
   Eigen::Vector3d accel_bias = Eigen::Vector3d::Zero();
   Eigen::Vector3d gyro_bias = Eigen::Vector3d::Zero();
   /// Landmarks on the room's walls, floor and ceiling, or spread through its volume (outside a
   /// 3 m x 2.5 m box around the trajectory) for more depth variation.
   bool volume_landmarks = false;
+  /// Camera-IMU time offset (VINS convention t_imu = t_cam + td): an image taken at IMU time t
+  /// is stamped t - td.
+  double td = 0.0;
+  /// Frames in [blackout_begin, blackout_end) [s after the start] carry no features (a covered
+  /// lens, a dark room): the front end loses everything and restarts with new tracks.
+  double blackout_begin = -1.0, blackout_end = -1.0;
   unsigned seed = 1;
   TimestampNs t0 = 1'000'000'000;
 };
@@ -68,7 +74,7 @@ struct SyntheticVio {
   std::vector<Eigen::Vector3d> landmarks;
   std::vector<ImuSample> imu;
   std::vector<FeatureFrame> frames;
-  Trajectory truth;  ///< body poses at the frame times
+  Trajectory truth;  ///< body poses at the frames' capture times (IMU clock)
   std::vector<Eigen::Vector3d> truth_velocity;
 
   explicit SyntheticVio(const SyntheticVioOptions& o) {
@@ -84,12 +90,24 @@ struct SyntheticVio {
       const int face = static_cast<int>(u01(rng) * 6.0);
       Eigen::Vector3d p;
       switch (face) {
-        case 0: p = {7.0, a, b}; break;
-        case 1: p = {-7.0, a, b}; break;
-        case 2: p = {a, 7.0, b}; break;
-        case 3: p = {a, -7.0, b}; break;
-        case 4: p = {a, c, 0.0}; break;
-        default: p = {a, c, 4.0}; break;
+        case 0:
+          p = {7.0, a, b};
+          break;
+        case 1:
+          p = {-7.0, a, b};
+          break;
+        case 2:
+          p = {a, 7.0, b};
+          break;
+        case 3:
+          p = {a, -7.0, b};
+          break;
+        case 4:
+          p = {a, c, 0.0};
+          break;
+        default:
+          p = {a, c, 4.0};
+          break;
       }
       if (o.volume_landmarks) {
         do {
@@ -134,12 +152,13 @@ struct SyntheticVio {
       };
       std::vector<int> kept;
       Eigen::Vector2d xy;
+      const bool dark = ts >= o.blackout_begin && ts < o.blackout_end;
       for (int lm : active) {
-        if (project(lm, 0, xy)) kept.push_back(lm);
+        if (!dark && project(lm, 0, xy)) kept.push_back(lm);
       }
       std::shuffle(order.begin(), order.end(), rng);
       for (int lm : order) {
-        if (static_cast<int>(kept.size()) >= o.max_features) break;
+        if (dark || static_cast<int>(kept.size()) >= o.max_features) break;
         if (std::find(kept.begin(), kept.end(), lm) != kept.end()) continue;
         if (!project(lm, 0, xy)) continue;
         kept.push_back(lm);
@@ -148,7 +167,7 @@ struct SyntheticVio {
       }
       active = kept;
       FeatureFrame frame;
-      frame.t = o.t0 + dt;
+      frame.t = o.t0 + dt - fromSeconds(o.td);
       for (int lm : active) {
         for (int cam = 0; cam < (o.stereo ? 2 : 1); ++cam) {
           if (!project(lm, cam, xy)) continue;
@@ -165,9 +184,8 @@ struct SyntheticVio {
           frame.observations.push_back(ob);
         }
       }
-      std::sort(frame.observations.begin(), frame.observations.end(), [](const auto& a, const auto& b) {
-        return a.id != b.id ? a.id < b.id : a.camera < b.camera;
-      });
+      std::sort(frame.observations.begin(), frame.observations.end(),
+                [](const auto& a, const auto& b) { return a.id != b.id ? a.id < b.id : a.camera < b.camera; });
       frames.push_back(std::move(frame));
     }
   }

@@ -34,11 +34,11 @@ EstimatorConfig configFor(const test::SyntheticVio& vio, bool stereo, const ImuN
 
 struct RunResult {
   std::vector<EstimatorUpdate> updates;
-  std::vector<Vector3d> est, truth;  // positions of the tracked frames
-  double max_gravity_error_deg = 0.0;         // over the frames from 5 s on
-  double init_gravity_error_deg = -1.0;       // at the first tracked frame
-  double init_scale = -1.0;                   // similarity scale of the first window vs truth
-  double first_pose_time = -1.0;              // seconds after the first frame
+  std::vector<Vector3d> est, truth;      // positions of the tracked frames
+  double max_gravity_error_deg = 0.0;    // over the frames from 5 s on
+  double init_gravity_error_deg = -1.0;  // at the first tracked frame
+  double init_scale = -1.0;              // similarity scale of the first window vs truth
+  double first_pose_time = -1.0;         // seconds after the first frame
   int failures = 0;
   double max_solve_ms = 0.0, mean_solve_ms = 0.0;
 };
@@ -51,8 +51,9 @@ RunResult run(const test::SyntheticVio& vio, const EstimatorConfig& config) {
   int solves = 0;
   for (std::size_t f = 0; f < vio.frames.size(); ++f) {
     const FeatureFrame& frame = vio.frames[f];
-    // Everything up to and including the first sample after the frame time.
-    while (next_imu < vio.imu.size() && (next_imu == 0 || vio.imu[next_imu - 1].t < frame.t)) {
+    // The IMU up to 50 ms past the frame time (a front end hands over what has arrived; the
+    // estimator needs readings up to frame time + td).
+    while (next_imu < vio.imu.size() && vio.imu[next_imu].t <= frame.t + kNsPerSecond / 20) {
       estimator.addImu(vio.imu[next_imu++]);
     }
     EstimatorUpdate u = estimator.addFeatureFrame(frame);
@@ -82,7 +83,8 @@ RunResult run(const test::SyntheticVio& vio, const EstimatorConfig& config) {
         }
         if (est.size() >= 3) r.init_scale = test::alignYawTranslation(est, truth, true).scale;
       }
-      if (toSeconds(frame.t - vio.frames.front().t) >= 5.0) r.max_gravity_error_deg = std::max(r.max_gravity_error_deg, tilt);
+      if (toSeconds(frame.t - vio.frames.front().t) >= 5.0)
+        r.max_gravity_error_deg = std::max(r.max_gravity_error_deg, tilt);
       if (u.timings.optimisation_ms > 0) {
         solve_sum += u.timings.optimisation_ms;
         ++solves;
@@ -96,15 +98,16 @@ RunResult run(const test::SyntheticVio& vio, const EstimatorConfig& config) {
 }
 
 void report(const char* name, const RunResult& r, const test::Alignment& a) {
-  std::printf("%s: first pose after %.2f s (tilt error %.3f deg, window scale %.4f), %zu tracked frames, "
-              "ATE(4-DoF) %.4f m, max tilt error after 5 s %.3f deg, failures %d, solve mean %.1f ms max %.1f ms\n",
-              name, r.first_pose_time, r.init_gravity_error_deg, r.init_scale, r.est.size(), a.rmse,
-              r.max_gravity_error_deg, r.failures, r.mean_solve_ms, r.max_solve_ms);
+  std::printf(
+      "%s: first pose after %.2f s (tilt error %.3f deg, window scale %.4f), %zu tracked frames, "
+      "ATE(4-DoF) %.4f m, max tilt error after 5 s %.3f deg, failures %d, solve mean %.1f ms max %.1f ms\n",
+      name, r.first_pose_time, r.init_gravity_error_deg, r.init_scale, r.est.size(), a.rmse, r.max_gravity_error_deg,
+      r.failures, r.mean_solve_ms, r.max_solve_ms);
 }
 
 // Noise of the synthetic runs: 0.5 px on features (a good KLT on a sharp image) and EuRoC's
 // datasheet IMU noise at 200 Hz; the estimator is told VINS-Fusion's inflated EuRoC values.
-test::SyntheticVioOptions noisyOptions(bool stereo) {
+test::SyntheticVioOptions noisyOptionsFor(bool stereo) {
   test::SyntheticVioOptions o;
   o.stereo = stereo;
   o.pixel_noise = 0.5;
@@ -132,7 +135,7 @@ TEST(SlidingWindowEstimator, StereoInertialTracksNoiseFreeSequence) {
 }
 
 TEST(SlidingWindowEstimator, StereoInertialTwentySecondsWithNoise) {
-  const test::SyntheticVio vio(noisyOptions(true));
+  const test::SyntheticVio vio(noisyOptionsFor(true));
   const RunResult r = run(vio, configFor(vio, true, ImuNoise{}));
   ASSERT_GT(r.est.size(), vio.frames.size() * 9 / 10);
   const test::Alignment a = test::alignYawTranslation(r.est, r.truth);
@@ -151,7 +154,7 @@ TEST(SlidingWindowEstimator, StereoInertialTwentySecondsWithNoise) {
 }
 
 TEST(SlidingWindowEstimator, MonoInertialTwentySecondsWithNoise) {
-  const test::SyntheticVio vio(noisyOptions(false));
+  const test::SyntheticVio vio(noisyOptionsFor(false));
   const RunResult r = run(vio, configFor(vio, false, ImuNoise{}));
   ASSERT_GT(r.est.size(), vio.frames.size() * 8 / 10);
   const test::Alignment a = test::alignYawTranslation(r.est, r.truth);
@@ -195,6 +198,107 @@ TEST(SlidingWindowEstimator, RejectsBadInput) {
   } catch (const ConfigError& e) {
     EXPECT_NE(std::string(e.what()).find("body_T_cam0"), std::string::npos) << e.what();
   }
+}
+
+// ---- failure and recovery -------------------------------------------------------------------
+
+struct RecoveryResult {
+  int failures = 0, recoveries = 0;
+  std::string failure_event, recovery_event;
+  double recovered_after = -1.0;  // seconds after the blackout ends
+  // Largest jump between consecutive output poses beyond the true motion between them [m], and
+  // when it happened [s from the start].
+  double max_step = 0.0, max_step_t = -1.0;
+  double max_error_after = 0.0;  // position error after recovery, in the frame fitted before it [m]
+  double pre_failure_ate = 0.0;
+};
+
+RecoveryResult runWithBlackout(bool stereo, double duration, double blackout_begin, double blackout_end) {
+  test::SyntheticVioOptions o = noisyOptionsFor(stereo);
+  o.duration = duration;
+  o.blackout_begin = blackout_begin;
+  o.blackout_end = blackout_end;
+  const test::SyntheticVio vio(o);
+  const RunResult r = run(vio, configFor(vio, stereo, ImuNoise{}));
+  RecoveryResult out;
+  std::vector<Vector3d> est_before, truth_before;
+  EstimatorStatus previous = EstimatorStatus::kInitialising;
+  for (std::size_t f = 0; f < r.updates.size(); ++f) {
+    const EstimatorUpdate& u = r.updates[f];
+    const double ts = toSeconds(u.t - vio.frames.front().t);
+    if (u.status == EstimatorStatus::kReinitialising && previous != EstimatorStatus::kReinitialising) {
+      ++out.failures;
+      out.failure_event = u.event;
+    }
+    if (u.status == EstimatorStatus::kTracking && previous == EstimatorStatus::kReinitialising) {
+      ++out.recoveries;
+      out.recovery_event = u.event;
+      out.recovered_after = ts - blackout_end;
+    }
+    previous = u.status;
+    if (!u.has_pose) continue;
+    if (out.failures == 0) {
+      est_before.push_back(u.T_world_body.p);
+      truth_before.push_back(vio.truth[f].p);
+    }
+  }
+  const test::Alignment a = test::alignYawTranslation(est_before, truth_before);
+  out.pre_failure_ate = a.rmse;
+  const Eigen::Matrix3d R = Eigen::AngleAxisd(a.yaw, Vector3d::UnitZ()).toRotationMatrix();
+  std::size_t last = r.updates.size();  // the previous frame with a pose
+  for (std::size_t f = 0; f < r.updates.size(); ++f) {
+    const EstimatorUpdate& u = r.updates[f];
+    if (!u.has_pose) continue;
+    if (last < r.updates.size()) {
+      const Vector3d step = R * (u.T_world_body.p - r.updates[last].T_world_body.p);
+      const double excess = (step - (vio.truth[f].p - vio.truth[last].p)).norm();
+      if (excess > out.max_step) {
+        out.max_step = excess;
+        out.max_step_t = toSeconds(u.t - vio.frames.front().t);
+      }
+    }
+    last = f;
+    if (toSeconds(u.t - vio.frames.front().t) < blackout_begin) continue;
+    out.max_error_after = std::max(out.max_error_after, (R * u.T_world_body.p + a.translation - vio.truth[f].p).norm());
+  }
+  std::printf(
+      "%s blackout [%.1f, %.1f) s: failures %d (\"%s\"), recoveries %d after %.2f s (\"%s\"), ATE before %.3f m, "
+      "max error from the failure on %.3f m, max step beyond the true motion %.3f m at %.2f s\n",
+      stereo ? "stereo" : "mono", blackout_begin, blackout_end, out.failures, out.failure_event.c_str(), out.recoveries,
+      out.recovered_after, out.recovery_event.c_str(), out.pre_failure_ate, out.max_error_after, out.max_step,
+      out.max_step_t);
+  return out;
+}
+
+void expectRecovery(const RecoveryResult& r, double max_error) {
+  EXPECT_EQ(r.failures, 1);
+  EXPECT_NE(r.failure_event.find("failure"), std::string::npos) << r.failure_event;
+  EXPECT_EQ(r.recoveries, 1);
+  EXPECT_NE(r.recovery_event.find("re-initialised"), std::string::npos) << r.recovery_event;
+  // Re-initialisation needs a new window (stereo: 11 frames, mono: a 1.8 s span): within 3 s
+  // of the features coming back, as for the first initialisation.
+  EXPECT_GT(r.recovered_after, 0.0);
+  EXPECT_LT(r.recovered_after, 3.0);
+  // The output stays continuous: between consecutive frames the estimate moves as the body
+  // does, give or take 0.05 m (the dead-reckoning drift absorbed when re-anchoring; a tracking
+  // frame's own step error is ~1 cm: velocity error ~0.05 m/s x 50 ms plus pose noise).
+  EXPECT_LT(r.max_step, 0.05) << "at " << r.max_step_t << " s";
+  EXPECT_LT(r.max_error_after, max_error);
+}
+
+TEST(SlidingWindowEstimator, MonoRecoversFromABlackoutWithAContinuousTrajectory) {
+  const RecoveryResult r = runWithBlackout(false, 14.0, 6.0, 7.0);
+  // Dead reckoning covers ~1 s of darkness plus ~2.3 s of re-initialisation. With the biases
+  // known to ~0.02 m/s^2 and the tilt to ~0.1 deg (what the window reaches before the failure,
+  // see the 20 s tests), 3.3 s of IMU integration drift by 1/2 (0.02 + 9.81 * 0.0017) * 3.3^2
+  // ~ 0.2 m, plus velocity error x time (0.02 m/s x 3.3 s); 0.4 m bounds that with margin.
+  expectRecovery(r, 0.4);
+}
+
+TEST(SlidingWindowEstimator, StereoRecoversFromABlackoutWithAContinuousTrajectory) {
+  const RecoveryResult r = runWithBlackout(true, 12.0, 6.0, 7.0);
+  // ~1.5 s of dead reckoning: ~0.05 m by the same budget; 0.2 m bounds it.
+  expectRecovery(r, 0.2);
 }
 
 }  // namespace

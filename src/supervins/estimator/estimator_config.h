@@ -22,9 +22,11 @@ enum class ExtrinsicMode {
 
 struct EstimatorInitConfig {
   /// Monocular SfM needs a frame in the window that shares at least this many features with the
-  /// newest frame (VINS-Mono: 20) ...
+  /// newest frame (VINS-Mono: 20) and has enough parallax to it (`min_parallax_px`); stereo
+  /// initialisation needs this many triangulated landmarks in every frame of the window.
   int min_correspondences = 20;
-  /// ... and whose average parallax to it, in pixels at `focal_length`, is at least this (VINS: 30).
+  /// The monocular reference frame's average parallax to the newest frame, in pixels at
+  /// `focal_length` (VINS: 30).
   double min_parallax_px = 30.0;
   /// Minimum inlier count of the 5-point relative pose (VINS: 12).
   int min_relative_pose_inliers = 12;
@@ -136,8 +138,8 @@ struct EstimatorConfig {
   int max_num_iterations = 8;
   /// A window frame's pre-integration is re-propagated when the bias estimate moved farther than
   /// this from its linearisation point (first-order correction is accurate below it).
-  double repropagate_accel_bias = 0.1;   ///< [m/s^2]
-  double repropagate_gyro_bias = 0.01;   ///< [rad/s]
+  double repropagate_accel_bias = 0.1;  ///< [m/s^2]
+  double repropagate_gyro_bias = 0.01;  ///< [rad/s]
   /// Threads Ceres may use for Jacobian evaluation and the linear solver.
   int solver_threads = 1;
 

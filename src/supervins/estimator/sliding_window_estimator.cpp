@@ -28,9 +28,12 @@ namespace supervins {
 
 const char* toString(EstimatorStatus status) {
   switch (status) {
-    case EstimatorStatus::kInitialising: return "initialising";
-    case EstimatorStatus::kTracking: return "tracking";
-    case EstimatorStatus::kReinitialising: return "reinitialising";
+    case EstimatorStatus::kInitialising:
+      return "initialising";
+    case EstimatorStatus::kTracking:
+      return "tracking";
+    case EstimatorStatus::kReinitialising:
+      return "reinitialising";
   }
   return "unknown";
 }
@@ -65,7 +68,9 @@ void propagate(BodyState& s, const ImuPreintegration& pre, const Vector3d& gravi
   s.Q = (s.Q * d.q).normalized();
 }
 
-Matrix3d yawRotation(double yaw) { return Eigen::AngleAxisd(yaw, Vector3d::UnitZ()).toRotationMatrix(); }
+Matrix3d yawRotation(double yaw) {
+  return Eigen::AngleAxisd(yaw, Vector3d::UnitZ()).toRotationMatrix();
+}
 
 }  // namespace
 
@@ -374,10 +379,9 @@ struct SlidingWindowEstimator::Impl {
         marginalizer.addFactor(std::make_unique<MarginalizationFactor>(&prior), nullptr, prior.blocks(), drop);
       }
       if (config.use_imu && count > 1 && pre[1]->sumDt() <= 10.0) {
-        marginalizer.addFactor(std::make_unique<ImuFactor>(pre[1].get(), gravity), nullptr,
-                               {para_pose[0].data(), para_speed_bias[0].data(), para_pose[1].data(),
-                                para_speed_bias[1].data()},
-                               {0, 1});
+        marginalizer.addFactor(
+            std::make_unique<ImuFactor>(pre[1].get(), gravity), nullptr,
+            {para_pose[0].data(), para_speed_bias[0].data(), para_pose[1].data(), para_speed_bias[1].data()}, {0, 1});
       }
       // Every factor of a track anchored in the leaving frame goes, with its inverse depth.
       forEachVisualFactor(true, [&](VisualKind kind, const FeatureMeasurement& a, const FeatureMeasurement& b, int i,
@@ -385,9 +389,9 @@ struct SlidingWindowEstimator::Impl {
         const ceres::LossFunction* loss = huber.get();
         switch (kind) {
           case VisualKind::kTwoFrameOneCam:
-            marginalizer.addFactor(std::make_unique<ReprojectionFactorTwoFrameOneCam>(a, b, sqrt_info), loss,
-                                   {para_pose[i].data(), para_pose[j].data(), para_ex[0].data(), lambda, para_td.data()},
-                                   {0, 3});
+            marginalizer.addFactor(
+                std::make_unique<ReprojectionFactorTwoFrameOneCam>(a, b, sqrt_info), loss,
+                {para_pose[i].data(), para_pose[j].data(), para_ex[0].data(), lambda, para_td.data()}, {0, 3});
             break;
           case VisualKind::kTwoFrameTwoCam:
             marginalizer.addFactor(std::make_unique<ReprojectionFactorTwoFrameTwoCam>(a, b, sqrt_info), loss,
@@ -521,8 +525,20 @@ struct SlidingWindowEstimator::Impl {
     for (int k = 0; k < count; ++k) Bg[k] = bg;
   }
 
-  /// Stereo(-inertial) initialisation once the window is full: poses came from PnP.
-  bool initialiseStereo() {
+  /// Stereo(-inertial) initialisation once the window is full: poses came from PnP. Needs every
+  /// frame of the window to see enough triangulated landmarks: a frame without them (right after
+  /// a blackout, say) has only an IMU-propagated guess for its pose, which spoils the gyro bias
+  /// and the PnP velocities below, and the first solves then move the whole window (measured: an
+  /// 8 cm jump in the output one frame after a re-initialisation whose window held 9 such frames).
+  bool initialiseStereo(std::string& why) {
+    for (int k = 0; k < count; ++k) {
+      const int seen = features.trackedLandmarksIn(k);
+      if (seen < config.init.min_correspondences) {
+        why = fmt::format("only {} triangulated landmarks in window frame {} of {} (need {})", seen, k, count,
+                          config.init.min_correspondences);
+        return false;
+      }
+    }
     if (config.use_imu) {
       estimateGyroBias();
       // Velocities from the PnP positions (central differences), a far better start than the
@@ -533,8 +549,8 @@ struct SlidingWindowEstimator::Impl {
         if (dt > 0.0) V[k] = (P[b] - P[a]) / dt;
       }
     }
-    event = fmt::format("initialised: stereo{} over {} frames, {} landmarks", config.use_imu ? "-inertial" : "",
-                        count, countUsable());
+    event = fmt::format("initialised: stereo{} over {} frames, {} landmarks", config.use_imu ? "-inertial" : "", count,
+                        countUsable());
     return true;
   }
 
@@ -556,7 +572,8 @@ struct SlidingWindowEstimator::Impl {
       for (int k = 1; k < count; ++k) var += (pre[k]->delta().v / pre[k]->sumDt() - mean).squaredNorm();
       const double sd = std::sqrt(var / (count - 1));
       if (sd < config.init.min_accel_std) {
-        why = fmt::format("too little excitation (accelerometer std {:.3f} < {:.3f} m/s^2)", sd, config.init.min_accel_std);
+        why = fmt::format("too little excitation (accelerometer std {:.3f} < {:.3f} m/s^2)", sd,
+                          config.init.min_accel_std);
         return false;
       }
     }
@@ -878,7 +895,11 @@ struct SlidingWindowEstimator::Impl {
       if (config.num_cameras == 2) {
         if (k > 0) poseByPnP(k);
         features.triangulate(geometry());
-        if (window_full) initialised = initialiseStereo();
+        if (window_full) {
+          std::string why;
+          initialised = initialiseStereo(why);
+          if (!initialised) event = "stereo initialisation: " + why;
+        }
       } else if (window_full) {
         const bool spans = toSeconds(t[k] - t[0]) >= config.init.min_window_span;
         const bool due =
@@ -894,21 +915,22 @@ struct SlidingWindowEstimator::Impl {
       u.timings.initialisation_ms = millisecondsSince(t_init);
       if (initialised) {
         stage = Stage::kTracking;
-        if (reinitialising) {
-          // Continue the output trajectory from where dead reckoning got to.
-          anchorTo(k, dead_reckoning);
-          event += fmt::format("; re-initialised {:.2f} s after the failure, anchored to the IMU-propagated last good pose",
-                               toSeconds(frame.t - failure_t));
-          reinitialising = false;
-        }
         ever_initialised = true;
         if (config.use_imu) setBiasPrior();
         // The first solve starts from the linear initialisation, far from converged: give it
         // the initialisation's own budget.
-        u.timings.optimisation_ms =
-            optimise(keep_previous, config.init.max_ba_iterations, config.init.max_ba_seconds);
+        u.timings.optimisation_ms = optimise(keep_previous, config.init.max_ba_iterations, config.init.max_ba_seconds);
         u.solver_iterations = last_iterations;
         features.removeOutliers(geometry());
+        if (reinitialising) {
+          // Continue the output trajectory from where dead reckoning got to (after the solve, so
+          // that the frame reported now is the one anchored).
+          anchorTo(k, dead_reckoning);
+          event +=
+              fmt::format("; re-initialised {:.2f} s after the failure, anchored to the IMU-propagated last good pose",
+                          toSeconds(frame.t - failure_t));
+          reinitialising = false;
+        }
       }
     } else {
       if (!config.use_imu) poseByPnP(k);
@@ -964,8 +986,12 @@ void SlidingWindowEstimator::addFeatureFrame(const FeatureFrame& frame, Estimato
   impl_->process(frame, update);
 }
 
-void SlidingWindowEstimator::reset() { impl_->resetAll(); }
+void SlidingWindowEstimator::reset() {
+  impl_->resetAll();
+}
 
-const EstimatorConfig& SlidingWindowEstimator::config() const { return impl_->config; }
+const EstimatorConfig& SlidingWindowEstimator::config() const {
+  return impl_->config;
+}
 
 }  // namespace supervins
