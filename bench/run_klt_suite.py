@@ -94,6 +94,17 @@ def one_run(args, dataset, gt, mode, config, out_dir, tag):
     os.makedirs(out_dir, exist_ok=True)
     traj = os.path.join(out_dir, f"{tag}.tum")
     stats = os.path.join(out_dir, f"{tag}.stats.json")
+    if args.resume and os.path.exists(traj) and os.path.exists(stats):
+        # A run that got to the end (the trajectory is written last): score it again, run nothing.
+        with open(stats) as f:
+            result = {"mode": mode, "tag": tag, "exit_code": 0, "stats": json.load(f), "resumed": True}
+        result["wall_s"] = result["stats"].get("wall_seconds", 0.0)
+        if gt:
+            for align in ("posyaw", "se3"):
+                result[f"ate_{align}"] = evaluate(args.supervins, gt, traj, align,
+                                                  os.path.join(out_dir, f"{tag}.{align}.json"),
+                                                  os.path.join(out_dir, f"{tag}.{align}.log"))
+        return result
     cmd = [args.supervins, "run", "--dataset", dataset, "--config", config, "--out", traj, "--stats", stats,
            "--progress", "0", "--mono" if mode == "mono" else "--stereo"]
     start = time.time()
@@ -212,6 +223,8 @@ def main():
     p.add_argument("--markdown", help="also write the table here")
     p.add_argument("--json", help="write every run here (default OUT/results.json)")
     p.add_argument("--check", action="store_true", help="exit 1 when an issue-4 target is missed")
+    p.add_argument("--resume", action="store_true",
+                   help="reuse runs already in OUT that got to the end (their trajectory and stats exist)")
     args = p.parse_args()
 
     os.makedirs(args.out, exist_ok=True)
