@@ -18,9 +18,10 @@ namespace {
 /// Point counts are rounded up to this so that the matmul primitive cache stays small; padded
 /// rows are kept finite (zeroed storage, softmax weights of 0) and never reach the outputs.
 constexpr int kRowBucket = 64;
-/// Query rows per attention block (LightGlue::attend): 128 x 1024 scores are 512 KB, inside the
-/// dev machine's 1 MB L2 together with the keys and values of a head.
-constexpr std::int64_t kQueryBlock = 128;
+/// Scores of one attention block of query rows (LightGlue::attend): 512 KB stays in the dev
+/// machine's 1 MB L2 together with a head's keys and values (128 query rows at 1024 keys; all
+/// rows at up to 362 keys, in one block).
+constexpr std::int64_t kScoreBlockBytes = 512 * 1024;
 int padRows(int n) {
   return std::max(kRowBucket, (n + kRowBucket - 1) / kRowBucket * kRowBucket);
 }
@@ -212,12 +213,15 @@ void LightGlue::updateKeyMask(ImageState& s) {
 
 void LightGlue::attend(std::int64_t queries, const float* q, std::int64_t keys, const float* k, const float* v,
                        const float* key_mask, float scale, float* out) {
-  // In blocks of query rows, so that a block's scores (kQueryBlock x keys) stay in the L2 cache
+  // In blocks of query rows, so that a block's scores (at most kScoreBlockBytes) stay in the L2 cache
   // from the product through the softmax to the product with v, instead of a queries x keys
   // matrix streamed through memory three times.
   const int hd = head_dim_;
-  for (std::int64_t r0 = 0; r0 < queries; r0 += kQueryBlock) {
-    const std::int64_t rows = std::min<std::int64_t>(kQueryBlock, queries - r0);
+  // A multiple of the row bucket, so that the blocks' shapes (and cached primitives) stay few.
+  const std::int64_t fit = kScoreBlockBytes / (keys * static_cast<std::int64_t>(sizeof(float)));
+  const std::int64_t block = std::max<std::int64_t>(kRowBucket, fit / kRowBucket * kRowBucket);
+  for (std::int64_t r0 = 0; r0 < queries; r0 += block) {
+    const std::int64_t rows = std::min<std::int64_t>(block, queries - r0);
     gemm_.run(rows, keys, hd, q + r0 * hd, hd, false, k, hd, true, sim_.data(), keys, nullptr, scale, key_mask);
     softmax_.run(sim_.data(), rows, keys);
     gemm_.run(rows, hd, keys, sim_.data(), keys, false, v, hd, false, out + r0 * hd, hd);

@@ -1,11 +1,12 @@
 #pragma once
 // Softmax over the rows of dense row-major float matrices, in place, on oneDNN's softmax
-// primitive (JIT AVX-512 kernels): the attention softmax of LightGlue, which on the project's
-// small matcher (head size 32) took a quarter of the time as an Eigen loop (AVX2, four passes
-// per row). Primitives are cached per shape like Matmul's; an execution allocates no scratch
-// memory. Rows must be dense (leading dimension = cols): padded columns are masked instead, by a
-// large negative offset added in the product that produced the scores (Matmul's
-// `column_offsets`), so that their weight underflows to zero.
+// primitive (JIT AVX-512 kernels): the attention softmax of LightGlue. As an Eigen row loop
+// (AVX2, four passes per row) it was 23 % of the project's matcher's CPU profile at 1024 points;
+// oneDNN's is 1.6x faster on the dev machine (bench_nn BM_AttentionSoftmax). Primitives are
+// cached per shape like Matmul's; an execution allocates no scratch memory. Rows must be dense
+// (leading dimension = cols): padded columns are masked instead, by a large negative offset added
+// in the product that produced the scores (Matmul's `column_offsets`), so that their weight
+// underflows to zero.
 
 #include <cstdint>
 #include <memory>

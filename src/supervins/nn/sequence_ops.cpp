@@ -43,14 +43,6 @@ void softmaxRows(float* x, std::int64_t rows, int cols, int padded_cols, std::in
   }
 }
 
-void softmaxColumns(float* x, std::int64_t rows, int cols, std::int64_t ld) {
-  RowBlock m(x, rows, cols, Eigen::OuterStride<>(ld));
-  const Eigen::Array<float, 1, Eigen::Dynamic> max = m.colwise().maxCoeff();
-  for (std::int64_t r = 0; r < rows; ++r) m.row(r) = (m.row(r) - max).exp();
-  const Eigen::Array<float, 1, Eigen::Dynamic> inv = m.colwise().sum().inverse();
-  for (std::int64_t r = 0; r < rows; ++r) m.row(r) *= inv;
-}
-
 void logSoftmaxRows(const float* x, std::int64_t rows, int cols, std::int64_t ld, float* out, std::int64_t ld_out) {
   for (std::int64_t r = 0; r < rows; ++r) {
     const ConstRow v(x + r * ld, cols);
@@ -79,20 +71,6 @@ float sigmoid(float x) {
   return 1.f / (1.f + std::exp(-x));
 }
 
-void applyRotary(float* t, std::int64_t rows, int dim, std::int64_t ld, const float* cos, const float* sin,
-                 std::int64_t ld_enc) {
-  for (std::int64_t r = 0; r < rows; ++r) {
-    float* v = t + r * ld;
-    const float* c = cos + r * ld_enc;
-    const float* s = sin + r * ld_enc;
-    for (int j = 0; j < dim; j += 2) {
-      const float a = v[j], b = v[j + 1];
-      v[j] = a * c[j] - b * s[j];
-      v[j + 1] = b * c[j + 1] + a * s[j + 1];
-    }
-  }
-}
-
 void splitHeads(const float* src, std::int64_t rows, std::int64_t ld, int heads, int head_dim, float* dst,
                 std::int64_t head_stride, const float* cos, const float* sin) {
   for (int h = 0; h < heads; ++h) {
@@ -105,7 +83,6 @@ void splitHeads(const float* src, std::int64_t rows, std::int64_t ld, int heads,
       }
       const float* c = cos + r * head_dim;
       const float* sn = sin + r * head_dim;
-      // Same arithmetic as applyRotary, so both give identical results.
       for (int j = 0; j < head_dim; j += 2) {
         const float a = s[j], b = s[j + 1];
         o[j] = a * c[j] - b * sn[j];

@@ -13,9 +13,8 @@ void layerNormRows(float* x, std::int64_t rows, int cols, std::int64_t ld, const
 /// Exact GELU, 0.5 x (1 + erf(x / sqrt 2)), in place.
 void geluRows(float* x, std::int64_t rows, int cols, std::int64_t ld);
 /// Softmax over the first `cols` entries of each row; entries [cols, padded_cols) are set to 0.
+/// (LightGlue uses RowSoftmax, oneDNN's primitive; this Eigen loop is its benchmark baseline.)
 void softmaxRows(float* x, std::int64_t rows, int cols, int padded_cols, std::int64_t ld);
-/// Softmax over each column (the first `rows` rows), in place; like softmaxRows of the transpose.
-void softmaxColumns(float* x, std::int64_t rows, int cols, std::int64_t ld);
 /// log-softmax over rows (`out` may alias nothing; `x` unchanged) and over columns.
 void logSoftmaxRows(const float* x, std::int64_t rows, int cols, std::int64_t ld, float* out, std::int64_t ld_out);
 void logSoftmaxColumns(const float* x, std::int64_t rows, int cols, std::int64_t ld, float* out, std::int64_t ld_out);
@@ -23,14 +22,10 @@ void logSoftmaxColumns(const float* x, std::int64_t rows, int cols, std::int64_t
 float logSigmoid(float x);
 float sigmoid(float x);
 
-/// Rotary embedding of LightGlue: t * cos + rotate_half(t) * sin on `rows` rows of `dim`
-/// (rotate_half maps pairs (a, b) to (-b, a)); cos/sin are [rows x dim].
-void applyRotary(float* t, std::int64_t rows, int dim, std::int64_t ld, const float* cos, const float* sin,
-                 std::int64_t ld_enc);
-
 /// Splits `heads` blocks of `head_dim` columns of each of `rows` rows (row r at src + r * ld) into
 /// dense per-head matrices: dst[h * head_stride + r * head_dim + j] = src[r * ld + h * head_dim + j],
-/// with the rotary embedding applied on the way when `cos`/`sin` ([rows x head_dim]) are given.
+/// with LightGlue's rotary embedding applied on the way when `cos`/`sin` ([rows x head_dim]) are
+/// given: t * cos + rotate_half(t) * sin, rotate_half mapping pairs (a, b) to (-b, a).
 void splitHeads(const float* src, std::int64_t rows, std::int64_t ld, int heads, int head_dim, float* dst,
                 std::int64_t head_stride, const float* cos = nullptr, const float* sin = nullptr);
 /// The inverse of splitHeads without rotation: dst[r * ld + h * head_dim + j] = src[h * head_stride + ...].
