@@ -35,7 +35,7 @@ train-models: deps
 # Neural inference benchmarks (docs/benchmarks.md, "Neural inference").
 bench-nn: configure
 	cmake --build $(BUILD) --target bench_nn -j$(JOBS)
-	./$(BUILD)/bin/bench_nn --benchmark_min_time=2
+	./$(BUILD)/bin/bench_nn --benchmark_min_time=1 --benchmark_repetitions=3
 
 # Loop-closure benchmarks (docs/benchmarks.md, "Loop closure").
 .PHONY: bench-loop
