@@ -45,6 +45,8 @@ superpoint_nms_radius: 4
 learned_ransac_model: homography
 recovery_frames: 2
 learned_stereo: 1
+learned_klt_refine: 1          # KLT refines each matched position from the previous frame
+learned_klt_max_px: 3.0
 
 #optimization parameters
 max_solver_time: 0.04   # max solver time per window solve [s]

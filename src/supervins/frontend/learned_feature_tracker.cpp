@@ -58,6 +58,19 @@ nn::LightGlueConfig matcherConfig(const FrontendConfig& c, const std::filesystem
   return g;
 }
 
+// The refinement starts at the matched keypoint, a good guess: one pyramid level above the base
+// covers its ~1-2 px error, and the backward check (VINS' 0.5 px) keeps only consistent ones.
+features::KltOptions refineKltOptions(const FrontendConfig& c) {
+  features::KltOptions o;
+  o.window = c.klt_window;
+  o.max_level = 1;
+  o.backward_check = true;
+  o.max_backward_error_px = c.flow_back_max_error_px;
+  o.backward_max_level = 1;
+  o.backward_from_original = true;
+  return o;
+}
+
 }  // namespace
 
 void LearnedFeatureTracker::LostTracks::clear() {
@@ -81,7 +94,8 @@ LearnedFeatureTracker::LearnedFeatureTracker(const FrontendConfig& config, Track
       homography_ransac_(
           features::HomographyRansacOptions{config.ransac_reproj_threshold, config.virtual_focal_px, 0.995}),
       fundamental_ransac_(
-          features::FundamentalRansacOptions{config.ransac_reproj_threshold, config.virtual_focal_px, 0.99}) {
+          features::FundamentalRansacOptions{config.ransac_reproj_threshold, config.virtual_focal_px, 0.99}),
+      refine_klt_(refineKltOptions(config)) {
   if (!cameras_.cam0) throw std::invalid_argument("LearnedFeatureTracker: cam0 is required");
   if (matcher_.config().input_dim != extractor_.descriptorDim())
     throw ConfigError(
@@ -131,6 +145,7 @@ FeatureFrame LearnedFeatureTracker::track(const StereoImages& images) {
   t0 = std::chrono::steady_clock::now();
   matchToReference();
   learned_stats_.match_ms = msSince(t0);
+  if (learned_.klt_refine) refineWithKlt(images.left);
   rejectWithRansac();
   applySpreadMask();
   rememberLostTracks();
@@ -158,6 +173,7 @@ void LearnedFeatureTracker::matchToReference() {
   xy_.clear();
   previous_xy_.clear();
   recovered_.clear();
+  from_uv_.clear();
   previous_matched_.assign(previous_ids_.size(), 0);
   lost_.matched.assign(lost_.ids.size(), 0);
   if (reference_keypoints_.empty() || current_.size() == 0) return;
@@ -183,6 +199,7 @@ void LearnedFeatureTracker::matchToReference() {
       ids_.push_back(previous_ids_[ti]);
       track_lengths_.push_back(previous_lengths_[ti] + 1);
       previous_xy_.push_back(previous_track_xy_[ti]);
+      from_uv_.push_back(previous_track_uv_[ti]);
       recovered_.push_back(0);
     } else {
       const std::size_t l = r - reference_frame_points_;
@@ -190,6 +207,7 @@ void LearnedFeatureTracker::matchToReference() {
       ids_.push_back(lost_.ids[l]);
       track_lengths_.push_back(lost_.lengths[l] + 1);
       previous_xy_.push_back(lost_.xy[l]);
+      from_uv_.push_back(cv::Point2f(-1.f, -1.f));  // not in the previous image: no refinement
       recovered_.push_back(1);
     }
     keypoint_index_.push_back(static_cast<int>(j));
@@ -207,6 +225,42 @@ void LearnedFeatureTracker::keepTracks(const std::vector<std::uint8_t>& keep) {
   keepFlagged(xy_, keep);
   keepFlagged(previous_xy_, keep);
   keepFlagged(recovered_, keep);
+  keepFlagged(from_uv_, keep);
+}
+
+void LearnedFeatureTracker::refineWithKlt(const cv::Mat& left) {
+  current_pyramid_.build(left, config_.klt_window, 1);
+  refine_from_.clear();
+  refine_to_.clear();
+  refine_index_.clear();
+  if (!previous_pyramid_.empty()) {
+    for (std::size_t i = 0; i < ids_.size(); ++i) {
+      if (recovered_[i]) continue;
+      refine_from_.push_back(from_uv_[i]);
+      refine_to_.push_back(uv_[i]);
+      refine_index_.push_back(i);
+    }
+  }
+  if (!refine_from_.empty()) {
+    refine_klt_.track(previous_pyramid_, current_pyramid_, refine_from_, refine_to_, status_, true);
+    used_.assign(ids_.size(), 1);
+    const double max_sq = learned_.klt_max_px * learned_.klt_max_px;
+    for (std::size_t r = 0; r < refine_index_.size(); ++r) {
+      if (!status_[r]) continue;  // KLT lost it: the keypoint stays
+      const std::size_t i = refine_index_[r];
+      const cv::Point2f d = refine_to_[r] - uv_[i];
+      if (static_cast<double>(d.dot(d)) > max_sq) {
+        used_[i] = 0;
+        ++learned_stats_.klt_dropped;
+        continue;
+      }
+      uv_[i] = refine_to_[r];
+      xy_[i] = cameras_.cam0->liftToNormalizedPlane(toEigen(uv_[i]));
+      ++learned_stats_.klt_refined;
+    }
+    if (learned_stats_.klt_dropped > 0) keepTracks(used_);
+  }
+  std::swap(previous_pyramid_, current_pyramid_);
 }
 
 void LearnedFeatureTracker::rejectWithRansac() {
@@ -287,6 +341,7 @@ void LearnedFeatureTracker::detectNewFeatures(cv::Size image_size) {
     xy_.push_back(xy);
     previous_xy_.push_back(xy);
     recovered_.push_back(0);
+    from_uv_.push_back(toPoint(uv));
   }
   stats_.detected = static_cast<int>(ids_.size() - before);
 }
@@ -371,6 +426,7 @@ void LearnedFeatureTracker::becomeReference() {
   previous_lengths_ = track_lengths_;
   previous_keypoint_index_ = keypoint_index_;
   previous_track_xy_ = xy_;
+  previous_track_uv_ = uv_;
 }
 
 std::unique_ptr<FeatureTracker> makeLearnedFeatureTracker(const std::string& name, const FrontendConfig& config,

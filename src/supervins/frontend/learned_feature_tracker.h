@@ -31,6 +31,8 @@
 
 #include "supervins/features/fundamental_ransac.h"
 #include "supervins/features/homography_ransac.h"
+#include "supervins/features/image_pyramid.h"
+#include "supervins/features/pyramidal_klt.h"
 #include "supervins/features/spread_mask.h"
 #include "supervins/features/stereo_epipolar_check.h"
 #include "supervins/frontend/feature_tracker.h"
@@ -53,6 +55,8 @@ struct LearnedTrackingStats {
   int keypoints = 0;        ///< extracted in the left image
   int matches = 0;          ///< LightGlue matches above the score threshold (previous frame + recovery)
   int recovered = 0;        ///< of the tracked, ids recovered after being missed
+  int klt_refined = 0;      ///< tracked positions refined by KLT
+  int klt_dropped = 0;      ///< tracks dropped because KLT and LightGlue disagreed
   double extract_ms = 0.0;  ///< left (and right) extraction
   double match_ms = 0.0;    ///< temporal LightGlue
   double stereo_ms = 0.0;   ///< left-right LightGlue and the epipolar check
@@ -74,6 +78,7 @@ class LearnedFeatureTracker final : public FeatureTracker {
   void checkImage(const cv::Mat& image, const camera::CameraModel& camera, const char* which) const;
   const cv::Mat& prepare(const cv::Mat& image, cv::Mat& buffer) const;
   void matchToReference();
+  void refineWithKlt(const cv::Mat& left);
   void rejectWithRansac();
   void applySpreadMask();
   void rememberLostTracks();
@@ -95,6 +100,8 @@ class LearnedFeatureTracker final : public FeatureTracker {
   features::HomographyRansac homography_ransac_;
   features::FundamentalRansac fundamental_ransac_;
   std::optional<features::StereoEpipolarCheck> epipolar_check_;
+  features::PyramidalKlt refine_klt_;
+  features::ImagePyramid previous_pyramid_, current_pyramid_;
   cv::Ptr<cv::CLAHE> clahe_;  // null unless config.equalize
 
   FeatureId next_id_ = 0;
@@ -122,12 +129,14 @@ class LearnedFeatureTracker final : public FeatureTracker {
   std::vector<Eigen::Vector2d> xy_;
   std::vector<Eigen::Vector2d> previous_xy_;  ///< where it was last seen (normalised plane)
   std::vector<std::uint8_t> recovered_;
+  std::vector<cv::Point2f> from_uv_;  ///< previous-frame pixel of each tracked one (KLT refinement)
 
   // The previous frame's tracks (the source of this frame's matches).
   std::vector<FeatureId> previous_ids_;
   std::vector<int> previous_lengths_;
   std::vector<int> previous_keypoint_index_;
   std::vector<Eigen::Vector2d> previous_track_xy_;
+  std::vector<cv::Point2f> previous_track_uv_;
   std::vector<std::uint8_t> previous_matched_;
 
   // Recently lost tracks: last descriptor (in network pixels) and how many frames ago.
@@ -153,6 +162,8 @@ class LearnedFeatureTracker final : public FeatureTracker {
 
   // Scratch.
   nn::MatchResult match_result_;
+  std::vector<cv::Point2f> refine_from_, refine_to_;
+  std::vector<std::size_t> refine_index_;
   std::vector<Eigen::Vector2f> subset_keypoints_;
   std::vector<float> subset_descriptors_;
   std::vector<std::uint8_t> status_;

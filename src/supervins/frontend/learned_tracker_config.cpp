@@ -40,6 +40,7 @@ void LearnedTrackerConfig::validate(const std::string& source) const {
     fail("lightglue_width_confidence", fmt::format("must be at most 1, found {}", width_confidence));
   if (recovery_frames < 0 || recovery_frames > 100)
     fail("recovery_frames", fmt::format("must be in [0, 100], found {}", recovery_frames));
+  if (!(klt_max_px > 0.0)) fail("learned_klt_max_px", fmt::format("must be positive, found {}", klt_max_px));
   if (precision != "fp32" && precision != "bf16")
     fail("nn_precision", fmt::format("must be fp32 or bf16, found '{}'", precision));
 }
@@ -56,7 +57,9 @@ const std::set<std::string>& learnedTrackerConfigKeys() {
                                              "learned_stereo",
                                              "nn_precision",
                                              "xfeat_weight_path",
-                                             "lighterglue_weight_path"};
+                                             "lighterglue_weight_path",
+                                             "learned_klt_refine",
+                                             "learned_klt_max_px"};
   return keys;
 }
 
@@ -83,6 +86,8 @@ LearnedTrackerConfig readLearnedTrackerConfig(const YamlFile& yaml, const std::f
   }
   c.recovery_frames = yaml.getInt("recovery_frames", c.recovery_frames);
   c.stereo = readSwitch(yaml, "learned_stereo", c.stereo);
+  c.klt_refine = readSwitch(yaml, "learned_klt_refine", c.klt_refine);
+  c.klt_max_px = yaml.getDouble("learned_klt_max_px", c.klt_max_px);
   c.precision = yaml.getString("nn_precision", c.precision);
   if (yaml.has("xfeat_weight_path")) c.xfeat_weight_path = resolved(dir, yaml.getString("xfeat_weight_path")).string();
   if (yaml.has("lighterglue_weight_path"))

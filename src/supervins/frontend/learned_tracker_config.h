@@ -47,6 +47,14 @@ struct LearnedTrackerConfig {
   /// epipolar check, stereo_epipolar_threshold). 0 runs the learned tracker monocular even when
   /// a right image comes (halves the cost).
   bool stereo = true;
+  /// `learned_klt_refine`: after LightGlue has associated a track with a keypoint, refine its
+  /// position by KLT from the track's previous position, starting at the keypoint. Detections
+  /// made independently in two frames (at half resolution) are ~1 px apart at best; the
+  /// estimator's monocular initialisation takes 0.3 px inliers. A refinement that fails keeps
+  /// the keypoint; one that lands farther than `learned_klt_max_px` from it drops the track
+  /// (the two disagree, one of them is wrong), which also bounds KLT's drift.
+  bool klt_refine = true;
+  double klt_max_px = 3.0;
   /// `nn_precision`: "fp32" or "bf16" convolutions (bf16 only pays on CPUs with AVX512-BF16).
   std::string precision = "fp32";
   /// `xfeat_weight_path`, `lighterglue_weight_path`: the `xfeat` front end's networks
