@@ -10,7 +10,8 @@
 // The limit is OpenMP's per-thread "nthreads" setting, so it applies to the calling thread only
 // (other threads of the process keep theirs) and is restored on scope exit. Primitives must be
 // created and executed under the same limit: oneDNN sizes a primitive's work split when it is
-// created, which is why every public entry of a network (constructor included) opens one.
+// created, which is why every public entry that creates or runs primitives (detectAndDescribe,
+// match) opens one.
 
 namespace supervins::nn {
 
