@@ -73,26 +73,37 @@ void LoopStage::observe(const EstimatorUpdate& update) {
 void LoopStage::emitLeaving(const std::vector<WindowKeyframe>& previous, TimestampNs oldest_now) {
   for (const WindowKeyframe& keyframe : previous) {
     if (keyframe.t >= oldest_now) break;  // oldest first: the rest are still in the window
-    submit(keyframe);
+    submit(keyframe, true);
   }
 }
 
-void LoopStage::submit(const WindowKeyframe& keyframe) {
+void LoopStage::submit(const WindowKeyframe& keyframe, bool may_drop) {
   if (keyframe.t <= last_submitted_t_) return;
   last_submitted_t_ = keyframe.t;
-  PendingKeyframe pending{keyframe, T_body_cam_};
   if (options_.deterministic) {
-    describe(pending);
-  } else if (!queue_->push(std::move(pending))) {
-    rethrowWorkerError();
+    describe(PendingKeyframe{keyframe, T_body_cam_});
+    return;
   }
+  // The VIO must not wait for loop closure: when the worker is a full queue behind, this
+  // keyframe is skipped (the pose graph links the neighbours it does get with their VIO
+  // relative pose, which stays right). Only the final flush waits.
+  if (may_drop && in_flight_.load(std::memory_order_acquire) >= options_.queue_capacity) {
+    if (dropped_++ == 0)
+      spdlog::warn(
+          "loop closure: keyframe extraction is {} keyframes behind; skipping keyframes so that VIO "
+          "does not wait",
+          options_.queue_capacity);
+    return;
+  }
+  in_flight_.fetch_add(1, std::memory_order_acq_rel);
+  if (!queue_->push(PendingKeyframe{keyframe, T_body_cam_})) rethrowWorkerError();
 }
 
 void LoopStage::finish() {
   if (finished_) return;
   finished_ = true;
   rethrowWorkerError();
-  for (const WindowKeyframe& keyframe : previous_window_) submit(keyframe);
+  for (const WindowKeyframe& keyframe : previous_window_) submit(keyframe, false);
   if (worker_.joinable()) {
     queue_->close();
     worker_.join();
@@ -103,7 +114,10 @@ void LoopStage::finish() {
 
 void LoopStage::workerLoop() {
   try {
-    while (auto pending = queue_->pop()) describe(*pending);
+    while (auto pending = queue_->pop()) {
+      describe(*pending);
+      in_flight_.fetch_sub(1, std::memory_order_acq_rel);
+    }
   } catch (...) {
     worker_error_ = std::current_exception();
     worker_failed_.store(true, std::memory_order_release);  // publishes worker_error_
@@ -236,9 +250,10 @@ std::string LoopStage::summary() const {
   const double per_keyframe = s.keyframes > 0 ? s.detection_ms_total / static_cast<double>(s.keyframes) : 0.0;
   return fmt::format(
       "loop closure: {} keyframes{}, {} candidates, {} loops accepted, {} implausible rejected, {} pose-graph "
-      "optimisations (last {:.1f} ms), {:.1f} ms detection per keyframe{}",
+      "optimisations (last {:.1f} ms), {:.1f} ms detection per keyframe{}{}",
       s.keyframes, s.map_keyframes > 0 ? fmt::format(" (+{} from the map)", s.map_keyframes) : "", s.candidates,
       s.accepted, s.implausible, s.optimisations, s.last_optimisation_ms, per_keyframe,
+      dropped_ > 0 ? fmt::format(", {} keyframes skipped (extraction behind)", dropped_) : "",
       options_.load_map.empty() ? "" : (loop_->relocalised() ? ", relocalised in the map" : ", NOT relocalised"));
 }
 

@@ -54,7 +54,8 @@ struct LoopStageOptions {
   /// ratio test would then reject the feature's matches (best and second best alike): one
   /// cell's width keeps the two apart. [px]
   double duplicate_radius_px = 8.0;
-  /// Keyframes waiting for extraction before observe() blocks. Extraction takes tens of ms and
+  /// Keyframes waiting for (or in) extraction at most; observe() skips keyframes beyond that
+  /// rather than make the VIO wait (the summary counts them). Extraction takes tens of ms and
   /// keyframes come at a few Hz; the queue only absorbs bursts.
   std::size_t queue_capacity = 16;
   loop::LoopClosureConfig loop;
@@ -94,7 +95,7 @@ class LoopStage {
   };
 
   void emitLeaving(const std::vector<WindowKeyframe>& previous, TimestampNs oldest_now);
-  void submit(const WindowKeyframe& keyframe);
+  void submit(const WindowKeyframe& keyframe, bool may_drop);
   void describe(const PendingKeyframe& pending);
   void workerLoop();
   void rethrowWorkerError();
@@ -111,6 +112,7 @@ class LoopStage {
   std::vector<WindowKeyframe> previous_window_;
   Eigen::Isometry3d T_body_cam_ = Eigen::Isometry3d::Identity();
   TimestampNs last_submitted_t_ = 0;
+  std::size_t dropped_ = 0;  ///< keyframes skipped because extraction was a full queue behind
   bool finished_ = false;
 
   // Worker state (touched by the worker only, or by the caller when deterministic).
@@ -129,6 +131,7 @@ class LoopStage {
   std::thread worker_;
   std::exception_ptr worker_error_;
   std::atomic<bool> worker_failed_{false};  ///< set after worker_error_ is stored
+  std::atomic<std::size_t> in_flight_{0};   ///< queued or being described
 };
 
 }  // namespace supervins
