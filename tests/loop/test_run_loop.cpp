@@ -216,5 +216,25 @@ TEST(RunLoop, ASavedMapOfTheClipRelocalisesASecondRun) {
   EXPECT_LT(worst, 0.05);
 }
 
+// The threaded stage (worker thread for extraction, LoopClosure's own threads) on the clip:
+// every keyframe handed on is processed before the outputs are written.
+TEST(RunLoop, TheThreadedStageFinishesAndCorrectsEveryPose) {
+  SUPERVINS_REQUIRE_SHARED(clip, kClip);
+  const auto dir = supervins::test::scratchDir("run_loop_threaded");
+  std::string line = runLine(clip, dir, "--out-loop " + (dir / "loop.tum").string());
+  const auto deterministic = line.find(" --deterministic");
+  ASSERT_NE(deterministic, std::string::npos);
+  line.erase(deterministic, std::string(" --deterministic").size());
+  const auto r = runCommand(line);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("loop closure: "), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("loop closure: 0 keyframes"), std::string::npos) << r.output;
+  const Trajectory vio = readTum(dir / "vio.tum");
+  const Trajectory corrected = readTum(dir / "loop.tum");
+  ASSERT_FALSE(vio.empty());
+  ASSERT_EQ(corrected.size(), vio.size());
+  for (std::size_t i = 0; i < vio.size(); ++i) EXPECT_EQ(corrected[i].t, vio[i].t) << i;
+}
+
 }  // namespace
 }  // namespace supervins::loop
