@@ -363,6 +363,39 @@ TEST(LearnedFeatureTracker, StereoMatchesFollowTheDisparityAndTheEpipolarLine) {
   for (const auto& [id, uv] : right) EXPECT_LT(std::abs(uv.y() - left.at(id).y()), 2.0 + 1e-6);
 }
 
+// The hybrid (learned_klt_continue): when LightGlue gives nothing (here: a score threshold no
+// match reaches), KLT keeps the tracks, with their ids, at the true motion; without it every
+// track is lost.
+TEST(LearnedFeatureTracker, KltContinuesTracksLightGlueMissed) {
+  REQUIRE_XFEAT(xfeat);
+  for (const bool klt_continue : {false, true}) {
+    FrontendConfig config = xfeat;
+    config.match_score_threshold = 1.0;  // a match probability is < 1: LightGlue keeps none
+    config.learned.klt_continue = klt_continue;
+    auto tracker = makeTracker(config, monoCameras());
+    const FeatureFrame first = tracker->track({0, view(real_scene, 0, 0), {}});
+    const FeatureFrame second = tracker->track({kFrameNs, view(real_scene, -3.0, 1.0), {}});
+    const auto before = pixelsById(first, 0);
+    int carried = 0, right = 0;
+    for (const auto& [id, uv] : pixelsById(second, 0)) {
+      const auto it = before.find(id);
+      if (it == before.end()) continue;
+      ++carried;
+      // KLT alone: VINS' 0.5 px backward check, so within 1 px of the true motion.
+      if ((uv - it->second - Eigen::Vector2d(-3.0, 1.0)).norm() < 1.0) ++right;
+    }
+    EXPECT_EQ(tracker->lastLearnedStats().matches, 0);
+    if (!klt_continue) {
+      EXPECT_EQ(carried, 0);
+    } else {
+      // Most of the first frame's tracks are textured enough for KLT; all must be right.
+      EXPECT_GE(carried, 0.7 * static_cast<double>(before.size()));
+      EXPECT_EQ(right, carried);
+      EXPECT_EQ(tracker->lastLearnedStats().klt_continued, carried);
+    }
+  }
+}
+
 TEST(HomographyRansac, RemovesInjectedOutliers) {
   // 200 points on the normalised plane moved by a known homography, 40 of them replaced by
   // points 5-40 virtual px away from where the model puts them.

@@ -241,11 +241,21 @@ void LearnedFeatureTracker::refineWithKlt(const cv::Mat& left) {
       refine_index_.push_back(i);
     }
   }
+  // The hybrid: previous tracks LightGlue did not match are followed by KLT alone.
+  const std::size_t matched = refine_from_.size();
+  if (learned_.klt_continue && !previous_pyramid_.empty()) {
+    for (std::size_t t = 0; t < previous_ids_.size(); ++t) {
+      if (previous_matched_[t]) continue;
+      refine_from_.push_back(previous_track_uv_[t]);
+      refine_to_.push_back(previous_track_uv_[t]);
+      refine_index_.push_back(t);
+    }
+  }
   if (!refine_from_.empty()) {
     refine_klt_.track(previous_pyramid_, current_pyramid_, refine_from_, refine_to_, status_, true);
     used_.assign(ids_.size(), 1);
     const double max_sq = learned_.klt_max_px * learned_.klt_max_px;
-    for (std::size_t r = 0; r < refine_index_.size(); ++r) {
+    for (std::size_t r = 0; r < matched; ++r) {
       if (!status_[r]) continue;  // KLT lost it: the keypoint stays
       const std::size_t i = refine_index_[r];
       const cv::Point2f d = refine_to_[r] - uv_[i];
@@ -259,6 +269,21 @@ void LearnedFeatureTracker::refineWithKlt(const cv::Mat& left) {
       ++learned_stats_.klt_refined;
     }
     if (learned_stats_.klt_dropped > 0) keepTracks(used_);
+    for (std::size_t r = matched; r < refine_index_.size(); ++r) {
+      if (!status_[r]) continue;
+      const std::size_t t = refine_index_[r];
+      previous_matched_[t] = 1;  // followed, not lost
+      ids_.push_back(previous_ids_[t]);
+      track_lengths_.push_back(previous_lengths_[t] + 1);
+      keypoint_index_.push_back(-1);
+      uv_.push_back(refine_to_[r]);
+      xy_.push_back(cameras_.cam0->liftToNormalizedPlane(toEigen(refine_to_[r])));
+      previous_xy_.push_back(previous_track_xy_[t]);
+      recovered_.push_back(0);
+      from_uv_.push_back(previous_track_uv_[t]);
+      ++learned_stats_.klt_continued;
+    }
+    stats_.tracked = static_cast<int>(ids_.size());
   }
   std::swap(previous_pyramid_, current_pyramid_);
 }
@@ -304,7 +329,7 @@ void LearnedFeatureTracker::rememberLostTracks() {
     next_lost_.age.push_back(age);
   };
   for (std::size_t t = 0; t < previous_ids_.size(); ++t) {
-    if (previous_matched_[t]) continue;
+    if (previous_matched_[t] || previous_keypoint_index_[t] < 0) continue;
     const auto k = static_cast<std::size_t>(previous_keypoint_index_[t]);
     remember(previous_ids_[t], previous_lengths_[t], reference_keypoints_[k], reference_descriptors_.data() + k * dim,
              previous_track_xy_[t], 1);
@@ -322,7 +347,8 @@ void LearnedFeatureTracker::detectNewFeatures(cv::Size image_size) {
   if (static_cast<int>(before) >= config_.max_cnt) return;
   spread_mask_.freeMask().copyTo(free_mask_);  // keeps its allocation from frame to frame
   used_.assign(current_.size(), 0);
-  for (const int k : keypoint_index_) used_[static_cast<std::size_t>(k)] = 1;
+  for (const int k : keypoint_index_)
+    if (k >= 0) used_[static_cast<std::size_t>(k)] = 1;
   const int radius = static_cast<int>(std::lround(config_.min_dist));
   // Keypoints come in descending score, so the strongest free ones become tracks.
   for (std::size_t k = 0; k < current_.size() && static_cast<int>(ids_.size()) < config_.max_cnt; ++k) {
@@ -356,17 +382,23 @@ void LearnedFeatureTracker::matchRight(const cv::Mat& right_image) {
   // Only the tracks go to the matcher: the other left keypoints would cost attention and give
   // nothing to the estimator.
   const auto dim = static_cast<std::size_t>(extractor_.descriptorDim());
-  subset_keypoints_.resize(n);
-  subset_descriptors_.resize(n * dim);
+  // Tracks KLT followed without a keypoint have no descriptor in this frame: they are left out.
+  subset_keypoints_.clear();
+  subset_descriptors_.clear();
+  subset_track_.clear();
   for (std::size_t i = 0; i < n; ++i) {
+    if (keypoint_index_[i] < 0) continue;
     const auto k = static_cast<std::size_t>(keypoint_index_[i]);
-    subset_keypoints_[i] = current_.net.keypoints[k];
-    std::copy_n(current_.net.descriptors.data() + k * dim, dim, subset_descriptors_.data() + i * dim);
+    subset_keypoints_.push_back(current_.net.keypoints[k]);
+    subset_descriptors_.insert(subset_descriptors_.end(), current_.net.descriptors.data() + k * dim,
+                               current_.net.descriptors.data() + (k + 1) * dim);
+    subset_track_.push_back(i);
   }
+  if (subset_keypoints_.empty()) return;
   matcher_.match(subset_keypoints_, subset_descriptors_.data(), current_.net_size, right_.net.keypoints,
                  right_.net.descriptors.data(), right_.net_size, match_result_);
   for (const nn::Match& m : match_result_.matches) {
-    const auto i = static_cast<std::size_t>(m.index0);
+    const std::size_t i = subset_track_[static_cast<std::size_t>(m.index0)];
     const Eigen::Vector2d& uv = right_.uv[static_cast<std::size_t>(m.index1)];
     right_uv_[i] = toPoint(uv);
     right_xy_[i] = cameras_.cam1->liftToNormalizedPlane(uv);
@@ -421,7 +453,7 @@ void LearnedFeatureTracker::becomeReference() {
   reference_frame_points_ = current_.size();
   reference_track_.assign(current_.size(), -1);
   for (std::size_t t = 0; t < keypoint_index_.size(); ++t)
-    reference_track_[static_cast<std::size_t>(keypoint_index_[t])] = static_cast<int>(t);
+    if (keypoint_index_[t] >= 0) reference_track_[static_cast<std::size_t>(keypoint_index_[t])] = static_cast<int>(t);
   previous_ids_ = ids_;
   previous_lengths_ = track_lengths_;
   previous_keypoint_index_ = keypoint_index_;

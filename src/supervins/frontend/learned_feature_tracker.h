@@ -57,6 +57,7 @@ struct LearnedTrackingStats {
   int recovered = 0;        ///< of the tracked, ids recovered after being missed
   int klt_refined = 0;      ///< tracked positions refined by KLT
   int klt_dropped = 0;      ///< tracks dropped because KLT and LightGlue disagreed
+  int klt_continued = 0;    ///< tracks LightGlue missed that KLT followed (learned_klt_continue)
   double extract_ms = 0.0;  ///< left (and right) extraction
   double match_ms = 0.0;    ///< temporal LightGlue
   double stereo_ms = 0.0;   ///< left-right LightGlue and the epipolar check
@@ -166,6 +167,7 @@ class LearnedFeatureTracker final : public FeatureTracker {
   std::vector<std::size_t> refine_index_;
   std::vector<Eigen::Vector2f> subset_keypoints_;
   std::vector<float> subset_descriptors_;
+  std::vector<std::size_t> subset_track_;  ///< track of each subset point
   std::vector<std::uint8_t> status_;
   std::vector<std::uint8_t> used_;
   std::vector<std::size_t> order_;

@@ -59,7 +59,8 @@ const std::set<std::string>& learnedTrackerConfigKeys() {
                                              "xfeat_weight_path",
                                              "lighterglue_weight_path",
                                              "learned_klt_refine",
-                                             "learned_klt_max_px"};
+                                             "learned_klt_max_px",
+                                             "learned_klt_continue"};
   return keys;
 }
 
@@ -88,6 +89,7 @@ LearnedTrackerConfig readLearnedTrackerConfig(const YamlFile& yaml, const std::f
   c.stereo = readSwitch(yaml, "learned_stereo", c.stereo);
   c.klt_refine = readSwitch(yaml, "learned_klt_refine", c.klt_refine);
   c.klt_max_px = yaml.getDouble("learned_klt_max_px", c.klt_max_px);
+  c.klt_continue = readSwitch(yaml, "learned_klt_continue", c.klt_continue);
   c.precision = yaml.getString("nn_precision", c.precision);
   if (yaml.has("xfeat_weight_path")) c.xfeat_weight_path = resolved(dir, yaml.getString("xfeat_weight_path")).string();
   if (yaml.has("lighterglue_weight_path"))

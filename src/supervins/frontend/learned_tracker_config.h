@@ -55,6 +55,11 @@ struct LearnedTrackerConfig {
   /// (the two disagree, one of them is wrong), which also bounds KLT's drift.
   bool klt_refine = true;
   double klt_max_px = 3.0;
+  /// `learned_klt_continue` (needs klt_refine): a track LightGlue did not match is followed by
+  /// KLT from its previous position instead (the hybrid: KLT keeps tracks, the networks detect,
+  /// match and recover). Such a track has no descriptor in this frame, so it is not matched to
+  /// the right image and not remembered for recovery. Off by default until measured better.
+  bool klt_continue = false;
   /// `nn_precision`: "fp32" or "bf16" convolutions (bf16 only pays on CPUs with AVX512-BF16).
   std::string precision = "fp32";
   /// `xfeat_weight_path`, `lighterglue_weight_path`: the `xfeat` front end's networks
