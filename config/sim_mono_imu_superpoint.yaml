@@ -32,6 +32,7 @@ recovery_frames: 2
 learned_stereo: 1
 learned_klt_refine: 1          # KLT refines each matched position from the previous frame
 learned_klt_max_px: 3.0
+learned_klt_continue: 1        # the hybrid: KLT follows tracks LightGlue missed (mono needs long tracks to initialise)
 
 #optimization parameters
 max_solver_time: 0.04
