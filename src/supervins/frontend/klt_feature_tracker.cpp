@@ -7,24 +7,14 @@
 #include <fmt/format.h>
 
 #include "supervins/common/error.h"
+#include "supervins/frontend/track_arrays.h"
 
 namespace supervins {
 
 namespace {
 
-// Keeps the elements whose flag is set, in order.
-template <typename T>
-void keepFlagged(std::vector<T>& values, const std::vector<std::uint8_t>& keep) {
-  std::size_t out = 0;
-  for (std::size_t i = 0; i < values.size(); ++i) {
-    if (keep[i]) values[out++] = std::move(values[i]);
-  }
-  values.resize(out);
-}
-
-Eigen::Vector2d toEigen(const cv::Point2f& p) {
-  return {static_cast<double>(p.x), static_cast<double>(p.y)};
-}
+using frontend_detail::keepFlagged;
+using frontend_detail::toEigen;
 
 features::KltOptions temporalKltOptions(const FrontendConfig& c) {
   features::KltOptions o;

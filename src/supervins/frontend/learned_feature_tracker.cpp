@@ -9,27 +9,15 @@
 #include <fmt/format.h>
 
 #include "supervins/common/error.h"
+#include "supervins/frontend/track_arrays.h"
 
 namespace supervins {
 
 namespace {
 
-template <typename T>
-void keepFlagged(std::vector<T>& values, const std::vector<std::uint8_t>& keep) {
-  std::size_t out = 0;
-  for (std::size_t i = 0; i < values.size(); ++i) {
-    if (keep[i]) values[out++] = std::move(values[i]);
-  }
-  values.resize(out);
-}
-
-Eigen::Vector2d toEigen(const cv::Point2f& p) {
-  return {static_cast<double>(p.x), static_cast<double>(p.y)};
-}
-
-cv::Point2f toPoint(const Eigen::Vector2d& p) {
-  return {static_cast<float>(p.x()), static_cast<float>(p.y())};
-}
+using frontend_detail::keepFlagged;
+using frontend_detail::toEigen;
+using frontend_detail::toPoint;
 
 double msSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
