@@ -6,6 +6,11 @@
 Tensor names are the official state-dict names (supervins_models); each file is loaded strictly
 into the reference model first, so a written file is known to be complete. The metadata records
 the architecture and the inference settings the weights were trained and evaluated with.
+
+A SuperPoint trained with batch normalisation in the encoder (round 3, train_superpoint.py
+--batchnorm: its model_bn.pt) is folded here into the official architecture (no BN layers, the C++
+engine unchanged); the export checks that the folded model equals the BN model in eval mode within
+1e-5 (relative) on random images and refuses to write the file otherwise.
 """
 
 import argparse
@@ -16,7 +21,7 @@ import torch
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import supervins_models as sm  # noqa: E402
-from supervins_training import common  # noqa: E402
+from supervins_training import batchnorm_encoder, common  # noqa: E402
 import train_lightglue  # noqa: E402
 
 # Inference settings used by the evaluation and the default config (config/models.yaml).
@@ -40,7 +45,16 @@ def main() -> int:
     os.makedirs(args.out_dir, exist_ok=True)
 
     sp = sm.SuperPoint(widths=common.SUPERPOINT_WIDTHS, descriptor_dim=common.SUPERPOINT_DESCRIPTOR_DIM)
-    sp.load_state_dict(torch.load(args.superpoint, map_location="cpu"))  # strict: all names, all shapes
+    sp_state = torch.load(args.superpoint, map_location="cpu")
+    if batchnorm_encoder.has_batchnorm(sp_state):
+        bn_model = batchnorm_encoder.BatchNormSuperPoint(
+            sm.SuperPoint(widths=common.SUPERPOINT_WIDTHS, descriptor_dim=common.SUPERPOINT_DESCRIPTOR_DIM))
+        bn_model.load_state_dict(sp_state)
+        sp.load_state_dict(batchnorm_encoder.fold(sp_state))
+        diff = batchnorm_encoder.check_fold(bn_model, sp, torch.rand(2, 1, 120, 160, generator=torch.Generator().manual_seed(0)))
+        print(f"folded the encoder's batch normalisation into its convs (relative difference {diff:.2g})")
+    else:
+        sp.load_state_dict(sp_state)  # strict: all names, all shapes
     write(sp.state_dict(), os.path.join(args.out_dir, "superpoint_supervins.safetensors"), {
         "model": "superpoint", "widths": ",".join(map(str, common.SUPERPOINT_WIDTHS)),
         "descriptor_dim": str(common.SUPERPOINT_DESCRIPTOR_DIM), "keypoint_threshold": str(KEYPOINT_THRESHOLD),

@@ -72,11 +72,17 @@ def run_layers(model: sm.LightGlue, k0, d0, k1, d1, size, device, bf16: bool):
         f0, f1 = d0.float(), d1.float()
         assignments.append(model.log_assignment[i](f0, f1)[0])
         if i < model.n_layers - 1:
-            tokens.append(list(model.token_confidence[i](f0, f1)))
+            # As in the official training (glue-factory's TokenConfidence.loss): the confidence
+            # head sees detached descriptors, so its loss trains the head only and never pulls the
+            # matcher's representation towards "easy to predict" (round 3; rounds 1-2 let it flow).
+            tokens.append(list(model.token_confidence[i](f0.detach(), f1.detach())))
     return assignments, tokens
 
 
 def confidence_loss(tokens, assignments):
+    """Token-confidence BCE of the official training: the target of a token's confidence at layer
+    l is whether its prediction at layer l (argmax of its assignment row or column, dustbin
+    included) equals the final layer's; averaged over the L-1 layers with a head."""
     final = assignments[-1].detach()
     f0, f1 = final[:, :-1, :].argmax(-1), final[:, :, :-1].argmax(-2)
     total = 0.0

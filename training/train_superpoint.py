@@ -29,6 +29,19 @@ layer after layer (conv4b 10 -> 330, logits 12 -> 2200). The round-2 recipe ther
 whole encoder (`--freeze conv1,conv2,conv3,conv4`): it keeps MagicPoint's features exactly, the
 detector head learns the real photographs' pseudo labels (with the synthetic labels beside them)
 and the descriptor head learns on top of the fixed features.
+
+Round 3 lets the encoder learn again, stabilised one of two ways (probed in round 3, see
+models/MODEL_CARD.md):
+* `--batchnorm`: batch normalisation after every encoder conv during training only
+  (supervins_training.batchnorm_encoder), initialised to reproduce the unnormalised network on a
+  calibration batch and folded into the convs at the end (model.pt is the official architecture;
+  model_bn.pt keeps the training parametrisation). The synthetic images are tiled 2x2 into
+  photograph-sized images so that they share the photographs' forward pass and batch statistics.
+* `--encoder-lr` (discriminative learning rates: the encoder learns at a much lower LR than the
+  heads) with `--l2sp` (L2-SP: a penalty on the squared distance of the encoder weights to their
+  initial values) and `--clip-grad`.
+`--log-activations` adds the RMS of conv4b's output and of the logits to the log (the scale that
+blew up in round 2).
 """
 
 import argparse
@@ -42,7 +55,7 @@ import torch.nn.functional as F
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import supervins_models as sm  # noqa: E402
 import train_magicpoint  # noqa: E402
-from supervins_training import common, homographies, losses, photometric  # noqa: E402
+from supervins_training import batchnorm_encoder, common, homographies, losses, photometric  # noqa: E402
 from supervins_training.synthetic_shapes import ShapesConfig  # noqa: E402
 
 
@@ -89,6 +102,19 @@ def batch(data, rng, size, degrade_p):
     return img0, img1, t[2], t[3], t[4], t[5].float(), t[6], t[7].float(), t[8]
 
 
+def tile_2x2(images: torch.Tensor, keypoints: torch.Tensor, height: int, width: int):
+    """Groups of 4 synthetic images [4k,1,h,w] (and keypoint maps [4k,h,w]) -> k images of 2h x 2w
+    (the photographs' size), so they run in the same batch as the photographs (one set of batch
+    statistics). Tiles are multiples of 8 pixels, so the cells and their labels are unchanged."""
+    n, _, h, w = images.shape
+    if 2 * h != height or 2 * w != width or n % 4:
+        raise ValueError(f"cannot tile {n} synthetic images of {h}x{w} into {height}x{width}")
+    k = n // 4
+    img = images.reshape(k, 2, 2, 1, h, w).permute(0, 3, 1, 4, 2, 5).reshape(k, 1, 2 * h, 2 * w)
+    kp = keypoints.reshape(k, 2, 2, h, w).permute(0, 1, 3, 2, 4).reshape(k, 2 * h, 2 * w)
+    return img, kp
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     common.add_common_args(parser, "superpoint")
@@ -107,17 +133,39 @@ def main() -> int:
     parser.add_argument("--clip-grad", type=float, default=0.0,
                         help="clip the gradient's global norm to this (0: off); with Adam it only damps outlier steps")
     parser.add_argument("--freeze", default="", help="comma-separated parameter-name prefixes kept fixed, e.g. conv1,conv2")
+    parser.add_argument("--batchnorm", action="store_true",
+                        help="BN after every encoder conv while training, folded into the convs in model.pt")
+    parser.add_argument("--encoder-lr", type=float, default=0.0,
+                        help="LR of the encoder convs (conv1a..conv4b); 0: the same as --lr")
+    parser.add_argument("--l2sp", type=float, default=0.0,
+                        help="weight of the L2-SP penalty sum ||w - w_init||^2 over the encoder weights (0: off)")
+    parser.add_argument("--log-activations", action="store_true", help="log the RMS of conv4b's output and the logits")
     args = parser.parse_args()
     device = common.setup(args)
     ckpt_path = os.path.join(args.run_dir, "checkpoint.pt")
 
-    model = sm.SuperPoint(widths=common.SUPERPOINT_WIDTHS, descriptor_dim=common.SUPERPOINT_DESCRIPTOR_DIM)
+    net = sm.SuperPoint(widths=common.SUPERPOINT_WIDTHS, descriptor_dim=common.SUPERPOINT_DESCRIPTOR_DIM)
+    init = torch.load(args.init, map_location="cpu")
+    # The descriptor head keeps its random initialisation (MagicPoint never trained it).
+    net.load_state_dict({k: v for k, v in init.items() if not k.startswith("convD")}, strict=False)
+    encoder_names = batchnorm_encoder.ENCODER_CONVS
+    encoder_init = {k: v.detach().clone().to(device) for k, v in net.state_dict().items()
+                    if k.startswith(encoder_names) and k.endswith(".weight")}
+    data = dict(np.load(args.labels))
+    model = batchnorm_encoder.BatchNormSuperPoint(net) if args.batchnorm else net
     model = model.to(device).to(memory_format=torch.channels_last)
     frozen = tuple(p for p in args.freeze.split(",") if p)
-    for name, param in model.named_parameters():
+    for name, param in net.named_parameters():
         param.requires_grad_(not name.startswith(frozen) if frozen else True)
-    opt = torch.optim.Adam([p for p in model.parameters() if p.requires_grad], lr=args.lr)
-    sched = torch.optim.lr_scheduler.OneCycleLR(opt, max_lr=args.lr, total_steps=args.steps,
+    encoder_params = [p for n, p in net.named_parameters() if p.requires_grad and n.startswith(encoder_names)]
+    other_params = [p for n, p in model.named_parameters() if p.requires_grad
+                    and not any(p is q for q in encoder_params)]
+    encoder_lr = args.encoder_lr if args.encoder_lr > 0 else args.lr
+    groups = [{"params": other_params, "lr": args.lr}]
+    if encoder_params:
+        groups.append({"params": encoder_params, "lr": encoder_lr})
+    opt = torch.optim.Adam(groups, lr=args.lr)
+    sched = torch.optim.lr_scheduler.OneCycleLR(opt, max_lr=[g["lr"] for g in groups], total_steps=args.steps,
                                                 pct_start=max(0.05, 3.0 / args.steps))
     start = 0
     state = common.load_checkpoint(ckpt_path, args.fresh)
@@ -126,14 +174,15 @@ def main() -> int:
         opt.load_state_dict(state["optimizer"])
         sched.load_state_dict(state["scheduler"])
         start = state["step"]
-    else:
-        init = torch.load(args.init, map_location="cpu")
-        # The descriptor head keeps its random initialisation (MagicPoint never trained it).
-        model.load_state_dict({k: v for k, v in init.items() if not k.startswith("convD")}, strict=False)
+    elif args.batchnorm:
+        # Identity BNs on a calibration batch of the training distribution (seed apart from the steps').
+        cal = batch(data, np.random.default_rng([args.seed, 10**6]), 8, args.degrade_p)
+        model.calibrate(torch.cat([cal[0], cal[1]]).to(device))
     progress = common.Progress(args.steps, start, os.path.join(args.run_dir, "log.txt"))
     progress.message(f"superpoint: steps {start}..{args.steps}, {args.batch} pairs/step, device {device}, "
                      f"bf16 {not args.no_bf16}")
-    data = dict(np.load(args.labels))
+    progress.message(f"superpoint: batchnorm {args.batchnorm}, LR heads {args.lr:g} encoder {encoder_lr:g}, "
+                     f"L2-SP {args.l2sp:g}, clip {args.clip_grad:g}")
     progress.message(f"superpoint: {len(data['images'])} crops, {data['keypoints'].sum() / len(data['images']):.0f} "
                      f"labelled keypoints per crop; frozen: {frozen or 'none'}; synthetic images per step: {args.synthetic}")
     shapes = (train_magicpoint.shapes_dataset(args.synthetic_images, 0, ShapesConfig(), progress.message)
@@ -144,37 +193,84 @@ def main() -> int:
         rng = np.random.default_rng([args.seed, step])
         img0, img1, k0, k1, cells1, p01, v01, p10, v10 = [x.to(device) for x in batch(data, rng, args.batch,
                                                                                        args.degrade_p)]
-        images = torch.cat([img0, img1]).to(memory_format=torch.channels_last)
+        images = torch.cat([img0, img1])
+        skp = None
+        if shapes is not None:
+            simg, skp = train_magicpoint.batch(shapes, rng, args.synthetic, args.degrade_p)
+            skp = skp.to(device)
+            if args.batchnorm:  # one forward pass, one set of batch statistics
+                simg, skp = tile_2x2(simg, skp, images.shape[-2], images.shape[-1])
+                images = torch.cat([images, simg.to(device)])
+        record = {} if args.log_activations and args.batchnorm else None
         with common.autocast(device, not args.no_bf16):
-            heads = model.forward_heads(images)
+            if record is not None:
+                heads = model.forward_heads(images.to(memory_format=torch.channels_last), record)
+            else:
+                heads = model.forward_heads(images.to(memory_format=torch.channels_last))
         b = img0.shape[0]
         logits = heads["logits"].float()
         desc = F.normalize(heads["descriptors_raw"].float(), p=2, dim=1)
         det = losses.detector_loss(logits[:b], losses.cell_labels(k0)) + losses.detector_loss(
-            logits[b:], losses.cell_labels(k1), cells1)
-        des = losses.descriptor_nce(desc[:b], desc[b:], p01, v01) + losses.descriptor_nce(desc[b:], desc[:b], p10, v10)
+            logits[b:2 * b], losses.cell_labels(k1), cells1)
+        des = losses.descriptor_nce(desc[:b], desc[b:2 * b], p01, v01) + losses.descriptor_nce(desc[b:2 * b], desc[:b], p10, v10)
         loss = det + args.descriptor_weight * des
         syn = torch.zeros(())
         if shapes is not None:
-            simg, skp = train_magicpoint.batch(shapes, rng, args.synthetic, args.degrade_p)
-            with common.autocast(device, not args.no_bf16):
-                slogits = model.forward_heads(simg.to(device).to(memory_format=torch.channels_last))["logits"]
-            syn = losses.detector_loss(slogits.float(), losses.cell_labels(skp.to(device)))
+            if args.batchnorm:
+                slogits = logits[2 * b:]
+            else:
+                with common.autocast(device, not args.no_bf16):
+                    slogits = model.forward_heads(simg.to(device).to(memory_format=torch.channels_last))["logits"]
+            syn = losses.detector_loss(slogits.float(), losses.cell_labels(skp))
             loss = loss + args.synthetic_weight * syn
+        l2sp = torch.zeros(())
+        if args.l2sp > 0:
+            params = dict(net.named_parameters())
+            l2sp = sum(((params[k] - w0) ** 2).sum() for k, w0 in encoder_init.items() if params[k].requires_grad)
+            loss = loss + args.l2sp * l2sp
+        if args.log_activations and record is None:
+            record = activation_scale(net, images[:2].to(memory_format=torch.channels_last))
         opt.zero_grad(set_to_none=True)
         loss.backward()
         trainable = [p for p in model.parameters() if p.requires_grad]
         gnorm = torch.nn.utils.clip_grad_norm_(trainable, args.clip_grad if args.clip_grad > 0 else float("inf"))
         opt.step()
         sched.step()
-        progress.update(step, {"loss": float(loss), "det": float(det), "desc": float(des), "syn": float(syn),
-                               "gnorm": float(gnorm)})
+        values = {"loss": float(loss), "det": float(det), "desc": float(des), "syn": float(syn),
+                  "gnorm": float(gnorm)}
+        if args.l2sp > 0:
+            values["l2sp"] = float(l2sp)
+        if record is not None:
+            values["act4b"] = float(record["conv4b"])
+            values["logit"] = float(record["logits"])
+        progress.update(step, values)
         if (step + 1) % args.checkpoint_every == 0 or step + 1 == args.steps:
             common.save_checkpoint(ckpt_path, {"model": model.state_dict(), "optimizer": opt.state_dict(),
                                                "scheduler": sched.state_dict(), "step": step + 1})
-    torch.save(model.state_dict(), os.path.join(args.run_dir, "model.pt"))
+    if args.batchnorm:
+        torch.save(model.state_dict(), os.path.join(args.run_dir, "model_bn.pt"))
+        folded = sm.SuperPoint(widths=common.SUPERPOINT_WIDTHS, descriptor_dim=common.SUPERPOINT_DESCRIPTOR_DIM)
+        folded.load_state_dict(batchnorm_encoder.fold({k: v.cpu() for k, v in model.state_dict().items()}))
+        check = batch(data, np.random.default_rng([args.seed, 10**6 + 1]), 2, args.degrade_p)
+        diff = batchnorm_encoder.check_fold(model.cpu().float(), folded, torch.cat([check[0], check[1]]))
+        progress.message(f"superpoint: BN folded into the convs (relative difference to the BN model {diff:.2g})")
+        torch.save(folded.state_dict(), os.path.join(args.run_dir, "model.pt"))
+    else:
+        torch.save(model.state_dict(), os.path.join(args.run_dir, "model.pt"))
     progress.message(f"superpoint: done, weights in {os.path.join(args.run_dir, 'model.pt')}")
     return 0
+
+
+@torch.no_grad()
+def activation_scale(net: sm.SuperPoint, images: torch.Tensor) -> dict:
+    """RMS of conv4b's output and of the logits of the unnormalised model (for the log)."""
+    x = images
+    for name in batchnorm_encoder.ENCODER_CONVS:
+        x = F.relu(getattr(net, name)(x))
+        if name in batchnorm_encoder.POOL_AFTER:
+            x = F.max_pool2d(x, 2, 2)
+    logits = net.convPb(F.relu(net.convPa(x)))
+    return {"conv4b": x.float().pow(2).mean().sqrt(), "logits": logits.float().pow(2).mean().sqrt()}
 
 
 if __name__ == "__main__":
