@@ -9,8 +9,12 @@
 #include <CLI/CLI.hpp>
 
 #include "commands/commands.h"
+#include "supervins/common/retain_freed_memory.h"
 
 int main(int argc, char** argv) {
+  // Per-frame buffers freed by OpenCV and the networks stay mapped for the next frame.
+  if (!supervins::retainFreedMemory())
+    spdlog::warn("mallopt rejected the memory settings; freed memory goes back to the kernel");
   CLI::App app{"SuperVINS in C++: visual-inertial odometry and SLAM for hard imaging conditions"};
   app.name("supervins");
   app.require_subcommand(1);

@@ -15,6 +15,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "supervins/camera/camera_factory.h"
+#include "supervins/common/retain_freed_memory.h"
 #include "supervins/frontend/klt_feature_tracker.h"
 #include "supervins/io/euroc_dataset.h"
 
@@ -138,13 +139,43 @@ void runTracker(benchmark::State& state, bool stereo) {
   state.SetLabel(s.source);
 }
 
-void BM_KltFrontendMono(benchmark::State& state) {
-  runTracker(state, false);
-}
-void BM_KltFrontendStereo(benchmark::State& state) {
-  runTracker(state, true);
+// glibc's default allocator settings against the product's (`supervins` calls
+// retainFreedMemory() first thing). The setting cannot be undone inside a process, so the
+// default-settings benchmarks are registered, and therefore run, first.
+bool g_memory_retained = false;  // benchmark-process bookkeeping only
+
+void runWithAllocatorSetting(benchmark::State& state, bool stereo, bool retain) {
+  if (!retain && g_memory_retained) {
+    state.SkipWithError("runs after retainFreedMemory(); run it alone or before the others");
+    return;
+  }
+  if (retain && !g_memory_retained) g_memory_retained = retainFreedMemory();
+  runTracker(state, stereo);
 }
 
+void BM_KltFrontendMonoGlibcDefault(benchmark::State& state) {
+  runWithAllocatorSetting(state, false, false);
+}
+void BM_KltFrontendStereoGlibcDefault(benchmark::State& state) {
+  runWithAllocatorSetting(state, true, false);
+}
+void BM_KltFrontendMono(benchmark::State& state) {
+  runWithAllocatorSetting(state, false, true);
+}
+void BM_KltFrontendStereo(benchmark::State& state) {
+  runWithAllocatorSetting(state, true, true);
+}
+
+BENCHMARK(BM_KltFrontendMonoGlibcDefault)
+    ->ArgName("opencv_threads")
+    ->Arg(1)
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(3.0);
+BENCHMARK(BM_KltFrontendStereoGlibcDefault)
+    ->ArgName("opencv_threads")
+    ->Arg(1)
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(3.0);
 BENCHMARK(BM_KltFrontendMono)->ArgName("opencv_threads")->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond)->MinTime(3.0);
 BENCHMARK(BM_KltFrontendStereo)->ArgName("opencv_threads")->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond)->MinTime(3.0);
 
