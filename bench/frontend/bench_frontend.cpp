@@ -105,6 +105,7 @@ void runTracker(benchmark::State& state, bool stereo) {
   TimestampNs t = 0;
   double features = 0;
   double matched = 0;
+  double rejected = 0;
   std::size_t measured = 0;
   long faults = 0;
   for (auto _ : state) {
@@ -125,6 +126,7 @@ void runTracker(benchmark::State& state, bool stereo) {
     benchmark::DoNotOptimize(out.observations.data());
     features += tracker->lastStats().tracked + tracker->lastStats().detected;
     matched += tracker->lastStats().stereo_matched;
+    rejected += tracker->lastStats().stereo_rejected;
     ++measured;
     // Wrapping from the last frame to the first would be a jump no tracker sees in practice:
     // start a fresh tracker instead.
@@ -135,7 +137,10 @@ void runTracker(benchmark::State& state, bool stereo) {
   // Fresh pages cost ~13 us each here: the steady state should touch none.
   state.counters["page_faults"] = static_cast<double>(faults) / n;
   cv::setNumThreads(opencv_threads_before);
-  if (stereo) state.counters["stereo_matched"] = matched / n;
+  if (stereo) {
+    state.counters["stereo_matched"] = matched / n;
+    state.counters["stereo_rejected"] = rejected / n;  // by the epipolar check, after KLT found them
+  }
   state.SetLabel(s.source);
 }
 
