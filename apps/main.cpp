@@ -31,6 +31,7 @@ int main(int argc, char** argv) {
   supervins::app::registerDemoTrajectoryCommand(app);
   supervins::app::registerVocabCommand(app);
   supervins::app::registerSimCommand(app);
+  supervins::app::registerSweepCommand(app);
 
   spdlog::set_pattern("[%l] %v");
   try {

@@ -13,5 +13,6 @@ void registerEvalCommand(CLI::App& app);
 void registerDemoTrajectoryCommand(CLI::App& app);
 void registerVocabCommand(CLI::App& app);
 void registerSimCommand(CLI::App& app);
+void registerSweepCommand(CLI::App& app);
 
 }  // namespace supervins::app
