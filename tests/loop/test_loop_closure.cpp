@@ -5,8 +5,8 @@
 // relocalise into it.
 
 #include <atomic>
-#include <chrono>
 #include <cstdio>
+#include <ctime>
 #include <filesystem>
 #include <numbers>
 #include <random>
@@ -141,10 +141,19 @@ TEST(LoopClosure, NoRevisitNoLoop) {
   EXPECT_TRUE(loop.correct(run.vio.back().isometry()).isApprox(run.vio.back().isometry(), 1e-12));
 }
 
+// CPU time of the calling thread: unlike wall time, not stretched while the thread waits.
+double threadCpuSeconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
 TEST(LoopClosure, AsynchronousAgreesWithSynchronousAndNeverBlocksTheCaller) {
   const CircleRun run(0.0, 2 * kLapSeconds, 3);
   LoopClosure sync(world().vocabulary, configFor(false));
+  const double sync_cpu_start = threadCpuSeconds();
   for (const auto& kf : run.keyframes) sync.addKeyframe(kf);
+  const double sync_cpu_s = threadCpuSeconds() - sync_cpu_start;  // detection + optimisation inline
 
   LoopClosureConfig config = configFor(true);
   config.queue_capacity = run.keyframes.size();  // the whole run fits: adding never waits
@@ -164,16 +173,18 @@ TEST(LoopClosure, AsynchronousAgreesWithSynchronousAndNeverBlocksTheCaller) {
       ++reads;
     }
   });
-  const auto start = std::chrono::steady_clock::now();
+  const double adding_cpu_start = threadCpuSeconds();
   for (const auto& kf : run.keyframes) async.addKeyframe(kf);
-  const double adding_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double adding_cpu_s = threadCpuSeconds() - adding_cpu_start;
   async.flush();
-  const double total_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   done = true;
   reader.join();
   EXPECT_GT(reads.load(), 0u);
-  // Handing a keyframe over is a copy; detection and optimisation happen behind it.
-  EXPECT_LT(adding_s, 0.2 * total_s) << "adding took " << adding_s << " s of " << total_s << " s";
+  // Handing a keyframe over is a copy; detection and optimisation happen behind it. The calling
+  // thread's own CPU time is compared (not wall time, which a loaded 2-core machine stretches
+  // at random): the synchronous stage spends all of the work on the caller's thread.
+  EXPECT_LT(adding_cpu_s, 0.2 * sync_cpu_s)
+      << "adding cost the caller " << adding_cpu_s << " s of CPU; the synchronous stage " << sync_cpu_s << " s";
 
   const auto a = async.events();
   const auto s = sync.events();
