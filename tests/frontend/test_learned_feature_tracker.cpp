@@ -363,6 +363,43 @@ TEST(LearnedFeatureTracker, StereoMatchesFollowTheDisparityAndTheEpipolarLine) {
   for (const auto& [id, uv] : right) EXPECT_LT(std::abs(uv.y() - left.at(id).y()), 2.0 + 1e-6);
 }
 
+// learned_stereo_matcher: klt finds each left track in the right image by KLT (no second
+// network pass); it does not depend on the networks' quality, so the shipped weights do. The
+// right image is the left one shifted by the disparity of a fronto-parallel plane: every right
+// observation must sit at that disparity, to KLT's sub-pixel accuracy; a vertical offset the
+// calibration does not explain must be refused by the epipolar check.
+TEST(LearnedFeatureTracker, KltStereoMatchesFollowTheDisparity) {
+  const cv::Mat texture = scene(5);
+  const double baseline = 0.11, depth = 5.06;
+  const double disparity = kFocal * baseline / depth;  // 10 px
+  FrontendConfig config = shippedConfig();
+  config.learned.stereo_matcher = LearnedStereoMatcher::kKlt;
+  auto tracker = makeTracker(config, stereoCameras(baseline));
+  const FeatureFrame frame = tracker->track({0, view(texture, 0, 0), view(texture, -disparity, 0)});
+  const auto left = pixelsById(frame, 0);
+  const auto right = pixelsById(frame, 1);
+  ASSERT_GE(left.size(), 50U);
+  // KLT on a pure shift of a textured image loses only points near the border (the right image
+  // lacks the 10 px the shift brings in) and those the backward check refuses.
+  EXPECT_GE(right.size(), left.size() * 8 / 10) << right.size() << " of " << left.size();
+  EXPECT_EQ(tracker->lastStats().stereo_matched, static_cast<int>(right.size()));
+  for (const auto& [id, uv] : right) {
+    // 0.1 px: the interpolated shift of a smooth texture, KLT's convergence (epsilon 0.01 px)
+    // and the forward-backward check (0.5 px) leave well under that, for windows (21 px) that
+    // lie inside the image; nearer the border the window sees the padding.
+    const bool inside = uv.x() >= 11 && uv.y() >= 11 && uv.x() < kWidth - 11 && uv.y() < kHeight - 11;
+    if (!inside) continue;
+    EXPECT_NEAR(uv.x(), left.at(id).x() - disparity, 0.1) << id;
+    EXPECT_NEAR(uv.y(), left.at(id).y(), 0.1) << id;
+  }
+
+  // 6 px off the epipolar line (the threshold is 2 px of the virtual 460 px focal = 2 px here).
+  auto off_line = makeTracker(config, stereoCameras(baseline));
+  const FeatureFrame shifted = off_line->track({0, view(texture, 0, 0), view(texture, -disparity, -6.0)});
+  EXPECT_TRUE(pixelsById(shifted, 1).empty());
+  EXPECT_GE(off_line->lastStats().stereo_rejected, static_cast<int>(pixelsById(shifted, 0).size()) / 2);
+}
+
 // The hybrid (learned_klt_continue): when LightGlue gives nothing (here: a score threshold no
 // match reaches), KLT keeps the tracks, with their ids, at the true motion; without it every
 // track is lost.

@@ -59,6 +59,19 @@ features::KltOptions refineKltOptions(const FrontendConfig& c) {
   return o;
 }
 
+// Left to right, as the KLT front end (VINS-Fusion): the disparity can be large and there is no
+// guess, so the whole pyramid runs both ways and the backward pass starts from the right position.
+features::KltOptions stereoKltOptions(const FrontendConfig& c) {
+  features::KltOptions o;
+  o.window = c.klt_window;
+  o.max_level = c.klt_levels;
+  o.backward_check = true;
+  o.max_backward_error_px = c.flow_back_max_error_px;
+  o.backward_max_level = c.klt_levels;
+  o.backward_from_original = false;
+  return o;
+}
+
 }  // namespace
 
 void LearnedFeatureTracker::LostTracks::clear() {
@@ -83,7 +96,8 @@ LearnedFeatureTracker::LearnedFeatureTracker(const FrontendConfig& config, Track
           features::HomographyRansacOptions{config.ransac_reproj_threshold, config.virtual_focal_px, 0.995}),
       fundamental_ransac_(
           features::FundamentalRansacOptions{config.ransac_reproj_threshold, config.virtual_focal_px, 0.99}),
-      refine_klt_(refineKltOptions(config)) {
+      refine_klt_(refineKltOptions(config)),
+      stereo_klt_(stereoKltOptions(config)) {
   if (!cameras_.cam0) throw std::invalid_argument("LearnedFeatureTracker: cam0 is required");
   if (matcher_.config().input_dim != extractor_.descriptorDim())
     throw ConfigError(
@@ -126,23 +140,33 @@ FeatureFrame LearnedFeatureTracker::track(const StereoImages& images) {
   stats_ = TrackingStats{};
   learned_stats_ = LearnedTrackingStats{};
   auto t0 = std::chrono::steady_clock::now();
-  extractor_.extract(prepare(images.left, equalized_left_), current_);
+  const cv::Mat& left = prepare(images.left, equalized_left_);
+  extractor_.extract(left, current_);
   learned_stats_.extract_ms = msSince(t0);
   learned_stats_.keypoints = static_cast<int>(current_.size());
 
   t0 = std::chrono::steady_clock::now();
   matchToReference();
   learned_stats_.match_ms = msSince(t0);
+  t0 = std::chrono::steady_clock::now();
+  // KLT (refinement and stereo) sees the raw images, what the refinement was measured with; only
+  // the networks see the equalised ones when `equalize` is set.
   if (learned_.klt_refine) refineWithKlt(images.left);
+  learned_stats_.refine_ms = msSince(t0);
+  t0 = std::chrono::steady_clock::now();
   rejectWithRansac();
+  learned_stats_.ransac_ms = msSince(t0);
+  t0 = std::chrono::steady_clock::now();
   applySpreadMask();
   rememberLostTracks();
   detectNewFeatures(images.left.size());
+  learned_stats_.mask_detect_ms = msSince(t0);
 
   if (has_right && learned_.stereo) {
-    t0 = std::chrono::steady_clock::now();
-    matchRight(prepare(images.right, equalized_right_));
-    learned_stats_.stereo_ms = msSince(t0);
+    if (learned_.stereo_matcher == LearnedStereoMatcher::kKlt)
+      matchRightWithKlt(images.left, images.right);
+    else
+      matchRight(prepare(images.right, equalized_right_));
   } else {
     right_status_.assign(ids_.size(), 0);
   }
@@ -217,7 +241,7 @@ void LearnedFeatureTracker::keepTracks(const std::vector<std::uint8_t>& keep) {
 }
 
 void LearnedFeatureTracker::refineWithKlt(const cv::Mat& left) {
-  current_pyramid_.build(left, config_.klt_window, 1);
+  current_pyramid_.build(left, config_.klt_window, leftPyramidLevels());
   refine_from_.clear();
   refine_to_.clear();
   refine_index_.clear();
@@ -360,8 +384,51 @@ void LearnedFeatureTracker::detectNewFeatures(cv::Size image_size) {
   stats_.detected = static_cast<int>(ids_.size() - before);
 }
 
+int LearnedFeatureTracker::leftPyramidLevels() const {
+  const bool stereo_klt = cameras_.cam1 && learned_.stereo && learned_.stereo_matcher == LearnedStereoMatcher::kKlt;
+  return stereo_klt ? std::max(1, config_.klt_levels) : 1;
+}
+
+void LearnedFeatureTracker::matchRightWithKlt(const cv::Mat& left_image, const cv::Mat& right_image) {
+  auto t0 = std::chrono::steady_clock::now();
+  // The refinement left this frame's pyramid in previous_pyramid_ (swapped for the next frame);
+  // without the refinement there is none yet.
+  if (!learned_.klt_refine) {
+    previous_pyramid_.build(left_image, config_.klt_window, leftPyramidLevels());
+  }
+  right_pyramid_.build(right_image, config_.klt_window, config_.klt_levels);
+  learned_stats_.stereo_extract_ms = msSince(t0);
+  t0 = std::chrono::steady_clock::now();
+  const std::size_t n = ids_.size();
+  right_uv_.resize(n);
+  right_xy_.resize(n);
+  right_status_.assign(n, 0);
+  if (n > 0) {
+    stereo_klt_.track(previous_pyramid_, right_pyramid_, uv_, right_uv_, right_status_);
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!right_status_[i]) continue;
+      right_xy_[i] = cameras_.cam1->liftToNormalizedPlane(toEigen(right_uv_[i]));
+      if (epipolar_check_ && !epipolar_check_->accepts(xy_[i], right_xy_[i])) {
+        right_status_[i] = 0;
+        ++stats_.stereo_rejected;
+        continue;
+      }
+      ++stats_.stereo_matched;
+    }
+  }
+  learned_stats_.stereo_ms = msSince(t0);
+}
+
 void LearnedFeatureTracker::matchRight(const cv::Mat& right_image) {
+  auto t0 = std::chrono::steady_clock::now();
   extractor_.extract(right_image, right_);
+  learned_stats_.stereo_extract_ms = msSince(t0);
+  t0 = std::chrono::steady_clock::now();
+  matchRightToKeypoints();
+  learned_stats_.stereo_ms = msSince(t0);
+}
+
+void LearnedFeatureTracker::matchRightToKeypoints() {
   const std::size_t n = ids_.size();
   right_status_.assign(n, 0);
   right_uv_.resize(n);

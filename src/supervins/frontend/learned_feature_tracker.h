@@ -52,15 +52,21 @@ struct LearnedNetworks {
 
 /// What the learned parts of the last track() call did, beyond TrackingStats.
 struct LearnedTrackingStats {
-  int keypoints = 0;        ///< extracted in the left image
-  int matches = 0;          ///< LightGlue matches above the score threshold (previous frame + recovery)
-  int recovered = 0;        ///< of the tracked, ids recovered after being missed
-  int klt_refined = 0;      ///< tracked positions refined by KLT
-  int klt_dropped = 0;      ///< tracks dropped because KLT and LightGlue disagreed
-  int klt_continued = 0;    ///< tracks LightGlue missed that KLT followed (learned_klt_continue)
-  double extract_ms = 0.0;  ///< left (and right) extraction
-  double match_ms = 0.0;    ///< temporal LightGlue
-  double stereo_ms = 0.0;   ///< left-right LightGlue and the epipolar check
+  int keypoints = 0;      ///< extracted in the left image
+  int matches = 0;        ///< LightGlue matches above the score threshold (previous frame + recovery)
+  int recovered = 0;      ///< of the tracked, ids recovered after being missed
+  int klt_refined = 0;    ///< tracked positions refined by KLT
+  int klt_dropped = 0;    ///< tracks dropped because KLT and LightGlue disagreed
+  int klt_continued = 0;  ///< tracks LightGlue missed that KLT followed (learned_klt_continue)
+  // Wall-clock milliseconds of the stages of the last call (they run one after the other, so
+  // they add up to nearly the whole call; the networks may use the compute threads inside).
+  double extract_ms = 0.0;         ///< left extraction
+  double match_ms = 0.0;           ///< temporal LightGlue (previous frame + recovery)
+  double refine_ms = 0.0;          ///< KLT refinement / continuation (with the pyramid build)
+  double ransac_ms = 0.0;          ///< the matching enhancement's RANSAC
+  double mask_detect_ms = 0.0;     ///< spread mask, lost-track memory, new tracks
+  double stereo_extract_ms = 0.0;  ///< right extraction (LightGlue stereo) or pyramid (KLT stereo)
+  double stereo_ms = 0.0;          ///< left-right matching (LightGlue or KLT) and the epipolar check
 };
 
 class LearnedFeatureTracker final : public FeatureTracker {
@@ -85,6 +91,10 @@ class LearnedFeatureTracker final : public FeatureTracker {
   void rememberLostTracks();
   void detectNewFeatures(cv::Size image_size);
   void matchRight(const cv::Mat& right_image);
+  void matchRightToKeypoints();
+  void matchRightWithKlt(const cv::Mat& left_image, const cv::Mat& right_image);
+  /// Pyramid levels of the left image: one for the refinement, the stereo KLT's when it runs.
+  int leftPyramidLevels() const;
   FeatureFrame makeFrame(TimestampNs t, double dt);
   void becomeReference();
 
@@ -102,7 +112,8 @@ class LearnedFeatureTracker final : public FeatureTracker {
   features::FundamentalRansac fundamental_ransac_;
   std::optional<features::StereoEpipolarCheck> epipolar_check_;
   features::PyramidalKlt refine_klt_;
-  features::ImagePyramid previous_pyramid_, current_pyramid_;
+  features::PyramidalKlt stereo_klt_;  // learned_stereo_matcher: klt
+  features::ImagePyramid previous_pyramid_, current_pyramid_, right_pyramid_;
   cv::Ptr<cv::CLAHE> clahe_;  // null unless config.equalize
 
   FeatureId next_id_ = 0;

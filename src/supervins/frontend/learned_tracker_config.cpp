@@ -55,6 +55,7 @@ const std::set<std::string>& learnedTrackerConfigKeys() {
                                              "learned_ransac_model",
                                              "recovery_frames",
                                              "learned_stereo",
+                                             "learned_stereo_matcher",
                                              "nn_precision",
                                              "xfeat_weight_path",
                                              "lighterglue_weight_path",
@@ -87,6 +88,16 @@ LearnedTrackerConfig readLearnedTrackerConfig(const YamlFile& yaml, const std::f
   }
   c.recovery_frames = yaml.getInt("recovery_frames", c.recovery_frames);
   c.stereo = readSwitch(yaml, "learned_stereo", c.stereo);
+  if (yaml.has("learned_stereo_matcher")) {
+    const std::string matcher = yaml.getString("learned_stereo_matcher");
+    if (matcher == "lightglue") {
+      c.stereo_matcher = LearnedStereoMatcher::kLightGlue;
+    } else if (matcher == "klt") {
+      c.stereo_matcher = LearnedStereoMatcher::kKlt;
+    } else {
+      yaml.fail("learned_stereo_matcher", fmt::format("must be lightglue or klt, found '{}'", matcher));
+    }
+  }
   c.klt_refine = readSwitch(yaml, "learned_klt_refine", c.klt_refine);
   c.klt_max_px = yaml.getDouble("learned_klt_max_px", c.klt_max_px);
   c.klt_continue = readSwitch(yaml, "learned_klt_continue", c.klt_continue);

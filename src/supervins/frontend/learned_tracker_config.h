@@ -20,6 +20,12 @@ enum class LearnedRansacModel {
   kNone,         ///< no RANSAC (for tests and ablations)
 };
 
+/// How the learned tracker finds its tracks in the right image.
+enum class LearnedStereoMatcher {
+  kLightGlue,  ///< SuperPoint on the right image + left-right LightGlue (the paper's stereo)
+  kKlt,        ///< KLT left -> right from each track's left position, as VINS-Fusion (no 2nd network pass)
+};
+
 struct LearnedTrackerConfig {
   /// `learned_long_side` [px]: the image is resized so that its longer side has this many
   /// pixels before the networks see it; keypoints are mapped back to the original pixels.
@@ -47,6 +53,11 @@ struct LearnedTrackerConfig {
   /// epipolar check, stereo_epipolar_threshold). 0 runs the learned tracker monocular even when
   /// a right image comes (halves the cost).
   bool stereo = true;
+  /// `learned_stereo_matcher`: "lightglue" or "klt" (LearnedStereoMatcher). KLT skips the right
+  /// image's extraction and the second LightGlue call; it also gives a right observation to
+  /// tracks that have no descriptor this frame (learned_klt_continue). Both end with the
+  /// epipolar check. The default is what docs/benchmarks.md measured better.
+  LearnedStereoMatcher stereo_matcher = LearnedStereoMatcher::kLightGlue;
   /// `learned_klt_refine`: after LightGlue has associated a track with a keypoint, refine its
   /// position by KLT from the track's previous position, starting at the keypoint. Detections
   /// made independently in two frames (at half resolution) are ~1 px apart at best; the
