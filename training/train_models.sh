@@ -5,6 +5,9 @@
 #   make train-models                      # CPU (round 1: about 1.5 hours on the shared 2-core machine)
 #   DEVICE=cuda make train-models          # the same recipe on a GPU
 #   ROUND=2 make train-models              # round 2 (about 2 hours), see below
+#   ROUND=3 make train-models              # round 3: round 1's chain (its matcher is round 3's
+#                                          # starting point), round 2's detector stages, then
+#                                          # round 3's joint training and matcher (about 3.5 hours)
 #
 # Every stage is resumable: run it again after an interruption and it goes on from its last
 # checkpoint (training/runs/<stage>/checkpoint.pt). FRESH=1 starts every stage over.
@@ -12,7 +15,9 @@
 # in training/runs/; both are git-ignored.
 #
 # ROUND=1 (default) is the recipe of the shipped weights; ROUND=2 the second round, evaluated and
-# not shipped (worse than round 1 in the degraded conditions: models/MODEL_CARD.md, "Rounds").
+# not shipped (worse than round 1 in the degraded conditions: models/MODEL_CARD.md, "Rounds");
+# ROUND=3 the third round (the encoder learns with training-only batch normalisation, folded at
+# export; LightGlue from round 1's matcher on more degraded pairs).
 # Since round 1 was trained the photograph set is the textured one (training/supervins_training/
 # photos.py), so ROUND=1 now trains on other crops than the shipped files saw: same recipe, not
 # bit-identical weights.
@@ -27,20 +32,18 @@ COMMON=(--device "$DEVICE")
 if [ "${FRESH:-0}" = 1 ]; then COMMON+=(--fresh); fi
 RUNS=training/runs
 
-if [ "${ROUND:-1}" = 1 ]; then
-  LABELS=training/data/ha_labels.npz
+# Stages shared by the rounds (functions, so that each round is the same commands as before).
+round1_chain() {  # round 1 stages 1-4 (round 3 starts its matcher from round 1's)
   echo "== 1/5 MagicPoint on synthetic shapes"
   $PY training/train_magicpoint.py "${COMMON[@]}" --steps 1500 --num-images 12000
   echo "== 2/5 homographic adaptation on the training photographs"
-  $PY training/homographic_adaptation.py "${COMMON[@]}" --output "$LABELS"
+  $PY training/homographic_adaptation.py "${COMMON[@]}" --output training/data/ha_labels.npz
   echo "== 3/5 joint detector + descriptor training"
-  $PY training/train_superpoint.py "${COMMON[@]}" --labels "$LABELS" --steps 600
+  $PY training/train_superpoint.py "${COMMON[@]}" --labels training/data/ha_labels.npz --steps 600
   echo "== 4/5 LightGlue on our descriptors"
-  $PY training/train_lightglue.py "${COMMON[@]}" --labels "$LABELS" --steps 400
-  echo "== 5/5 export, checks of the evaluation, evaluation (models/MODEL_CARD.md), golden output"
-  $PY training/export_models.py
-elif [ "${ROUND}" = 2 ]; then
-  LABELS=training/data/ha2_labels.npz
+  $PY training/train_lightglue.py "${COMMON[@]}" --labels training/data/ha_labels.npz --steps 400
+}
+round2_detector() {  # round 2 stages 1-2: MagicPoint continuation, small-crop homographic adaptation
   echo "== 1/5 MagicPoint on synthetic shapes (1500 steps, then a 2000-step continuation on other batches)"
   $PY training/train_magicpoint.py "${COMMON[@]}" --steps 1500 --num-images 12000
   $PY training/train_magicpoint.py "${COMMON[@]}" --steps 2000 --num-images 12000 --init $RUNS/magicpoint/model.pt \
@@ -48,7 +51,16 @@ elif [ "${ROUND}" = 2 ]; then
   echo "== 2/5 homographic adaptation on the textured training photographs"
   $PY training/homographic_adaptation.py "${COMMON[@]}" --detector $RUNS/magicpoint2/model.pt \
     --run-dir $RUNS/homographic_adaptation2 --crops-per-photo 50 --crop-min 0.15 --crop-max 0.5 \
-    --homographies 24 --threshold 0.005 --max-keypoints 300 --output "$LABELS"
+    --homographies 24 --threshold 0.005 --max-keypoints 300 --output training/data/ha2_labels.npz
+}
+
+if [ "${ROUND:-1}" = 1 ]; then
+  round1_chain
+  echo "== 5/5 export, checks of the evaluation, evaluation (models/MODEL_CARD.md), golden output"
+  $PY training/export_models.py
+elif [ "${ROUND}" = 2 ]; then
+  LABELS=training/data/ha2_labels.npz
+  round2_detector
   echo "== 3/5 joint training with the whole encoder frozen (detector and descriptor heads)"
   $PY training/train_superpoint.py "${COMMON[@]}" --labels "$LABELS" --init $RUNS/magicpoint2/model.pt \
     --run-dir $RUNS/superpoint2c --steps 800 --batch 4 --synthetic 8 --freeze conv1,conv2,conv3,conv4 \
@@ -58,8 +70,23 @@ elif [ "${ROUND}" = 2 ]; then
     --run-dir $RUNS/lightglue2 --steps 400 --lr 5e-4
   echo "== 5/5 export, checks of the evaluation, evaluation (models/MODEL_CARD.md), golden output"
   $PY training/export_models.py --superpoint $RUNS/superpoint2c/model.pt --lightglue $RUNS/lightglue2/model.pt
+elif [ "${ROUND}" = 3 ]; then
+  LABELS=training/data/ha2_labels.npz
+  round1_chain     # its matcher initialises round 3's
+  round2_detector  # MagicPoint continuation and its pseudo labels
+  $PY training/test_batchnorm_fold.py
+  echo "== 3/5 joint training, the encoder learning with batch normalisation (folded into the convs at the end)"
+  $PY training/train_superpoint.py "${COMMON[@]}" --labels "$LABELS" --init $RUNS/magicpoint2/model.pt \
+    --run-dir $RUNS/superpoint3a --steps 700 --batch 4 --synthetic 8 --descriptor-weight 1.0 --lr 5e-4 \
+    --batchnorm --encoder-lr 1e-4 --clip-grad 5 --log-activations --threads 1
+  echo "== 4/5 LightGlue on our descriptors, from round 1's matcher, more degraded pairs"
+  $PY training/train_lightglue.py "${COMMON[@]}" --labels "$LABELS" --superpoint $RUNS/superpoint3a/model.pt \
+    --run-dir $RUNS/lightglue3 --init $RUNS/lightglue/model.pt --steps 500 --lr 5e-4 --degrade-p 0.85
+  echo "== 5/5 export, checks of the evaluation, evaluation (models/MODEL_CARD.md), golden output"
+  $PY training/export_models.py --superpoint $RUNS/superpoint3a/model_bn.pt --lightglue $RUNS/lightglue3/model.pt
+  $PY training/eval_adaptive_depth.py
 else
-  echo "ROUND must be 1 or 2" >&2
+  echo "ROUND must be 1, 2 or 3" >&2
   exit 2
 fi
 $PY training/check_evaluation.py
