@@ -11,14 +11,23 @@ issue 7's targets (ATE <= 0.7x KLT on dark/blur/dark_blur with no tracking loss,
 normal).
 
 It reuses bench/run_klt_suite.py's helpers (suite loading, motion onset, eval, per-run summary).
-Writes one JSON per run (OUT/<sequence>/<frontend>/<mode>/runK.result.json), all runs in
-OUT/results.json, and the Markdown table (stdout and --markdown).
+Writes one JSON per run (OUT/<sequence>/<frontend>/<mode>/runK.result.json, written last and
+atomically, with "complete": true), all runs in OUT/results.json, and the Markdown table (stdout
+and --markdown).
+
+Resumable, in pieces: a run whose result JSON exists and is complete is skipped (--rerun runs it
+again); --only / --frontends / --modes / --runs pick any subset (--only also applies to the real
+clip, named V1_01_clip); the table is made from every result JSON under OUT, whichever invocation
+wrote it, and each cell says how many of the --runs requested runs it has ("2/3"). So the suite
+can be run in chunks over several sessions into one OUT, and --table-only rebuilds the table.
 
   /usr/bin/python3 bench/run_suite.py --supervins build/bin/supervins \
       --sequences build/sim-suite --out build/bench-suite [--only V101_dark] [--runs 1]
+  /usr/bin/python3 bench/run_suite.py --sequences build/sim-suite --out build/bench-suite --table-only
 """
 
 import argparse
+import glob
 import json
 import os
 import subprocess
@@ -91,9 +100,37 @@ def one_run(args, dataset, gt, frontend, mode, config, out_dir, tag):
             result[f"ate_{align}"] = klt.evaluate(args.supervins, gt, traj, align,
                                                   os.path.join(out_dir, f"{tag}.{align}.json"),
                                                   os.path.join(out_dir, f"{tag}.{align}.log"))
-    with open(os.path.join(out_dir, f"{tag}.result.json"), "w") as f:
-        json.dump(result, f, indent=2)
+    result["complete"] = True
+    write_json_atomically(result_path(out_dir, tag), result)
     return result
+
+
+REAL_CLIP = "V1_01_clip"
+
+
+def result_path(out_dir, tag):
+    return os.path.join(out_dir, f"{tag}.result.json")
+
+
+def write_json_atomically(path, value):
+    """A crash or Ctrl-C leaves either the old file or the new one, never half of it."""
+    tmp = path + ".tmp"
+    with open(tmp, "w") as f:
+        json.dump(value, f, indent=2)
+    os.replace(tmp, path)
+
+
+def load_complete(path):
+    """The result of a finished run at `path`, or None (absent, unreadable or unfinished)."""
+    try:
+        with open(path) as f:
+            r = json.load(f)
+    except (OSError, ValueError):
+        return None
+    if not isinstance(r, dict) or "exit_code" not in r:
+        return None
+    # Files of earlier versions have no "complete" flag: they were written only at the end.
+    return r if r.get("complete", True) else None
 
 
 def summarise(seq, preset, duration, frontend, mode, runs, onset):
@@ -118,14 +155,15 @@ def ratio(s, summaries):
 
 def markdown(summaries, command):
     f = klt.fmt
-    lines = ["| sequence | mode | front end | runs ok | failures | ATE posyaw [m] | ATE SE3 [m] | vs KLT (target) "
+    lines = ["| sequence | mode | front end | runs (have/requested) | ok | failures | ATE posyaw [m] | ATE SE3 [m] | vs KLT (target) "
              "| Hz | front end [ms] | latency [ms] | load |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for s in summaries:
         r = ratio(s, summaries)
         target = TARGET_RATIO.get(s["preset"])
         vs = "—" if r is None else f"{r:.2f}x" + (f" (≤ {target}x)" if target else "")
-        lines.append(f"| {s['sequence']} | {s['mode']} | {s['frontend']} | {s['completed']}/{s['runs']} | "
+        lines.append(f"| {s['sequence']} | {s['mode']} | {s['frontend']} | {s['runs']}/{s.get('requested_runs', s['runs'])} "
+                     f"| {s['completed']} | "
                      f"{s['failures']} | {f(s['ate_posyaw_m'])} | {f(s['ate_se3_m'])} | {vs} | {f(s['hz'], '.1f')} | "
                      f"{f(s['frontend_ms'], '.1f')} | {f(s['latency_ms'], '.0f')} | {f(s['load_avg'], '.1f')} |")
     lines.append("")
@@ -136,6 +174,9 @@ def markdown(summaries, command):
 def check(summaries):
     problems = []
     for s in summaries:
+        if s["runs"] < s.get("requested_runs", s["runs"]):
+            problems.append(f"{s['sequence']} {s['mode']} {s['frontend']}: {s['runs']} of "
+                            f"{s['requested_runs']} runs present")
         if s["frontend"] == "klt":
             continue
         r = ratio(s, summaries)
@@ -147,16 +188,41 @@ def check(summaries):
     return problems
 
 
+def split_list(values):
+    out = []
+    for v in values:
+        out += [x for x in v.split(",") if x]
+    return out
+
+
+def collect_present(out_root):
+    """Every complete result JSON under OUT: {(sequence, frontend, mode): [result, ...]} by run tag."""
+    cells = {}
+    for path in sorted(glob.glob(os.path.join(out_root, "*", "*", "*", "run*.result.json"))):
+        r = load_complete(path)
+        if r is None:
+            continue
+        mode_dir = os.path.dirname(path)
+        frontend_dir = os.path.dirname(mode_dir)
+        key = (os.path.basename(os.path.dirname(frontend_dir)), os.path.basename(frontend_dir),
+               os.path.basename(mode_dir))
+        cells.setdefault(key, []).append(r)
+    return cells
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--supervins", default=os.path.join(REPO, "build", "bin", "supervins"))
     p.add_argument("--suite", default=os.path.join(REPO, "bench", "suites", "sim.yaml"))
     p.add_argument("--sequences", required=True, help="folder with one generated sequence per suite entry")
     p.add_argument("--out", required=True, help="folder for trajectories, logs and results")
-    p.add_argument("--runs", type=int, default=3)
+    p.add_argument("--runs", type=int, default=3, help="runs per cell (the table counts against this)")
     p.add_argument("--modes", default="mono,stereo")
     p.add_argument("--frontends", default="klt,superpoint")
-    p.add_argument("--only", action="append", default=[], help="only these sequences (repeatable)")
+    p.add_argument("--only", action="append", default=[],
+                   help=f"only these sequences (repeatable or comma-separated; {REAL_CLIP} is the real clip)")
+    p.add_argument("--rerun", action="store_true", help="run again even where a complete result JSON exists")
+    p.add_argument("--table-only", action="store_true", help="run nothing; the table from the result JSON present")
     p.add_argument("--no-real", action="store_true", help="skip the real V1_01 clip")
     p.add_argument("--real-clip", default=os.path.join(REPO, "..", "shared", "data", "real", "kimera_micro_euroc_V1_01"))
     p.add_argument("--real-gt", default=os.path.join(REPO, "..", "shared", "data", "real", "openvins_euroc_groundtruth",
@@ -165,50 +231,105 @@ def main():
     p.add_argument("--markdown", help="also write the table here")
     p.add_argument("--check", action="store_true", help="exit 1 when an issue-7 target is missed")
     args = p.parse_args()
+    if args.runs < 1:
+        p.error("--runs must be at least 1")
+    modes = split_list([args.modes])
+    frontends = split_list([args.frontends])
+    only = split_list(args.only)
+    for m in modes:
+        if m not in ("mono", "stereo"):
+            p.error(f"--modes: unknown mode '{m}' (mono, stereo)")
+    for fe in frontends:
+        if fe not in ("klt", "superpoint", "xfeat"):
+            p.error(f"--frontends: unknown front end '{fe}' (klt, superpoint, xfeat)")
+    suite = klt.load_suite(args.suite)
+    known = {s["name"] for s in suite} | {REAL_CLIP}
+    for name in only:
+        if name not in known:
+            p.error(f"--only: '{name}' is not in {args.suite} (nor {REAL_CLIP})")
 
     os.makedirs(args.out, exist_ok=True)
-    modes = [m for m in args.modes.split(",") if m]
-    frontends = [x for x in args.frontends.split(",") if x]
-    summaries, all_runs = [], []
-    sequences = [s for s in klt.load_suite(args.suite) if not args.only or s["name"] in args.only]
-    for seq in sequences:
+    # What each sequence is (for the table), including sequences only present in OUT.
+    info = {s["name"]: s for s in suite}
+    info[REAL_CLIP] = {"name": REAL_CLIP, "preset": "real", "duration_s": 4.7}
+    requested = []  # (sequence, frontend, mode), in suite order
+    ran = skipped = 0
+    for seq in suite:
+        if only and seq["name"] not in only:
+            continue
         dataset = os.path.join(args.sequences, seq["name"])
         gt = os.path.join(dataset, "mav0", "state_groundtruth_estimate0", "data.csv")
+        for mode in modes:
+            for frontend in frontends:
+                requested.append((seq["name"], frontend, mode))
+        if args.table_only:
+            continue
         if not os.path.exists(gt):
             print(f"skipping {seq['name']}: {gt} is absent (run `make sim-suite`)", file=sys.stderr)
             continue
-        onset = klt.motion_onset_s(gt)
         for mode in modes:
             for frontend in frontends:
-                runs = []
+                out_dir = os.path.join(args.out, seq["name"], frontend, mode)
                 for k in range(args.runs):
-                    out_dir = os.path.join(args.out, seq["name"], frontend, mode)
+                    tag = f"run{k + 1}"
+                    if not args.rerun and load_complete(result_path(out_dir, tag)) is not None:
+                        skipped += 1
+                        continue
                     r = one_run(args, dataset, gt, frontend, mode, config_for(args, frontend, mode, False), out_dir,
-                                f"run{k + 1}")
-                    print(f"{seq['name']} {mode} {frontend} run {k + 1}: exit {r['exit_code']}, ATE posyaw "
+                                tag)
+                    ran += 1
+                    print(f"{seq['name']} {mode} {frontend} {tag}: exit {r['exit_code']}, ATE posyaw "
                           f"{klt.fmt(r.get('ate_posyaw'))} m, SE3 {klt.fmt(r.get('ate_se3'))} m, {r['wall_s']:.0f} s",
                           file=sys.stderr, flush=True)
-                    runs.append(r)
-                all_runs.append({"sequence": seq["name"], "frontend": frontend, "mode": mode, "runs": runs})
-                summaries.append(summarise(seq["name"], seq["preset"], seq["duration_s"], frontend, mode, runs, onset))
 
-    if not args.no_real and os.path.isdir(args.real_clip) and "stereo" in modes:
-        gt = args.real_gt if os.path.exists(args.real_gt) else None
+    real_wanted = not args.no_real and "stereo" in modes and (not only or REAL_CLIP in only)
+    if real_wanted:
         for frontend in frontends:
-            runs = [one_run(args, args.real_clip, gt, frontend, "stereo", config_for(args, frontend, "stereo", True),
-                            os.path.join(args.out, "V1_01_clip", frontend, "stereo"), f"run{k + 1}")
-                    for k in range(args.runs)]
-            all_runs.append({"sequence": "V1_01 clip", "frontend": frontend, "mode": "stereo", "runs": runs})
-            summaries.append(summarise("V1_01 clip", "real", 4.7, frontend, "stereo", runs, None))
+            requested.append((REAL_CLIP, frontend, "stereo"))
+        if not args.table_only and os.path.isdir(args.real_clip):
+            gt = args.real_gt if os.path.exists(args.real_gt) else None
+            for frontend in frontends:
+                out_dir = os.path.join(args.out, REAL_CLIP, frontend, "stereo")
+                for k in range(args.runs):
+                    tag = f"run{k + 1}"
+                    if not args.rerun and load_complete(result_path(out_dir, tag)) is not None:
+                        skipped += 1
+                        continue
+                    one_run(args, args.real_clip, gt, frontend, "stereo", config_for(args, frontend, "stereo", True),
+                            out_dir, tag)
+                    ran += 1
+    if not args.table_only:
+        print(f"ran {ran} runs, skipped {skipped} with a complete result (--rerun runs them again)", file=sys.stderr)
+
+    # The table: every cell with results in OUT plus every requested cell, in suite order.
+    present = collect_present(args.out)
+    order = [s["name"] for s in suite] + [REAL_CLIP]
+    cells = list(dict.fromkeys(requested + list(present)))
+    cells.sort(key=lambda c: (order.index(c[0]) if c[0] in order else len(order), c[0], c[2],
+                              ["klt", "superpoint", "xfeat"].index(c[1]) if c[1] in ("klt", "superpoint", "xfeat")
+                              else 9, c[1]))
+    summaries, all_runs = [], []
+    for (name, frontend, mode) in cells:
+        runs = [r for r in present.get((name, frontend, mode), [])
+                if r.get("tag", "run0")[3:].isdigit() and int(r["tag"][3:]) <= args.runs]
+        seq = info.get(name, {"name": name, "preset": "?", "duration_s": None})
+        onset = None
+        gt = os.path.join(args.sequences, name, "mav0", "state_groundtruth_estimate0", "data.csv")
+        if name != REAL_CLIP and os.path.exists(gt):
+            onset = klt.motion_onset_s(gt)
+        s = summarise(name, seq["preset"], seq["duration_s"], frontend, mode, runs, onset)
+        s["requested_runs"] = args.runs
+        summaries.append(s)
+        all_runs.append({"sequence": name, "frontend": frontend, "mode": mode, "runs": runs})
 
     command = "/usr/bin/python3 bench/run_suite.py " + " ".join(sys.argv[1:])
     table = markdown(summaries, command)
     print(table)
     if args.markdown:
+        os.makedirs(os.path.dirname(os.path.abspath(args.markdown)), exist_ok=True)
         with open(args.markdown, "w") as f:
             f.write(table + "\n")
-    with open(os.path.join(args.out, "results.json"), "w") as f:
-        json.dump({"summaries": summaries, "runs": all_runs}, f, indent=2)
+    write_json_atomically(os.path.join(args.out, "results.json"), {"summaries": summaries, "runs": all_runs})
     if args.check:
         problems = check(summaries)
         for pr in problems:
