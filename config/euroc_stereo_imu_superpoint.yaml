@@ -57,6 +57,8 @@ recovery_frames: 2
 learned_stereo: 1
 learned_klt_refine: 1          # KLT refines each matched position from the previous frame
 learned_klt_max_px: 3.0
+nn_precision: bf16             # SuperPoint convolutions in bfloat16: 1.7x faster extraction, ATE no worse (docs/benchmarks.md); fp32 on CPUs without AVX512-BF16
+learned_stereo_matcher: klt    # right observations by KLT from the left tracks (VINS-Fusion): 1.5x cheaper, lower ATE than LightGlue stereo (docs/benchmarks.md)
 
 #optimization parameters
 max_solver_time: 0.04   # max solver time per window solve [s]

@@ -339,7 +339,8 @@ TEST(LearnedFeatureTracker, StereoMatchesFollowTheDisparityAndTheEpipolarLine) {
   REQUIRE_XFEAT(config);
   const cv::Mat& texture = real_scene;
   const double baseline = 0.11, depth = 5.06;
-  const double disparity = kFocal * baseline / depth;  // 10 px
+  const double disparity = kFocal * baseline / depth;                // 10 px
+  config.learned.stereo_matcher = LearnedStereoMatcher::kLightGlue;  // the paper's stereo (the default is KLT)
   auto tracker = makeTracker(config, stereoCameras(baseline));
   const FeatureFrame frame = tracker->track({0, view(texture, 0, 0), view(texture, -disparity, 0)});
   const auto left = pixelsById(frame, 0);

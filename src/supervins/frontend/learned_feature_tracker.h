@@ -16,8 +16,9 @@
 //     estimator's keyframes (the data flow goes one way), so this memory of recently lost
 //     tracks is what stands in for "the last keyframe"; being one call, it costs only the few
 //     extra points;
-//   - stereo: left tracks matched to the right image's keypoints by LightGlue, then the
-//     calibrated epipolar check (`stereo_epipolar_threshold`).
+//   - stereo: left tracks found in the right image by KLT (`learned_stereo_matcher: klt`, the
+//     default: no second network pass), or matched to the right image's keypoints by LightGlue
+//     (`lightglue`, the paper's), then the calibrated epipolar check (`stereo_epipolar_threshold`).
 // All per-frame buffers are members and are reused; the networks reuse theirs.
 
 #include <cstdint>

@@ -57,7 +57,7 @@ struct LearnedTrackerConfig {
   /// image's extraction and the second LightGlue call; it also gives a right observation to
   /// tracks that have no descriptor this frame (learned_klt_continue). Both end with the
   /// epipolar check. The default is what docs/benchmarks.md measured better.
-  LearnedStereoMatcher stereo_matcher = LearnedStereoMatcher::kLightGlue;
+  LearnedStereoMatcher stereo_matcher = LearnedStereoMatcher::kKlt;
   /// `learned_klt_refine`: after LightGlue has associated a track with a keypoint, refine its
   /// position by KLT from the track's previous position, starting at the keypoint. Detections
   /// made independently in two frames (at half resolution) are ~1 px apart at best; the
