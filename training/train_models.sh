@@ -2,24 +2,25 @@
 # Reproduces the shipped weights from nothing: models/superpoint_supervins.safetensors,
 # models/lightglue_supervins.safetensors, and the metrics in models/MODEL_CARD.md.
 #
-#   make train-models                      # CPU (round 1: about 1.5 hours on the shared 2-core machine)
+#   make train-models                      # CPU, round 3 (the shipped weights): round 1's chain (its
+#                                          # matcher is round 3's starting point), round 2's detector
+#                                          # stages, then round 3's joint training and matcher
+#                                          # (about 3.5 hours on the shared 2-core machine)
 #   DEVICE=cuda make train-models          # the same recipe on a GPU
+#   ROUND=1 make train-models              # round 1 alone (about 1.5 hours), see below
 #   ROUND=2 make train-models              # round 2 (about 2 hours), see below
-#   ROUND=3 make train-models              # round 3: round 1's chain (its matcher is round 3's
-#                                          # starting point), round 2's detector stages, then
-#                                          # round 3's joint training and matcher (about 3.5 hours)
 #
 # Every stage is resumable: run it again after an interruption and it goes on from its last
 # checkpoint (training/runs/<stage>/checkpoint.pt). FRESH=1 starts every stage over.
 # Generated data (synthetic shapes, pseudo labels) lives in training/data/, checkpoints and logs
 # in training/runs/; both are git-ignored.
 #
-# ROUND=1 (default) is the recipe of the shipped weights; ROUND=2 the second round, evaluated and
-# not shipped (worse than round 1 in the degraded conditions: models/MODEL_CARD.md, "Rounds");
-# ROUND=3 the third round (the encoder learns with training-only batch normalisation, folded at
-# export; LightGlue from round 1's matcher on more degraded pairs).
+# ROUND=3 (default) is the recipe of the shipped weights (the encoder learns with training-only
+# batch normalisation, folded at export; LightGlue from round 1's matcher on more degraded pairs);
+# ROUND=1 the first round (shipped until round 3); ROUND=2 the second round, evaluated and not
+# shipped (worse than round 1 in the degraded conditions: models/MODEL_CARD.md, "Rounds").
 # Since round 1 was trained the photograph set is the textured one (training/supervins_training/
-# photos.py), so ROUND=1 now trains on other crops than the shipped files saw: same recipe, not
+# photos.py), so ROUND=1 now trains on other crops than round 1's files saw: same recipe, not
 # bit-identical weights.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -31,6 +32,7 @@ DEVICE=${DEVICE:-cpu}
 COMMON=(--device "$DEVICE")
 if [ "${FRESH:-0}" = 1 ]; then COMMON+=(--fresh); fi
 RUNS=training/runs
+ROUND=${ROUND:-3}
 
 # Stages shared by the rounds (functions, so that each round is the same commands as before).
 round1_chain() {  # round 1 stages 1-4 (round 3 starts its matcher from round 1's)
@@ -54,7 +56,7 @@ round2_detector() {  # round 2 stages 1-2: MagicPoint continuation, small-crop h
     --homographies 24 --threshold 0.005 --max-keypoints 300 --output training/data/ha2_labels.npz
 }
 
-if [ "${ROUND:-1}" = 1 ]; then
+if [ "${ROUND}" = 1 ]; then
   round1_chain
   echo "== 5/5 export, checks of the evaluation, evaluation (models/MODEL_CARD.md), golden output"
   $PY training/export_models.py
