@@ -54,6 +54,7 @@ struct Variant {
   bool stereo = false;
   std::string precision = "fp32";
   LearnedStereoMatcher stereo_matcher = LearnedStereoMatcher::kLightGlue;
+  int max_keypoints = 0;  ///< learned_max_keypoints; 0 keeps the config's
 };
 
 void BM_LearnedFrontend(benchmark::State& state, const Variant& variant) {
@@ -74,6 +75,7 @@ void BM_LearnedFrontend(benchmark::State& state, const Variant& variant) {
   VinsConfig config = readVinsConfig(config_path, options);
   config.frontend.learned.precision = variant.precision;
   config.frontend.learned.stereo_matcher = variant.stereo_matcher;
+  if (variant.max_keypoints > 0) config.frontend.learned.max_keypoints = variant.max_keypoints;
 
   TrackerCameras cameras;
   cameras.cam0 = camera::makeCameraModel(config.cameras[0]);
@@ -150,6 +152,10 @@ void frames(benchmark::internal::Benchmark* b) {
 BENCHMARK_CAPTURE(BM_LearnedFrontend, mono_fp32, Variant{false, "fp32", LearnedStereoMatcher::kLightGlue})
     ->Apply(frames);
 BENCHMARK_CAPTURE(BM_LearnedFrontend, mono_bf16, Variant{false, "bf16", LearnedStereoMatcher::kLightGlue})
+    ->Apply(frames);
+// LightGlue's cost against the keypoint budget (the default is 400).
+BENCHMARK_CAPTURE(BM_LearnedFrontend, mono_bf16_300_keypoints,
+                  Variant{false, "bf16", LearnedStereoMatcher::kLightGlue, 300})
     ->Apply(frames);
 BENCHMARK_CAPTURE(BM_LearnedFrontend, stereo_lightglue_fp32, Variant{true, "fp32", LearnedStereoMatcher::kLightGlue})
     ->Apply(frames);
