@@ -20,6 +20,8 @@ again); --only / --frontends / --modes / --runs pick any subset (--only also app
 clip, named V1_01_clip); the table is made from every result JSON under OUT, whichever invocation
 wrote it, and each cell says how many of the --runs requested runs it has ("2/3"). So the suite
 can be run in chunks over several sessions into one OUT, and --table-only rebuilds the table.
+A result is reused whatever build or config wrote it (each keeps its command line): after a change
+to the code or the configs, use a fresh OUT or --rerun.
 
   /usr/bin/python3 bench/run_suite.py --supervins build/bin/supervins \
       --sequences build/sim-suite --out build/bench-suite [--only V101_dark] [--runs 1]
