@@ -111,7 +111,8 @@ def main() -> int:
           f"{100 * result['full_depth_matches_kept']:.1f} %, adaptive/full match count "
           f"{100 * result['match_count_ratio']:.1f} %")
     for c in result["calibration"]:
-        print(f"  layer {c['layer']}: exit threshold {c['threshold']:.3f}, tokens above {100 * c['above_threshold']:.1f} % "
+        print(f"  layer {c['layer']}: exit threshold {c['threshold']:.3f}, "
+              f"tokens above {100 * c['above_threshold']:.1f} % "
               f"(exit needs > 95 %), of which stable {100 * c['stable_when_above']:.1f} %; stable overall "
               f"{100 * c['stable']:.1f} %")
     if args.json:

@@ -51,7 +51,8 @@ def main() -> int:
             sm.SuperPoint(widths=common.SUPERPOINT_WIDTHS, descriptor_dim=common.SUPERPOINT_DESCRIPTOR_DIM))
         bn_model.load_state_dict(sp_state)
         sp.load_state_dict(batchnorm_encoder.fold(sp_state))
-        diff = batchnorm_encoder.check_fold(bn_model, sp, torch.rand(2, 1, 120, 160, generator=torch.Generator().manual_seed(0)))
+        images = torch.rand(2, 1, 120, 160, generator=torch.Generator().manual_seed(0))
+        diff = batchnorm_encoder.check_fold(bn_model, sp, images)
         print(f"folded the encoder's batch normalisation into its convs (relative difference {diff:.2g})")
     else:
         sp.load_state_dict(sp_state)  # strict: all names, all shapes

@@ -212,7 +212,8 @@ def main() -> int:
         desc = F.normalize(heads["descriptors_raw"].float(), p=2, dim=1)
         det = losses.detector_loss(logits[:b], losses.cell_labels(k0)) + losses.detector_loss(
             logits[b:2 * b], losses.cell_labels(k1), cells1)
-        des = losses.descriptor_nce(desc[:b], desc[b:2 * b], p01, v01) + losses.descriptor_nce(desc[b:2 * b], desc[:b], p10, v10)
+        d0, d1 = desc[:b], desc[b:2 * b]  # the synthetic images (after 2b, with --batchnorm) have no pairs
+        des = losses.descriptor_nce(d0, d1, p01, v01) + losses.descriptor_nce(d1, d0, p10, v10)
         loss = det + args.descriptor_weight * des
         syn = torch.zeros(())
         if shapes is not None:

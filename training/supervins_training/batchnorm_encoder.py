@@ -107,7 +107,8 @@ def fold(state: Dict[str, torch.Tensor]) -> Dict[str, torch.Tensor]:
 
 
 @torch.no_grad()
-def check_fold(bn_model: "BatchNormSuperPoint", folded: sm.SuperPoint, images: torch.Tensor, tol: float = 1e-5) -> float:
+def check_fold(bn_model: "BatchNormSuperPoint", folded: sm.SuperPoint, images: torch.Tensor,
+               tol: float = 1e-5) -> float:
     """Largest difference, relative to the output's scale, between the BN model in eval mode and
     the folded model (fp32) on `images`; raises when it exceeds `tol`. Folding is exact algebra,
     so the only difference is fp32 rounding (~1e-7 relative per layer)."""
