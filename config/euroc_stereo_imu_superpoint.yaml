@@ -49,7 +49,7 @@ matche_score_threshold: 0.2   # LightGlue match probability (SuperVINS key)
 ransacReprojThreshold: 3.0    # matching-enhancement RANSAC threshold [px of a 460 px focal length]
 #learned front end (ours, src/supervins/frontend/learned_tracker_config.h)
 learned_long_side: 376        # the networks see 376x240 (half of 752x480)
-learned_max_keypoints: 400
+learned_max_keypoints: 300    # LightGlue is most of the frame: 300 keypoints cost 0.72x of 400 (docs/benchmarks.md), still 2x max_cnt
 superpoint_keypoint_threshold: 0.005
 superpoint_nms_radius: 4
 learned_ransac_model: homography
