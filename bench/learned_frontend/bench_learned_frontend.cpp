@@ -54,7 +54,7 @@ struct Variant {
   bool stereo = false;
   std::string precision = "fp32";
   LearnedStereoMatcher stereo_matcher = LearnedStereoMatcher::kLightGlue;
-  int max_keypoints = 0;  ///< learned_max_keypoints; 0 keeps the config's
+  int max_keypoints = 0;  ///< learned_max_keypoints
 };
 
 void BM_LearnedFrontend(benchmark::State& state, const Variant& variant) {
@@ -75,7 +75,7 @@ void BM_LearnedFrontend(benchmark::State& state, const Variant& variant) {
   VinsConfig config = readVinsConfig(config_path, options);
   config.frontend.learned.precision = variant.precision;
   config.frontend.learned.stereo_matcher = variant.stereo_matcher;
-  if (variant.max_keypoints > 0) config.frontend.learned.max_keypoints = variant.max_keypoints;
+  config.frontend.learned.max_keypoints = variant.max_keypoints;
 
   TrackerCameras cameras;
   cameras.cam0 = camera::makeCameraModel(config.cameras[0]);
@@ -149,19 +149,23 @@ void frames(benchmark::internal::Benchmark* b) {
       ->UseRealTime();
 }
 
-BENCHMARK_CAPTURE(BM_LearnedFrontend, mono_fp32, Variant{false, "fp32", LearnedStereoMatcher::kLightGlue})
+// Every variant names its keypoint budget, so that the rows stay what they say when the shipped
+// config changes. The shipped default: mono_bf16_300 and stereo_klt_bf16_300; the previous one:
+// mono_fp32_400 and stereo_lightglue_fp32_400.
+BENCHMARK_CAPTURE(BM_LearnedFrontend, mono_fp32_400, Variant{false, "fp32", LearnedStereoMatcher::kLightGlue, 400})
     ->Apply(frames);
-BENCHMARK_CAPTURE(BM_LearnedFrontend, mono_bf16, Variant{false, "bf16", LearnedStereoMatcher::kLightGlue})
+BENCHMARK_CAPTURE(BM_LearnedFrontend, mono_bf16_400, Variant{false, "bf16", LearnedStereoMatcher::kLightGlue, 400})
     ->Apply(frames);
-// LightGlue's cost against the keypoint budget (the default is 400).
-BENCHMARK_CAPTURE(BM_LearnedFrontend, mono_bf16_300_keypoints,
-                  Variant{false, "bf16", LearnedStereoMatcher::kLightGlue, 300})
+BENCHMARK_CAPTURE(BM_LearnedFrontend, mono_bf16_300, Variant{false, "bf16", LearnedStereoMatcher::kLightGlue, 300})
     ->Apply(frames);
-BENCHMARK_CAPTURE(BM_LearnedFrontend, stereo_lightglue_fp32, Variant{true, "fp32", LearnedStereoMatcher::kLightGlue})
+BENCHMARK_CAPTURE(BM_LearnedFrontend, stereo_lightglue_fp32_400,
+                  Variant{true, "fp32", LearnedStereoMatcher::kLightGlue, 400})
     ->Apply(frames);
-BENCHMARK_CAPTURE(BM_LearnedFrontend, stereo_klt_fp32, Variant{true, "fp32", LearnedStereoMatcher::kKlt})
+BENCHMARK_CAPTURE(BM_LearnedFrontend, stereo_klt_fp32_400, Variant{true, "fp32", LearnedStereoMatcher::kKlt, 400})
     ->Apply(frames);
-BENCHMARK_CAPTURE(BM_LearnedFrontend, stereo_klt_bf16, Variant{true, "bf16", LearnedStereoMatcher::kKlt})
+BENCHMARK_CAPTURE(BM_LearnedFrontend, stereo_klt_bf16_400, Variant{true, "bf16", LearnedStereoMatcher::kKlt, 400})
+    ->Apply(frames);
+BENCHMARK_CAPTURE(BM_LearnedFrontend, stereo_klt_bf16_300, Variant{true, "bf16", LearnedStereoMatcher::kKlt, 300})
     ->Apply(frames);
 
 }  // namespace
