@@ -3,19 +3,29 @@
 # truth), run the visual-inertial estimator on it, score its trajectory against the ground truth
 # and write the HTML report. A few minutes on 2 cores.
 #   scripts/demo.sh [BUILD]
-# Environment: FRONTEND (klt | superpoint | xfeat, default klt), MODE (stereo | mono, default
-# stereo), DURATION (simulated seconds, default 20).
+# Environment: FRONTEND (superpoint | klt, default superpoint: the learned front end with the
+# project's shipped weights in models/), MODE (stereo | mono, default stereo), DURATION (simulated
+# seconds, default 20).
 set -euo pipefail
 repo=$(cd "$(dirname "$0")/.." && pwd)
 build=${1:-build}
 bin="$build/bin/supervins"
 out="$build/demo"
-FRONTEND=${FRONTEND:-klt}
+FRONTEND=${FRONTEND:-superpoint}
 MODE=${MODE:-stereo}
 DURATION=${DURATION:-20}
+case "$FRONTEND" in
+  klt) config="$repo/config/sim_${MODE}_imu.yaml" ;;
+  superpoint) config="$repo/config/sim_${MODE}_imu_superpoint.yaml" ;;
+  *) echo "demo: FRONTEND must be superpoint or klt, not '$FRONTEND' (xfeat needs third-party weights: bench/run_suite.py)" >&2; exit 2 ;;
+esac
+case "$MODE" in
+  stereo | mono) ;;
+  *) echo "demo: MODE must be stereo or mono, not '$MODE'" >&2; exit 2 ;;
+esac
 mkdir -p "$out"
 "$bin" sim --preset normal --duration "$DURATION" --out "$out/sequence" --overwrite
-"$bin" run --dataset "$out/sequence" --config "$repo/config/sim_${MODE}_imu.yaml" --"$MODE" \
+"$bin" run --dataset "$out/sequence" --config "$config" --"$MODE" \
   --frontend "$FRONTEND" --out "$out/trajectory.tum" --stats "$out/run.json"
 "$bin" eval --gt "$out/sequence/mav0/state_groundtruth_estimate0/data.csv" --est "$out/trajectory.tum" \
   --align posyaw --json "$out/evaluation.json" --report "$out/report.html"
