@@ -84,8 +84,12 @@ elif [ "${ROUND}" = 3 ]; then
   echo "== 4/5 LightGlue on our descriptors, from round 1's matcher, more degraded pairs"
   $PY training/train_lightglue.py "${COMMON[@]}" --labels "$LABELS" --superpoint $RUNS/superpoint3a/model.pt \
     --run-dir $RUNS/lightglue3 --init $RUNS/lightglue/model.pt --steps 500 --lr 5e-4 --degrade-p 0.85
+  # A second 500-step schedule from there, at a lower LR and on other pairs (seed 1): the first one's
+  # loss was still falling, and this continuation is better on every degraded condition.
+  $PY training/train_lightglue.py "${COMMON[@]}" --labels "$LABELS" --superpoint $RUNS/superpoint3a/model.pt \
+    --run-dir $RUNS/lightglue3b --init $RUNS/lightglue3/model.pt --steps 500 --lr 2e-4 --degrade-p 0.85 --seed 1
   echo "== 5/5 export, checks of the evaluation, evaluation (models/MODEL_CARD.md), golden output"
-  $PY training/export_models.py --superpoint $RUNS/superpoint3a/model_bn.pt --lightglue $RUNS/lightglue3/model.pt
+  $PY training/export_models.py --superpoint $RUNS/superpoint3a/model_bn.pt --lightglue $RUNS/lightglue3b/model.pt
   $PY training/eval_adaptive_depth.py
 else
   echo "ROUND must be 1, 2 or 3" >&2
