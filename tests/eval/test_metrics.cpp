@@ -118,6 +118,37 @@ TEST(Ate, DriftIsMeasured) {
   EXPECT_EQ(r.pairs.size(), data.ground_truth.size());
 }
 
+TEST(Ate, AHoveringTrajectoryFlagsTheAlignmentRotationAsUndetermined) {
+  // A hover: the ground truth moves 1 mm, the estimate is off by up to 0.5 mm. No rotation can
+  // be fitted from that, so the rotation ATE after alignment is arbitrary and must be flagged.
+  Trajectory gt = straightLine(50, 0.0);
+  Trajectory est = gt;
+  for (std::size_t k = 0; k < gt.size(); ++k) {
+    const double a = 0.3 * static_cast<double>(k);
+    gt[k].p = {0.001 * std::cos(a), 0.001 * std::sin(a), 0.0005 * std::sin(2 * a)};
+    est[k].p = gt[k].p + Eigen::Vector3d(0.0005 * std::sin(1.7 * a), 0.0005 * std::cos(1.3 * a), 0.0);
+  }
+  for (const auto kind : {AlignmentKind::kSe3, AlignmentKind::kPositionYaw}) {
+    EvaluationOptions options;
+    options.alignment = kind;
+    const EvaluationResult r = evaluateTrajectory(gt, est, options);
+    EXPECT_TRUE(r.alignment_rotation_undetermined) << toString(kind);
+    EXPECT_GT(r.alignment_rotation_uncertainty_deg, kMaxAlignmentRotationUncertaintyDeg) << toString(kind);
+    EXPECT_LT(r.alignment_spread_m, 0.002) << toString(kind);
+  }
+  // The same errors on a 60 s flight that spreads over metres: well determined.
+  SyntheticDriftOptions o;
+  o.duration_s = 60;
+  const auto data = makeSyntheticDrift(o);
+  for (const auto kind : {AlignmentKind::kSe3, AlignmentKind::kPositionYaw}) {
+    EvaluationOptions options;
+    options.alignment = kind;
+    const EvaluationResult r = evaluateTrajectory(data.ground_truth, data.estimate, options);
+    EXPECT_FALSE(r.alignment_rotation_undetermined) << toString(kind);
+    EXPECT_GT(r.alignment_spread_m, 0.5) << toString(kind);
+  }
+}
+
 TEST(Ate, TooFewPairsExplainsWhy) {
   const Trajectory gt = straightLine(10, 1.0);
   Trajectory est = gt;

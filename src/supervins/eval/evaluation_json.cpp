@@ -37,6 +37,9 @@ nlohmann::json toJson(const EvaluationResult& result, const EvaluationOptions& o
                       {a.rotation(1, 0), a.rotation(1, 1), a.rotation(1, 2)},
                       {a.rotation(2, 0), a.rotation(2, 1), a.rotation(2, 2)}}}};
   j["ground_truth_path_length_m"] = result.ground_truth_path_length_m;
+  j["alignment"]["spread_m"] = result.alignment_spread_m;
+  j["alignment"]["rotation_uncertainty_deg"] = result.alignment_rotation_uncertainty_deg;
+  j["alignment"]["rotation_undetermined"] = result.alignment_rotation_undetermined;
   j["ate"] = {{"translation_m", toJson(result.ate_translation)}, {"rotation_deg", toJson(result.ate_rotation)}};
   nlohmann::json rpe = {{"delta", options.rpe.delta},
                         {"unit", options.rpe.unit == RpeUnit::kMeters ? "m" : "frames"},
@@ -71,6 +74,12 @@ std::string formatEvaluationTable(const EvaluationResult& result, const Evaluati
   out += fmt::format("alignment {}", toString(result.alignment.kind));
   if (result.alignment.kind == AlignmentKind::kSim3) out += fmt::format(" (scale {:.6f})", result.alignment.scale);
   out += "\n";
+  if (result.alignment_rotation_undetermined)
+    out += fmt::format(
+        "warning: the ground truth spreads only {:.4f} m in the directions that fix the alignment's rotation, "
+        "so that rotation is uncertain by ~{:.0f} deg (atan(ATE rmse / spread)): the rotation ATE below is not "
+        "meaningful\n",
+        result.alignment_spread_m, result.alignment_rotation_uncertainty_deg);
   out += fmt::format("  {:<18} {:>10} {:>10} {:>10} {:>10} {:>10} {:>10}\n", "", "rmse", "mean", "median", "std", "min",
                      "max");
   out += fmt::format("ATE ({} poses)\n", result.ate_translation.count);

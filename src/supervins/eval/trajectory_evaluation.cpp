@@ -1,10 +1,32 @@
 #include "supervins/eval/trajectory_evaluation.h"
 
+#include <cmath>
+#include <numbers>
 #include <stdexcept>
+
+#include <Eigen/Eigenvalues>
 
 #include <fmt/format.h>
 
 namespace supervins::eval {
+
+namespace {
+
+// See EvaluationResult::alignment_spread_m.
+double alignmentSpread(const std::vector<Eigen::Vector3d>& positions, AlignmentKind kind) {
+  if (kind == AlignmentKind::kNone || positions.empty()) return 0.0;
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (const auto& p : positions) mean += p;
+  mean /= static_cast<double>(positions.size());
+  Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();
+  for (const auto& p : positions) covariance += (p - mean) * (p - mean).transpose();
+  covariance /= static_cast<double>(positions.size());
+  if (kind == AlignmentKind::kPositionYaw) return std::sqrt(covariance(0, 0) + covariance(1, 1));
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(covariance, Eigen::EigenvaluesOnly);
+  return std::sqrt(std::max(0.0, solver.eigenvalues()(1)));  // ascending: (1) is the middle one
+}
+
+}  // namespace
 
 EvaluationResult evaluateTrajectory(const Trajectory& ground_truth, const Trajectory& estimate,
                                     const EvaluationOptions& options) {
@@ -47,6 +69,13 @@ EvaluationResult evaluateTrajectory(const Trajectory& ground_truth, const Trajec
   result.ate = absoluteErrors(result.ground_truth, result.estimate_aligned);
   result.ate_translation = computeStatistics(result.ate.translation_m);
   result.ate_rotation = computeStatistics(result.ate.rotation_deg);
+  result.alignment_spread_m = alignmentSpread(gt_positions, options.alignment);
+  if (options.alignment != AlignmentKind::kNone) {
+    result.alignment_rotation_uncertainty_deg =
+        std::atan2(result.ate_translation.rmse, result.alignment_spread_m) * 180.0 / std::numbers::pi;
+    result.alignment_rotation_undetermined =
+        result.alignment_rotation_uncertainty_deg > kMaxAlignmentRotationUncertaintyDeg;
+  }
 
   result.rpe = relativeErrors(result.ground_truth, result.estimate_aligned, options.rpe);
   if (!result.rpe.translation_m.empty()) {
