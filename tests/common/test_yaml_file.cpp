@@ -50,5 +50,25 @@ TEST(YamlFile, SyntaxErrorGivesLine) {
   EXPECT_THROW(YamlFile(dir / "none.yaml"), ConfigError);
 }
 
+TEST(YamlFile, ARepeatedKeyIsRefusedWithBothLines) {
+  const auto dir = test::scratchDir("yaml");
+  test::writeText(dir / "d.yaml", "%YAML:1.0\nmax_cnt: 150\nmin_dist: 20\nmax_cnt: 300\n");
+  try {
+    YamlFile yaml(dir / "d.yaml");
+    FAIL() << "a config that sets max_cnt twice was accepted";
+  } catch (const InputError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("d.yaml:4"), std::string::npos) << what;
+    EXPECT_NE(what.find("'max_cnt'"), std::string::npos) << what;
+    EXPECT_NE(what.find("line 2"), std::string::npos) << what;
+  }
+  // Nested maps too (e.g. a matrix written with two `data` entries).
+  test::writeText(dir / "e.yaml", "M:\n  rows: 1\n  cols: 1\n  data: [1]\n  data: [2]\n");
+  EXPECT_THROW(YamlFile(dir / "e.yaml"), InputError);
+  // The same key in two different maps is fine.
+  test::writeText(dir / "f.yaml", "A: {rows: 1, cols: 1, data: [1]}\nB: {rows: 1, cols: 1, data: [2]}\n");
+  EXPECT_NO_THROW(YamlFile(dir / "f.yaml"));
+}
+
 }  // namespace
 }  // namespace supervins

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <fstream>
 #include <sstream>
+#include <unordered_map>
 
 #include <fmt/format.h>
 
@@ -26,6 +27,27 @@ std::string dropOpenCvDirective(std::string text) {
   return text;
 }
 
+// yaml-cpp keeps every entry of a map with a repeated key and a lookup returns one of them, so
+// a config that sets a key twice would silently use one value. Refuse it, naming both lines.
+void rejectDuplicateKeys(const YAML::Node& node, const std::string& path) {
+  if (node.IsSequence()) {
+    for (const auto& item : node) rejectDuplicateKeys(item, path);
+    return;
+  }
+  if (!node.IsMap()) return;
+  std::unordered_map<std::string, int> first_line;
+  for (const auto& entry : node) {
+    if (entry.first.IsScalar()) {
+      const int line = entry.first.Mark().line + 1;
+      const auto [it, inserted] = first_line.emplace(entry.first.Scalar(), line);
+      if (!inserted)
+        throw InputError(path, static_cast<std::size_t>(line),
+                         fmt::format("key '{}' is set twice (first on line {})", entry.first.Scalar(), it->second));
+    }
+    rejectDuplicateKeys(entry.second, path);
+  }
+}
+
 }  // namespace
 
 YamlFile::YamlFile(const std::filesystem::path& path) : path_(path.string()) {
@@ -41,6 +63,7 @@ YamlFile::YamlFile(const std::filesystem::path& path) : path_(path.string()) {
     throw InputError(path_, static_cast<std::size_t>(e.mark.line + 1), fmt::format("YAML syntax error: {}", e.msg));
   }
   if (!root_.IsMap()) throw InputError(path_, 0, "expected a YAML map at the top level");
+  rejectDuplicateKeys(root_, path_);
 }
 
 bool YamlFile::has(const std::string& key) const {
