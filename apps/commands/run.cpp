@@ -6,6 +6,7 @@
 #include <opencv2/core.hpp>
 
 #include "commands/commands.h"
+#include "commands/dataset_config.h"
 #include "commands/run_loop.h"
 #include "supervins/config/vins_config.h"
 #include "supervins/io/atomic_file.h"
@@ -36,16 +37,7 @@ struct RunArguments {
 void runOdometry(const RunArguments& args) {
   const EurocDataset dataset(args.dataset);
 
-  VinsConfigOptions config_options;
-  if (args.mono) config_options.num_cameras = 1;
-  if (args.stereo) config_options.num_cameras = 2;
-  config_options.dataset.source = dataset.root().string();
-  config_options.dataset.cam0 = dataset.cam0();
-  config_options.dataset.cam1 = dataset.cam1();
-  config_options.dataset.imu = dataset.imuCalibration();
-  const VinsConfig config = readVinsConfig(args.config, config_options);
-  for (const auto& line : config.provenance) spdlog::debug("{}", line);
-  for (const auto& key : config.unknown_keys) spdlog::warn("{}: key '{}' is not used (a typo?)", args.config, key);
+  const VinsConfig config = readDatasetVinsConfig(dataset, args.config, args.mono, args.stereo);
 
   PipelineOptions options;
   options.frontend = args.frontend;
