@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 
 #include "supervins/common/error.h"
+#include "supervins/frontend/stereo_klt_match.h"
 #include "supervins/frontend/track_arrays.h"
 
 namespace supervins {
@@ -14,6 +15,7 @@ namespace supervins {
 namespace {
 
 using frontend_detail::keepFlagged;
+using frontend_detail::matchRightByKlt;
 using frontend_detail::toEigen;
 
 features::KltOptions temporalKltOptions(const FrontendConfig& c) {
@@ -174,18 +176,8 @@ void KltFeatureTracker::detectNewFeatures(const cv::Mat& image) {
 
 void KltFeatureTracker::matchRight(const cv::Mat& right_image) {
   right_pyramid_.build(right_image, config_.klt_window, config_.klt_levels);
-  stereo_klt_.track(current_pyramid_, right_pyramid_, points_, right_points_, right_status_);
-  right_xy_.resize(points_.size());
-  for (std::size_t i = 0; i < points_.size(); ++i) {
-    if (!right_status_[i]) continue;
-    right_xy_[i] = cameras_.cam1->liftToNormalizedPlane(toEigen(right_points_[i]));
-    if (epipolar_check_ && !epipolar_check_->accepts(xy_[i], right_xy_[i])) {
-      right_status_[i] = 0;
-      ++stats_.stereo_rejected;
-      continue;
-    }
-    ++stats_.stereo_matched;
-  }
+  matchRightByKlt(stereo_klt_, current_pyramid_, right_pyramid_, points_, xy_, *cameras_.cam1,
+                  epipolar_check_ ? &*epipolar_check_ : nullptr, right_points_, right_xy_, right_status_, stats_);
 }
 
 FeatureFrame KltFeatureTracker::makeFrame(TimestampNs t, double dt) const {

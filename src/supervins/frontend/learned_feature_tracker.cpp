@@ -9,6 +9,7 @@
 #include <fmt/format.h>
 
 #include "supervins/common/error.h"
+#include "supervins/frontend/stereo_klt_match.h"
 #include "supervins/frontend/track_arrays.h"
 
 namespace supervins {
@@ -16,6 +17,7 @@ namespace supervins {
 namespace {
 
 using frontend_detail::keepFlagged;
+using frontend_detail::matchRightByKlt;
 using frontend_detail::toEigen;
 using frontend_detail::toPoint;
 
@@ -399,23 +401,8 @@ void LearnedFeatureTracker::matchRightWithKlt(const cv::Mat& left_image, const c
   right_pyramid_.build(right_image, config_.klt_window, config_.klt_levels);
   learned_stats_.stereo_extract_ms = msSince(t0);
   t0 = std::chrono::steady_clock::now();
-  const std::size_t n = ids_.size();
-  right_uv_.resize(n);
-  right_xy_.resize(n);
-  right_status_.assign(n, 0);
-  if (n > 0) {
-    stereo_klt_.track(previous_pyramid_, right_pyramid_, uv_, right_uv_, right_status_);
-    for (std::size_t i = 0; i < n; ++i) {
-      if (!right_status_[i]) continue;
-      right_xy_[i] = cameras_.cam1->liftToNormalizedPlane(toEigen(right_uv_[i]));
-      if (epipolar_check_ && !epipolar_check_->accepts(xy_[i], right_xy_[i])) {
-        right_status_[i] = 0;
-        ++stats_.stereo_rejected;
-        continue;
-      }
-      ++stats_.stereo_matched;
-    }
-  }
+  matchRightByKlt(stereo_klt_, previous_pyramid_, right_pyramid_, uv_, xy_, *cameras_.cam1,
+                  epipolar_check_ ? &*epipolar_check_ : nullptr, right_uv_, right_xy_, right_status_, stats_);
   learned_stats_.stereo_ms = msSince(t0);
 }
 
