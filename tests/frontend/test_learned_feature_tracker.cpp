@@ -23,6 +23,7 @@
 
 #include "supervins/camera/pinhole_radtan.h"
 #include "supervins/common/error.h"
+#include "supervins/common/yaml_file.h"
 #include "supervins/features/homography_ransac.h"
 #include "supervins/frontend/learned_feature_tracker.h"
 #include "support/test_support.h"
@@ -488,6 +489,36 @@ TEST(LearnedFeatureTracker, MissingWeightsNameTheKey) {
 TEST(LearnedFeatureTracker, WrongImageSizeIsAnInputError) {
   auto tracker = makeTracker(shippedConfig(), monoCameras());
   EXPECT_THROW(tracker->track({0, cv::Mat(100, 100, CV_8UC1, cv::Scalar(0)), {}}), InputError);
+}
+
+}  // namespace
+}  // namespace supervins
+
+namespace supervins {
+namespace {
+
+// The named-choice keys read their values and refuse anything else, listing the choices.
+TEST(LearnedTrackerConfig, ChoiceKeysReadTheirValuesAndNameTheChoicesOnError) {
+  const auto dir = test::scratchDir("learned_config");
+  test::writeText(dir / "ok.yaml", "learned_ransac_model: fundamental\nlearned_stereo_matcher: lightglue\n");
+  const LearnedTrackerConfig ok = readLearnedTrackerConfig(YamlFile(dir / "ok.yaml"), dir);
+  EXPECT_EQ(ok.ransac_model, LearnedRansacModel::kFundamental);
+  EXPECT_EQ(ok.stereo_matcher, LearnedStereoMatcher::kLightGlue);
+
+  const auto expectRefused = [&](const std::string& text, const std::string& key, const std::string& choices) {
+    test::writeText(dir / "bad.yaml", text);
+    try {
+      readLearnedTrackerConfig(YamlFile(dir / "bad.yaml"), dir);
+      FAIL() << text << " was accepted";
+    } catch (const ConfigError& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find(key), std::string::npos) << what;
+      EXPECT_NE(what.find(choices), std::string::npos) << what;
+    }
+  };
+  expectRefused("learned_ransac_model: affine\n", "learned_ransac_model",
+                "must be homography, fundamental or none, found 'affine'");
+  expectRefused("learned_stereo_matcher: sgbm\n", "learned_stereo_matcher", "must be lightglue or klt, found 'sgbm'");
 }
 
 }  // namespace

@@ -1,5 +1,8 @@
 #include "supervins/frontend/learned_tracker_config.h"
 
+#include <cstddef>
+#include <utility>
+
 #include <fmt/format.h>
 
 #include "supervins/common/error.h"
@@ -20,6 +23,20 @@ bool readSwitch(const YamlFile& yaml, const std::string& key, bool fallback) {
   if (text == "1" || text == "true" || text == "True") return true;
   if (text == "0" || text == "false" || text == "False") return false;
   yaml.fail(key, fmt::format("expected 0 or 1, found '{}'", text));
+}
+
+// A key whose value names one of `choices` ("a", "b" or "c"); `fallback` when the key is absent.
+template <typename Enum, std::size_t N>
+Enum readChoice(const YamlFile& yaml, const std::string& key, const std::pair<const char*, Enum> (&choices)[N],
+                Enum fallback) {
+  if (!yaml.has(key)) return fallback;
+  const std::string value = yaml.getString(key);
+  std::string names;
+  for (std::size_t i = 0; i < N; ++i) {
+    if (value == choices[i].first) return choices[i].second;
+    names += fmt::format("{}{}", i == 0 ? "" : (i + 1 == N ? " or " : ", "), choices[i].first);
+  }
+  yaml.fail(key, fmt::format("must be {}, found '{}'", names, value));
 }
 
 }  // namespace
@@ -74,30 +91,16 @@ LearnedTrackerConfig readLearnedTrackerConfig(const YamlFile& yaml, const std::f
   c.nms_radius = yaml.getInt("superpoint_nms_radius", c.nms_radius);
   c.depth_confidence = yaml.getDouble("lightglue_depth_confidence", c.depth_confidence);
   c.width_confidence = yaml.getDouble("lightglue_width_confidence", c.width_confidence);
-  if (yaml.has("learned_ransac_model")) {
-    const std::string model = yaml.getString("learned_ransac_model");
-    if (model == "homography") {
-      c.ransac_model = LearnedRansacModel::kHomography;
-    } else if (model == "fundamental") {
-      c.ransac_model = LearnedRansacModel::kFundamental;
-    } else if (model == "none") {
-      c.ransac_model = LearnedRansacModel::kNone;
-    } else {
-      yaml.fail("learned_ransac_model", fmt::format("must be homography, fundamental or none, found '{}'", model));
-    }
-  }
+  constexpr std::pair<const char*, LearnedRansacModel> kRansacModels[] = {
+      {"homography", LearnedRansacModel::kHomography},
+      {"fundamental", LearnedRansacModel::kFundamental},
+      {"none", LearnedRansacModel::kNone}};
+  c.ransac_model = readChoice(yaml, "learned_ransac_model", kRansacModels, c.ransac_model);
   c.recovery_frames = yaml.getInt("recovery_frames", c.recovery_frames);
   c.stereo = readSwitch(yaml, "learned_stereo", c.stereo);
-  if (yaml.has("learned_stereo_matcher")) {
-    const std::string matcher = yaml.getString("learned_stereo_matcher");
-    if (matcher == "lightglue") {
-      c.stereo_matcher = LearnedStereoMatcher::kLightGlue;
-    } else if (matcher == "klt") {
-      c.stereo_matcher = LearnedStereoMatcher::kKlt;
-    } else {
-      yaml.fail("learned_stereo_matcher", fmt::format("must be lightglue or klt, found '{}'", matcher));
-    }
-  }
+  constexpr std::pair<const char*, LearnedStereoMatcher> kStereoMatchers[] = {
+      {"lightglue", LearnedStereoMatcher::kLightGlue}, {"klt", LearnedStereoMatcher::kKlt}};
+  c.stereo_matcher = readChoice(yaml, "learned_stereo_matcher", kStereoMatchers, c.stereo_matcher);
   c.klt_refine = readSwitch(yaml, "learned_klt_refine", c.klt_refine);
   c.klt_max_px = yaml.getDouble("learned_klt_max_px", c.klt_max_px);
   c.klt_continue = readSwitch(yaml, "learned_klt_continue", c.klt_continue);
