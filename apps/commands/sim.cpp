@@ -44,6 +44,7 @@ void registerSimCommand(CLI::App& app) {
     std::vector<std::string> only;
     int threads = 0;
     bool overwrite = false;
+    bool depth = false;
   };
   auto o = std::make_shared<Options>();
   auto* preset = cmd->add_option("--preset", o->preset,
@@ -62,6 +63,8 @@ void registerSimCommand(CLI::App& app) {
   auto* duration = cmd->add_option("--duration", o->duration, "Seconds to simulate")->check(CLI::PositiveNumber);
   auto* threads = cmd->add_option("--threads", o->threads, "Worker threads (default 2)")->check(CLI::Range(1, 256));
   cmd->add_flag("--overwrite", o->overwrite, "Replace an existing mav0/ in the output folder");
+  cmd->add_flag("--depth", o->depth,
+                "Also write ground-truth depth and camera poses per image (camN/depth/, docs/simulator.md)");
   trajectory->excludes(suite);
   cmd->callback([o, preset, config, suite, trajectory, seed, duration, threads] {
     if (preset->count() == 0 && config->count() == 0 && suite->count() == 0)
@@ -87,6 +90,7 @@ void registerSimCommand(CLI::App& app) {
                    bool overwrite) {
       sim::SimOutputOptions options;
       options.overwrite = overwrite;
+      options.depth = o->depth;
       const sim::SimSummary s = sim::simulateSequence(c, source, out, options, progress);
       spdlog::info("sim: wrote {} {} frames and {} IMU samples to {} in {} ({:.1f} s, {:.2f} sub-frames per image)",
                    s.frames, c.rig.stereo ? "stereo" : "mono", s.imu_samples, out.string(), clock(s.elapsed_s),
@@ -111,7 +115,8 @@ void registerSimCommand(CLI::App& app) {
         text << saved.rdbuf();
         std::error_code ec;
         if (!o->overwrite && text.str() == sim::simConfigToYaml(c) &&
-            std::filesystem::is_regular_file(out / "mav0" / "cam0" / "data.csv", ec)) {
+            std::filesystem::is_regular_file(out / "mav0" / "cam0" / "data.csv", ec) &&
+            (!o->depth || std::filesystem::is_regular_file(out / "mav0" / "cam0" / "depth" / "data.csv", ec))) {
           spdlog::info("sim: {} is up to date", sequence.name);
           continue;
         }

@@ -159,6 +159,38 @@ TEST(Rendering, VectorisedRendererAgreesWithScalarRayCast) {
   EXPECT_GE(agree, checked - 2) << agree << " of " << checked;
 }
 
+TEST(Rendering, DepthIsTheScalarRayCastsHitAlongTheOpticalAxis) {
+  const Trajectory path = proceduralTrajectory(20.0, 0);
+  std::vector<Eigen::Vector3d> points;
+  for (const auto& p : path) points.push_back(p.p);
+  const TextureLibrary textures = TextureLibrary::procedural(4, 64, 3);
+  const Scene scene = buildScene(SceneConfig{}, points, textures, 7);
+  const camera::PinholeRadtan model = eurocCamera();
+  const CameraRays rays(model);
+  Renderer renderer(scene, textures, RendererOptions{4.0f, 2});
+  std::vector<float> depth;
+  for (const std::size_t k : {200u, 800u, 1500u}) {
+    const Eigen::Isometry3d T_wc = path[k].isometry() * RigConfig::eurocCam0().T_B_S;
+    renderer.depth(rays, T_wc, depth);
+    ASSERT_EQ(depth.size(), static_cast<std::size_t>(model.width() * model.height()));
+    int checked = 0, agree = 0;
+    for (int v = 2; v < model.height(); v += 13) {
+      for (int u = 3; u < model.width(); u += 17) {
+        const Eigen::Vector3d ray_camera = model.unproject(Eigen::Vector2d(u, v)).normalized();
+        const auto hit = scene.intersect(T_wc.translation(), T_wc.linear() * ray_camera);
+        ASSERT_TRUE(hit.has_value()) << "inside the room every ray hits something";
+        const double expected = hit->distance * ray_camera.z();
+        const double got = depth[static_cast<std::size_t>(v * model.width() + u)];
+        ++checked;
+        // Float slab tests on rays of unit z against the double ray cast: a few 1e-6 relative.
+        agree += std::abs(got - expected) < 1e-4 * expected + 1e-5 ? 1 : 0;
+      }
+    }
+    // Exactly on an edge the float and double casts may pick different boxes; nothing else differs.
+    EXPECT_GE(agree, checked - 2) << "pose " << k << ": " << agree << " of " << checked;
+  }
+}
+
 TEST(Rendering, MipLevelsAreAreaAveragesAndMirroringIsSeamless) {
   cv::Mat base(64, 64, CV_32F);
   for (int y = 0; y < 64; ++y)

@@ -10,6 +10,9 @@
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
+#include <opencv2/imgcodecs.hpp>
+
+#include "supervins/camera/camera_factory.h"
 #include "supervins/common/so3.h"
 #include "supervins/io/euroc_dataset.h"
 #include "supervins/io/trajectory_io.h"
@@ -178,6 +181,120 @@ TEST(SimCommand, FliesTheRealEurocTrajectoryWhenPresent) {
     EXPECT_LT((it->p - gt[k].pose.p).norm(), 0.02) << k;
     EXPECT_LT(so3::angleBetween(it->q, gt[k].pose.q), 0.02) << k;
   }
+}
+
+/// One row of camN/depth/data.csv.
+struct DepthRow {
+  TimestampNs t = 0;
+  std::string file;
+  Eigen::Isometry3d T_wc = Eigen::Isometry3d::Identity();
+};
+
+std::vector<DepthRow> readDepthList(const fs::path& csv) {
+  std::stringstream text(test::readText(csv));
+  std::string line;
+  std::getline(text, line);
+  EXPECT_EQ(line.rfind("#timestamp [ns],filename,p_WC_x [m]", 0), 0u) << line;
+  std::vector<DepthRow> rows;
+  while (std::getline(text, line)) {
+    std::vector<std::string> fields;
+    std::stringstream cells(line);
+    std::string cell;
+    while (std::getline(cells, cell, ',')) fields.push_back(cell);
+    EXPECT_EQ(fields.size(), 9u) << line;
+    if (fields.size() != 9u) continue;
+    DepthRow row;
+    row.t = std::stoll(fields[0]);
+    row.file = fields[1];
+    row.T_wc.translation() = Eigen::Vector3d(std::stod(fields[2]), std::stod(fields[3]), std::stod(fields[4]));
+    row.T_wc.linear() =
+        Eigen::Quaterniond(std::stod(fields[5]), std::stod(fields[6]), std::stod(fields[7]), std::stod(fields[8]))
+            .normalized()
+            .toRotationMatrix();
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+/// Fraction of the pixels of view A (with a depth, projecting inside B) whose depth, moved into
+/// view B, agrees with B's depth there (bilinear; 1 % + 5 mm), and how many were compared.
+std::pair<double, int> depthAgreement(const camera::CameraModel& model_a, const cv::Mat& depth_a,
+                                      const Eigen::Isometry3d& T_w_a, const camera::CameraModel& model_b,
+                                      const cv::Mat& depth_b, const Eigen::Isometry3d& T_w_b) {
+  const Eigen::Isometry3d T_b_a = T_w_b.inverse() * T_w_a;
+  int compared = 0, agree = 0;
+  for (int v = 0; v < depth_a.rows; v += 3) {
+    for (int u = 0; u < depth_a.cols; u += 3) {
+      const double z = depth_a.at<std::uint16_t>(v, u) * 1e-3;
+      if (z <= 0.0) continue;
+      const Eigen::Vector3d ray = model_a.unproject(Eigen::Vector2d(u, v));
+      const Eigen::Vector3d X_b = T_b_a * (z / ray.z() * ray);
+      Eigen::Vector2d uv;
+      if (X_b.z() <= 0.05 || !model_b.project(X_b, uv, nullptr)) continue;
+      if (uv.x() < 0.0 || uv.y() < 0.0 || uv.x() > depth_b.cols - 1.001 || uv.y() > depth_b.rows - 1.001) continue;
+      const int u0 = static_cast<int>(uv.x()), v0 = static_cast<int>(uv.y());
+      const double fu = uv.x() - u0, fv = uv.y() - v0;
+      auto at = [&](int du, int dv) { return depth_b.at<std::uint16_t>(v0 + dv, u0 + du) * 1e-3; };
+      const double zb = (1 - fv) * ((1 - fu) * at(0, 0) + fu * at(1, 0)) + fv * ((1 - fu) * at(0, 1) + fu * at(1, 1));
+      ++compared;
+      agree += std::abs(zb - X_b.z()) < 0.01 * X_b.z() + 0.005 ? 1 : 0;
+    }
+  }
+  return {compared > 0 ? static_cast<double>(agree) / compared : 0.0, compared};
+}
+
+TEST(SimCommand, DepthAndCameraPosesAreTheGroundTruthOfEveryImage) {
+  const fs::path dir = test::scratchDir("out");
+  test::writeText(dir / "tiny.yaml", tinyConfig("normal"));
+  runSim(fmt::format("--config {} --out {} --duration 1.0 --depth", (dir / "tiny.yaml").string(),
+                     (dir / "seq").string()));
+  const EurocDataset dataset(dir / "seq");
+  const auto& gt = *dataset.groundTruth();
+  const std::vector<CameraCalibration> calibrations = {dataset.cam0(), *dataset.cam1()};
+  std::vector<std::vector<DepthRow>> lists;
+  std::vector<std::vector<cv::Mat>> depths;
+  for (int c = 0; c < 2; ++c) {
+    const fs::path folder = dir / "seq" / "mav0" / fmt::format("cam{}", c) / "depth";
+    lists.push_back(readDepthList(folder / "data.csv"));
+    ASSERT_EQ(lists[c].size(), dataset.frames().size()) << "one depth image per image";
+    depths.emplace_back();
+    for (std::size_t f = 0; f < lists[c].size(); ++f) {
+      const DepthRow& row = lists[c][f];
+      EXPECT_EQ(row.t, dataset.frames()[f].t);
+      // The pose is the ground-truth body pose at the image time (a frame every 10th IMU
+      // sample) times the camera extrinsics.
+      const Eigen::Isometry3d expected = gt[10 * f].pose.isometry() * calibrations[c].T_B_S;
+      EXPECT_LT((row.T_wc.translation() - expected.translation()).norm(), 1e-9) << c << " " << f;
+      EXPECT_TRUE(row.T_wc.linear().isApprox(expected.linear(), 1e-9)) << c << " " << f;
+      const cv::Mat depth = cv::imread((folder / "data" / row.file).string(), cv::IMREAD_UNCHANGED);
+      ASSERT_EQ(depth.type(), CV_16UC1) << row.file;
+      ASSERT_EQ(depth.cols, 188);
+      ASSERT_EQ(depth.rows, 120);
+      EXPECT_EQ(cv::countNonZero(depth), depth.total()) << "inside the room every pixel sees a surface";
+      depths[c].push_back(depth);
+    }
+  }
+  // Depth moved by the true relative pose lands on the other view's depth: between frames of
+  // one camera and between the two cameras of a frame. A wrong relative pose (frame 0's pose
+  // used for frame 10) does not: that is what makes the check able to fail. Measured: 0.95-0.99
+  // agree with the true poses (the rest are box edges, where bilinear interpolation mixes two
+  // surfaces, and occlusions: a few percent of these 188 x 120 images), 0.07 with the wrong one.
+  const auto model0 = camera::makeCameraModel(calibrations[0]);
+  const auto model1 = camera::makeCameraModel(calibrations[1]);
+  for (const std::size_t b : {1u, 4u, 10u}) {
+    const auto [fraction, compared] = depthAgreement(*model0, depths[0][0], lists[0][0].T_wc, *model0,
+                                                     depths[0][b], lists[0][b].T_wc);
+    EXPECT_GT(compared, 1000) << b;
+    EXPECT_GT(fraction, 0.9) << "cam0 frame 0 -> " << b << " over " << compared << " pixels";
+  }
+  const auto [stereo, stereo_compared] =
+      depthAgreement(*model0, depths[0][5], lists[0][5].T_wc, *model1, depths[1][5], lists[1][5].T_wc);
+  EXPECT_GT(stereo_compared, 1000);
+  EXPECT_GT(stereo, 0.9) << "cam0 -> cam1, frame 5";
+  const auto [wrong, wrong_compared] =
+      depthAgreement(*model0, depths[0][0], lists[0][0].T_wc, *model0, depths[0][10], lists[0][0].T_wc);
+  EXPECT_GT(wrong_compared, 1000);
+  EXPECT_LT(wrong, 0.5) << "frame 0 -> 10 with frame 0's pose";
 }
 
 /// A suite entry: the tiny config indented under a list item with a name.

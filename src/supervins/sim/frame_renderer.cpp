@@ -81,6 +81,11 @@ int FrameRenderer::subframeCount(double t) const {
   return std::clamp(needed, lo, hi);
 }
 
+const std::vector<float>& FrameRenderer::renderDepth(double t) {
+  renderer_.depth(rays_, cameraPose(t), depth_);
+  return depth_;
+}
+
 const cv::Mat& FrameRenderer::render(double t, std::uint64_t frame_index) {
   const int count = subframeCount(t);
   last_subframes_ = count;

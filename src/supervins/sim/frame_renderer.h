@@ -28,6 +28,10 @@ class FrameRenderer {
   /// seeds the jitter and the noise. The returned image is valid until the next call.
   const cv::Mat& render(double t, std::uint64_t frame_index);
 
+  /// Depth [m] along the optical axis at every pixel centre, seen from cameraPose(t) (the
+  /// exposure centre; 0 where nothing is hit), row-major; valid until the next call.
+  const std::vector<float>& renderDepth(double t);
+
   /// The sub-frame count render() would use for the exposure centred at t.
   int subframeCount(double t) const;
   /// T_world_camera at simulation time t.
@@ -54,6 +58,7 @@ class FrameRenderer {
   std::vector<RenderSample> samples_;
   std::vector<float> radiance_;
   std::vector<float> scratch_;
+  std::vector<float> depth_;
   cv::Mat image_;
   int last_subframes_ = 0;
 };

@@ -146,6 +146,49 @@ void Renderer::render(const CameraRays& rays, std::span<const RenderSample> samp
     renderTile(rays, tiles[static_cast<std::size_t>(t)], samples, views_, jitter, footprint_scale, out);
 }
 
+void Renderer::nearestHits(const RayTile& tile, const BoxView* view, int n, const float* rx, const float* ry,
+                           float* best_t, std::int32_t* best_box) const {
+  // Boxes whose bounding sphere overlaps the tile's cone: angle(centre, axis) <= a + b.
+  std::uint32_t candidates[kMaxBoxes];
+  const std::size_t box_count = scene_.boxes.size();
+  std::size_t count = 0;
+  for (std::size_t b = 0; b < box_count; ++b) {
+    const BoxView& v = view[b];
+    if (v.interior || v.contains_camera ||
+        v.centre_direction.dot(tile.axis) >= tile.cos_half_angle * v.cos_b - tile.sin_half_angle * v.sin_b)
+      candidates[count++] = static_cast<std::uint32_t>(b);
+  }
+  std::fill(best_t, best_t + n, std::numeric_limits<float>::infinity());
+  std::fill(best_box, best_box + n, -1);
+  for (std::size_t c = 0; c < count; ++c) {
+    const BoxView& v = view[candidates[c]];
+    if (v.interior)
+      intersectInterior(v.R, v.lo, v.hi, static_cast<std::int32_t>(candidates[c]), n, rx, ry, best_t, best_box);
+    else
+      intersectSolid(v.R, v.lo, v.hi, static_cast<std::int32_t>(candidates[c]), n, rx, ry, best_t, best_box);
+  }
+}
+
+void Renderer::depth(const CameraRays& rays, const Eigen::Isometry3d& T_world_camera, std::vector<float>& depth) {
+  depth.resize(static_cast<std::size_t>(rays.width()) * static_cast<std::size_t>(rays.height()));
+  const RenderSample sample{T_world_camera, Eigen::Vector2f::Zero()};
+  prepareViews(std::span<const RenderSample>(&sample, 1), views_);
+  const auto& tiles = rays.tiles();
+  const int tile_count = static_cast<int>(tiles.size());
+  float* out = depth.data();
+#pragma omp parallel for schedule(dynamic, 4) num_threads(options_.threads)
+  for (int t = 0; t < tile_count; ++t) {
+    const RayTile& tile = tiles[static_cast<std::size_t>(t)];
+    alignas(64) float best_t[kMaxTilePixels];
+    alignas(64) std::int32_t best_box[kMaxTilePixels];
+    const int n = static_cast<int>(tile.count);
+    nearestHits(tile, views_.data(), n, rays.x.data() + tile.begin, rays.y.data() + tile.begin, best_t, best_box);
+    // The rays are (x, y, 1) in the camera frame, so the ray parameter of a hit is its depth.
+    const std::uint32_t* index = rays.image_index.data() + tile.begin;
+    for (int i = 0; i < n; ++i) out[index[i]] = best_box[i] < 0 ? 0.0f : best_t[i];
+  }
+}
+
 void Renderer::renderTile(const CameraRays& rays, const RayTile& tile, std::span<const RenderSample> samples,
                           const std::vector<BoxView>& views, bool jitter, float footprint_scale,
                           float* radiance) const {
@@ -154,7 +197,6 @@ void Renderer::renderTile(const CameraRays& rays, const RayTile& tile, std::span
   alignas(64) float best_t[kMaxTilePixels];
   alignas(64) float accumulated[kMaxTilePixels];
   alignas(64) std::int32_t best_box[kMaxTilePixels];
-  std::uint32_t candidates[kMaxBoxes];
 
   const int n = static_cast<int>(tile.count);
   const std::size_t begin = tile.begin;
@@ -188,23 +230,7 @@ void Renderer::renderTile(const CameraRays& rays, const RayTile& tile, std::span
       std::copy(x, x + n, rx);
       std::copy(y, y + n, ry);
     }
-    // Boxes whose bounding sphere overlaps the tile's cone: angle(centre, axis) <= a + b.
-    std::size_t count = 0;
-    for (std::size_t b = 0; b < box_count; ++b) {
-      const BoxView& v = view[b];
-      if (v.interior || v.contains_camera ||
-          v.centre_direction.dot(tile.axis) >= tile.cos_half_angle * v.cos_b - tile.sin_half_angle * v.sin_b)
-        candidates[count++] = static_cast<std::uint32_t>(b);
-    }
-    std::fill(best_t, best_t + n, std::numeric_limits<float>::infinity());
-    std::fill(best_box, best_box + n, -1);
-    for (std::size_t c = 0; c < count; ++c) {
-      const BoxView& v = view[candidates[c]];
-      if (v.interior)
-        intersectInterior(v.R, v.lo, v.hi, static_cast<std::int32_t>(candidates[c]), n, rx, ry, best_t, best_box);
-      else
-        intersectSolid(v.R, v.lo, v.hi, static_cast<std::int32_t>(candidates[c]), n, rx, ry, best_t, best_box);
-    }
+    nearestHits(tile, view, n, rx, ry, best_t, best_box);
     for (int i = 0; i < n; ++i) {
       if (best_box[i] < 0) continue;  // only outside a room: nothing to see
       const BoxView& v = view[best_box[i]];

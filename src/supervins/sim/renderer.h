@@ -46,6 +46,11 @@ class Renderer {
   void render(const CameraRays& rays, std::span<const RenderSample> samples, std::vector<float>& radiance,
               bool jitter = false);
 
+  /// Depth along the camera's z axis [m] of the nearest surface at every pixel centre (no
+  /// jitter), seen from `T_world_camera`, row-major into `depth`; 0 where a ray meets nothing
+  /// (only possible outside a room). The ground truth for correspondences between frames.
+  void depth(const CameraRays& rays, const Eigen::Isometry3d& T_world_camera, std::vector<float>& depth);
+
  private:
   struct MaterialView {
     const MipmappedTexture* texture;
@@ -68,6 +73,10 @@ class Renderer {
     bool interior;
     std::uint32_t box;
   };
+  /// Nearest box hit by each of the tile's `n` rays (x, y, 1) of one camera pose's `view`:
+  /// ray parameter in best_t (infinity where none) and box index in best_box (-1 where none).
+  void nearestHits(const RayTile& tile, const BoxView* view, int n, const float* rx, const float* ry, float* best_t,
+                   std::int32_t* best_box) const;
   void prepareViews(std::span<const RenderSample> samples, std::vector<BoxView>& views) const;
   void renderTile(const CameraRays& rays, const RayTile& tile, std::span<const RenderSample> samples,
                   const std::vector<BoxView>& views, bool jitter, float footprint_scale, float* radiance) const;

@@ -28,6 +28,20 @@ namespace fs = std::filesystem;
 
 namespace {
 
+/// Depth [m] as 16-bit millimetres, rounded: 0 where nothing was hit and beyond 65.535 m, so
+/// that a reader never sees a clipped depth as a true one.
+void encodeDepthMillimetres(const std::vector<float>& depth_m, int width, int height, cv::Mat& out) {
+  out.create(height, width, CV_16U);
+  for (int v = 0; v < height; ++v) {
+    auto* row = out.ptr<std::uint16_t>(v);
+    const float* in = depth_m.data() + static_cast<std::size_t>(v) * static_cast<std::size_t>(width);
+    for (int u = 0; u < width; ++u) {
+      const float mm = std::round(in[u] * 1000.0f);
+      row[u] = (mm >= 1.0f && mm <= 65535.0f) ? static_cast<std::uint16_t>(mm) : std::uint16_t{0};
+    }
+  }
+}
+
 constexpr const char* kEurocPrefix = "euroc:";
 constexpr const char* kGroundTruthFolder = "data/real/openvins_euroc_groundtruth";
 /// Stamp of simulation time 0 for the procedural path (2020-09-13): EuRoC-like magnitudes.
@@ -218,6 +232,11 @@ SimSummary simulateSequence(const SimConfig& config, const std::string& source, 
   const auto frames =
       static_cast<std::size_t>(std::floor(config.duration_s * 1e9 / static_cast<double>(camera_period) + 1e-9)) + 1;
   std::vector<std::string> lists(cameras.size(), "#timestamp [ns],filename\n");
+  std::vector<std::string> depth_lists(cameras.size(),
+                                       "#timestamp [ns],filename,p_WC_x [m],p_WC_y [m],p_WC_z [m],q_WC_w,q_WC_x,q_WC_y,"
+                                       "q_WC_z\n");
+  std::vector<std::vector<unsigned char>> encoded_depth(cameras.size());
+  cv::Mat depth_mm;
   std::vector<std::vector<unsigned char>> encoded(cameras.size());
   const std::vector<int> png_parameters = {cv::IMWRITE_PNG_COMPRESSION, options.png_compression};
   SimSummary summary;
@@ -232,6 +251,16 @@ SimSummary simulateSequence(const SimConfig& config, const std::string& source, 
       summary.max_subframes = std::max(summary.max_subframes, renderers[c]->lastSubframes());
       if (!cv::imencode(".png", image, encoded[c], png_parameters))
         throw std::runtime_error(fmt::format("sim: PNG encoding failed for {}", name));
+      if (options.depth) {
+        encodeDepthMillimetres(renderers[c]->renderDepth(toSeconds(offset)), image.cols, image.rows, depth_mm);
+        if (!cv::imencode(".png", depth_mm, encoded_depth[c], png_parameters))
+          throw std::runtime_error(fmt::format("sim: PNG encoding failed for depth {}", name));
+        const Eigen::Isometry3d T_wc = renderers[c]->cameraPose(toSeconds(offset));
+        const Eigen::Quaterniond q(T_wc.linear());
+        const Eigen::Vector3d p = T_wc.translation();
+        fmt::format_to(std::back_inserter(depth_lists[c]), "{},{},{},{},{},{},{},{},{}\n", stamp, name, p.x(), p.y(),
+                       p.z(), q.w(), q.x(), q.y(), q.z());
+      }
     }
     for (std::size_t c = 0; c < cameras.size(); ++c) {
       const fs::path path = mav0 / fmt::format("cam{}", c) / "data" / name;
@@ -239,6 +268,12 @@ SimSummary simulateSequence(const SimConfig& config, const std::string& source, 
         stream.write(reinterpret_cast<const char*>(encoded[c].data()), static_cast<std::streamsize>(encoded[c].size()));
       });
       lists[c] += fmt::format("{},{}\n", stamp, name);
+      if (options.depth) {
+        writeFileAtomically(mav0 / fmt::format("cam{}", c) / "depth" / "data" / name, [&](std::ostream& stream) {
+          stream.write(reinterpret_cast<const char*>(encoded_depth[c].data()),
+                       static_cast<std::streamsize>(encoded_depth[c].size()));
+        });
+      }
     }
     if (progress) {
       SimProgress p;
@@ -253,6 +288,7 @@ SimSummary simulateSequence(const SimConfig& config, const std::string& source, 
   for (std::size_t c = 0; c < cameras.size(); ++c) {
     const fs::path folder = mav0 / fmt::format("cam{}", c);
     writeText(folder / "data.csv", lists[c]);
+    if (options.depth) writeText(folder / "depth" / "data.csv", depth_lists[c]);
     CameraCalibration calibration = *cameras[c];
     calibration.rate_hz = config.rig.cam0.rate_hz;
     writeCameraSensorYaml(folder / "sensor.yaml", calibration,

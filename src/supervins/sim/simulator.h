@@ -68,6 +68,11 @@ struct SimOutputOptions {
   bool overwrite = false;
   /// PNG zlib level: 1 is fastest; noisy images barely compress at any level.
   int png_compression = 1;
+  /// Also write, per camera, camN/depth/data/<timestamp>.png (16-bit depth along the optical
+  /// axis in millimetres at each pixel centre, 0 = no surface) and camN/depth/data.csv (the
+  /// camera's pose T_world_camera at each image timestamp, where the depth was rendered): the
+  /// ground truth for correspondences between frames (docs/simulator.md).
+  bool depth = false;
 };
 
 /// Writes the sequence into `out` (created if missing). `progress` is called after every
