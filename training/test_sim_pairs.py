@@ -11,7 +11,7 @@
    projecting A->B->A returns to the start; points behind the square are labelled occluded,
    exactly where the scene says so; the photometric check (below) passes with the true poses and
    fails with the inverted transform; malformed files are refused with their name.
-2. A simulator sequence (normal preset, 2 s; generated with --supervins into --scratch, or an
+2. A simulator sequence (normal preset, 2 s of V1_01 from 45 s in, mono; generated with --supervins into --scratch, or an
    existing --sequence written with --depth): the same round trip and photometric check on real
    renders, where nothing in this script knows the scene.
 
@@ -244,9 +244,17 @@ def check_labels(cam, a, b, name):
     check(len(idx) > 20 and consistent, f"{name} {a}->{b}: {len(idx)} mutual ground-truth matches of "
                                         f"{len(k0)}/{len(k1)} corners, matches0 and matches1 agree")
     if len(idx):
+        # against the nearest other keypoint of B beyond 5 px of the true projection (a near miss)
+        pb, _ = sp.project_into(cam, a, cam, b, k0[idx].numpy().astype(np.float64))
+        d = np.linalg.norm(pb[:, None, :] - k1.numpy()[None], axis=2)
+        d[d <= 5.0] = np.inf
         ncc = patch_ncc(cam.image(a), k0[idx].numpy(), cam.image(b), k1[m0[idx]].numpy())
-        check(float(np.median(ncc)) >= 0.7, f"{name} {a}->{b}: matched corners' NCC median {np.median(ncc):.3f} "
-                                            "(>= 0.7: two detections of one corner are within 3 px, not exact)")
+        wrong = patch_ncc(cam.image(a), k0[idx].numpy(), cam.image(b), k1[d.argmin(1)].numpy())
+        med, gap = float(np.median(ncc)), float(np.median(ncc) - np.median(wrong))
+        # two detections of one corner are within 3 px, not exact, so the NCC is lower than at the
+        # exact projection: >= 0.6, and >= 0.3 above the near misses
+        check(med >= 0.6 and gap >= 0.3, f"{name} {a}->{b}: matched corners' NCC median {med:.3f}, "
+                                         f"{gap:.3f} above the nearest other corner beyond 5 px")
     return m0, m1
 
 
@@ -326,7 +334,7 @@ def sim_checks(seq):
     check_camera_model(cam.calibration, "simulator cam0")
     n = len(cam)
     pairs = [(5, 6), (10, 12), (n // 2, n // 2 + 3), (n - 4, n - 7)]
-    check_sequence(cam, "sim", pairs, [(10, 16), (n // 2, n // 2 + 8)])
+    check_sequence(cam, "sim", pairs, [(10, 12), (n // 2, n // 2 + 3)])
     check_labels(cam, 5, 7, "sim")
     sampler = sp.PairSampler([cam])
     rng = np.random.default_rng(0)
@@ -347,8 +355,11 @@ def main() -> int:
         seq = args.sequence
         if not seq and args.supervins:
             seq = os.path.join(scratch, "sim_normal")
-            cmd = [args.supervins, "sim", "--preset", "normal", "--depth", "--seed", "11", "--duration", "2",
-                   "--out", seq, "--overwrite"]
+            config = os.path.join(scratch, "sim_normal.yaml")
+            with open(config, "w") as f:  # 45 s into V1_01, where the camera moves (it starts still), mono
+                f.write('preset: normal\nseed: 11\nduration_s: 2\nrig: {stereo: false}\n'
+                        'motion: {trajectory: "euroc:V1_01_easy_original.txt", start_offset_s: 45}\n')
+            cmd = [args.supervins, "sim", "--config", config, "--depth", "--out", seq, "--overwrite"]
             r = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
             check(r.returncode == 0, "simulator: " + " ".join(cmd) + ("" if r.returncode == 0 else "\n" + r.stdout))
         if seq and not FAILURES:

@@ -5,7 +5,7 @@
     /usr/bin/python3 training/train_lightglue.py --superpoint training/runs/superpoint/model.pt \\
         --labels training/data/ha_*.npz [--steps N] [--device cuda]
 
-Pairs are training crops and their warps by random homographies — 70 % the small inter-frame
+Homography pairs are training crops and their warps by random homographies — 70 % the small inter-frame
 motion of a camera at 20 Hz (what the VIO front end matches every frame), 30 % wide view changes
 (loop closure, re-detection after blur) — with the project's degradations applied to each view
 independently. The frozen SuperPoint gives the top-n keypoints of each view; the ground truth
@@ -13,6 +13,14 @@ comes from the homography (supervins_training.features.ground_truth_matches). Lo
 official training: the assignment NLL after every layer (deep supervision, so that adaptive depth
 can exit early) plus the token-confidence BCE (does the layer's prediction already equal the
 final one). Resumable.
+
+With --sim-sequences DIR (round 4), a fraction of every batch (--sim-fraction) are simulator frame
+pairs instead: two cam0 frames of one sequence generated with `supervins sim --depth`, sampled with
+VIO's motion statistics (supervins_training.sim_pairs.PairSampler: mostly 1-3 frames apart at
+20 Hz, some up to 2 s), at full resolution (752x480) with the same number of keypoints per view
+as the crops (256, the density of the front end's 300 per frame), and the ground truth from the
+rendered depth and the exact poses (sim_pairs.ground_truth_matches). They are not degraded
+further: the presets (dark, blur, dark_blur, fast) already are the sensor's degradations.
 """
 
 import argparse
@@ -26,7 +34,7 @@ import torch.nn.functional as F
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import supervins_models as sm  # noqa: E402
 from supervins_models.lightglue import normalize_keypoints  # noqa: E402
-from supervins_training import common, features, homographies, losses, photometric  # noqa: E402
+from supervins_training import common, features, homographies, losses, photometric, sim_pairs  # noqa: E402
 
 # The project's matcher (see models/MODEL_CARD.md): SuperPoint-128 descriptors, 4 layers, 4 heads.
 LIGHTGLUE_DIM = 128
@@ -107,6 +115,10 @@ def main() -> int:
     parser.add_argument("--vio-fraction", type=float, default=0.7)
     parser.add_argument("--degrade-p", type=float, default=0.7)
     parser.add_argument("--checkpoint-every", type=int, default=50)
+    parser.add_argument("--sim-sequences", default="",
+                        help="folder of simulator sequences written with --depth (or one sequence): mix their frame "
+                             "pairs into every batch")
+    parser.add_argument("--sim-fraction", type=float, default=0.5, help="share of each batch from --sim-sequences")
     parser.add_argument("--init", default="",
                         help="start from these matcher weights (e.g. the previous round's: attention and positional "
                              "encoding carry over, the input projection adapts to the new descriptors)")
@@ -138,24 +150,50 @@ def main() -> int:
     progress.message(f"lightglue: steps {start}..{args.steps}, {args.batch} pairs/step, {args.keypoints} keypoints, "
                      f"device {device}, bf16 {bf16}")
     images = np.load(args.labels)["images"]
+    n_sim = 0
+    if args.sim_sequences:
+        if not 0.0 < args.sim_fraction <= 1.0:
+            parser.error("--sim-fraction must be in (0, 1]")
+        sampler = sim_pairs.PairSampler(sim_pairs.load_cameras(args.sim_sequences))
+        n_sim = int(round(args.batch * args.sim_fraction))
+        progress.message(f"lightglue: {n_sim} of {args.batch} pairs per step from {len(sampler.cameras)} simulator "
+                         f"sequences in {args.sim_sequences} ({sum(len(c) for c in sampler.cameras)} frames)")
+    n_hom = args.batch - n_sim
 
     model.train()
     for step in range(start, args.steps):
         rng = np.random.default_rng([args.seed, step])
-        idx = rng.integers(0, len(images), args.batch)
-        views = [make_views(images[i], rng, args.vio_fraction, args.degrade_p) for i in idx]
-        h, w = images.shape[1:]
-        im0 = torch.from_numpy(np.stack([v[0] for v in views])[:, None]).float()
-        im1 = torch.from_numpy(np.stack([v[1] for v in views])[:, None]).float()
-        f0 = features.extract_fixed(sp, im0, args.keypoints, rng, device, bf16)
-        f1 = features.extract_fixed(sp, im1, args.keypoints, rng, device, bf16)
-        gt = [features.ground_truth_matches(f0["keypoints"][b], f1["keypoints"][b], views[b][2], w, h)
-              for b in range(args.batch)]
-        gt0 = torch.stack([g[0] for g in gt]).to(device)
-        gt1 = torch.stack([g[1] for g in gt]).to(device)
-        size = torch.tensor([[w, h]], dtype=torch.float32, device=device)
-        assignments, tokens = run_layers(model, f0["keypoints"].to(device), f0["descriptors"].to(device),
-                                         f1["keypoints"].to(device), f1["descriptors"].to(device), size, device, bf16)
+        parts = []  # (features of view 0, of view 1, labels, image size) of each kind of pair
+        if n_hom:
+            idx = rng.integers(0, len(images), n_hom)
+            views = [make_views(images[i], rng, args.vio_fraction, args.degrade_p) for i in idx]
+            h, w = images.shape[1:]
+            im0 = torch.from_numpy(np.stack([v[0] for v in views])[:, None]).float()
+            im1 = torch.from_numpy(np.stack([v[1] for v in views])[:, None]).float()
+            f0 = features.extract_fixed(sp, im0, args.keypoints, rng, device, bf16)
+            f1 = features.extract_fixed(sp, im1, args.keypoints, rng, device, bf16)
+            gt = [features.ground_truth_matches(f0["keypoints"][b], f1["keypoints"][b], views[b][2], w, h)
+                  for b in range(n_hom)]
+            parts.append((f0, f1, gt, (w, h)))
+        if n_sim:
+            sim_rng = np.random.default_rng([args.seed, step, 1])  # the homography pairs stay as without sim
+            pairs = [sampler.sample(sim_rng) for _ in range(n_sim)]
+            im0 = torch.from_numpy(np.stack([c.image(a) for c, a, _ in pairs])[:, None]).float() / 255.0
+            im1 = torch.from_numpy(np.stack([c.image(b) for c, _, b in pairs])[:, None]).float() / 255.0
+            f0 = features.extract_fixed(sp, im0, args.keypoints, sim_rng, device, bf16)
+            f1 = features.extract_fixed(sp, im1, args.keypoints, sim_rng, device, bf16)
+            gt = [sim_pairs.ground_truth_matches(c, a, b, f0["keypoints"][i], f1["keypoints"][i])
+                  for i, (c, a, b) in enumerate(pairs)]
+            parts.append((f0, f1, gt, (im0.shape[-1], im0.shape[-2])))
+
+        def cat(key, view):
+            return torch.cat([p[view][key] for p in parts]).to(device)
+
+        gt0 = torch.stack([g[0] for p in parts for g in p[2]]).to(device)
+        gt1 = torch.stack([g[1] for p in parts for g in p[2]]).to(device)
+        size = torch.tensor([p[3] for p in parts for _ in p[2]], dtype=torch.float32, device=device)  # [B,2]
+        assignments, tokens = run_layers(model, cat("keypoints", 0), cat("descriptors", 0), cat("keypoints", 1),
+                                         cat("descriptors", 1), size, device, bf16)
         nll = sum(losses.assignment_nll(la, gt0, gt1) for la in assignments) / len(assignments)
         conf = confidence_loss(tokens, assignments)
         loss = nll + conf
@@ -165,8 +203,12 @@ def main() -> int:
         opt.step()
         sched.step()
         final_nll = float(losses.assignment_nll(assignments[-1].detach(), gt0, gt1))
-        progress.update(step, {"loss": float(loss), "nll_last": final_nll, "conf": float(conf),
-                               "gt_matches": float((gt0 >= 0).sum()) / args.batch})
+        stats = {"loss": float(loss), "nll_last": final_nll, "conf": float(conf),
+                 "gt_matches": float((gt0 >= 0).sum()) / args.batch}
+        if n_sim:
+            stats["gt_sim"] = float((gt0[n_hom:] >= 0).sum()) / n_sim
+            stats["nll_sim"] = float(losses.assignment_nll(assignments[-1][n_hom:].detach(), gt0[n_hom:], gt1[n_hom:]))
+        progress.update(step, stats)
         if (step + 1) % args.checkpoint_every == 0 or step + 1 == args.steps:
             common.save_checkpoint(ckpt_path, {"model": model.state_dict(), "optimizer": opt.state_dict(),
                                                "scheduler": sched.state_dict(), "step": step + 1})
