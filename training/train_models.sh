@@ -9,6 +9,9 @@
 #   DEVICE=cuda make train-models          # the same recipe on a GPU
 #   ROUND=1 make train-models              # round 1 alone (about 1.5 hours), see below
 #   ROUND=2 make train-models              # round 2 (about 2 hours), see below
+#   ROUND=4 make train-models              # round 3 + the matcher continued on simulator frame pairs
+#                                          # (needs the built `supervins` binary: $SUPERVINS, default
+#                                          # build/bin/supervins; about 10 min of simulation + 25 min)
 #
 # Every stage is resumable: run it again after an interruption and it goes on from its last
 # checkpoint (training/runs/<stage>/checkpoint.pt). FRESH=1 starts every stage over.
@@ -72,7 +75,7 @@ elif [ "${ROUND}" = 2 ]; then
     --run-dir $RUNS/lightglue2 --steps 400 --lr 5e-4
   echo "== 5/5 export, checks of the evaluation, evaluation (models/MODEL_CARD.md), golden output"
   $PY training/export_models.py --superpoint $RUNS/superpoint2c/model.pt --lightglue $RUNS/lightglue2/model.pt
-elif [ "${ROUND}" = 3 ]; then
+elif [ "${ROUND}" = 3 ] || [ "${ROUND}" = 4 ]; then
   LABELS=training/data/ha2_labels.npz
   round1_chain     # its matcher initialises round 3's
   round2_detector  # MagicPoint continuation and its pseudo labels
@@ -88,11 +91,39 @@ elif [ "${ROUND}" = 3 ]; then
   # loss was still falling, and this continuation is better on every degraded condition.
   $PY training/train_lightglue.py "${COMMON[@]}" --labels "$LABELS" --superpoint $RUNS/superpoint3a/model.pt \
     --run-dir $RUNS/lightglue3b --init $RUNS/lightglue3/model.pt --steps 500 --lr 2e-4 --degrade-p 0.85 --seed 1
+  LIGHTGLUE=$RUNS/lightglue3b/model.pt
+  if [ "${ROUND}" = 4 ]; then
+    # Round 4: simulator frame pairs with ground-truth correspondences from depth and poses (the
+    # motion statistics of VIO), half of every batch, the other half homography pairs as before.
+    SUPERVINS=${SUPERVINS:-build/bin/supervins}
+    if [ ! -x "$SUPERVINS" ]; then
+      echo "ROUND=4 needs the supervins binary at $SUPERVINS (make build, or SUPERVINS=path/to/supervins)" >&2
+      exit 2
+    fi
+    $PY training/test_sim_pairs.py --supervins "$SUPERVINS"  # the ground truth's geometry, photometrically
+    echo "== 4b/5 simulator sequences with depth: training suite and held-out evaluation suite"
+    for suite in train eval; do
+      if [ ! -f training/data/sim_$suite/.complete ] || [ "${FRESH:-0}" = 1 ]; then
+        "$SUPERVINS" sim --suite training/sim_${suite/train/training}_suite.yaml --depth --overwrite \
+          --out training/data/sim_$suite
+        touch training/data/sim_$suite/.complete
+      fi
+    done
+    echo "== 4c/5 LightGlue continued on simulator + homography pairs"
+    $PY training/train_lightglue.py "${COMMON[@]}" --labels "$LABELS" --superpoint $RUNS/superpoint3a/model.pt \
+      --run-dir $RUNS/lightglue4 --init $RUNS/lightglue3b/model.pt --steps 500 --lr 2e-4 --degrade-p 0.85 --seed 2 \
+      --sim-sequences training/data/sim_train --sim-fraction 0.5
+    LIGHTGLUE=$RUNS/lightglue4/model.pt
+  fi
   echo "== 5/5 export, checks of the evaluation, evaluation (models/MODEL_CARD.md), golden output"
-  $PY training/export_models.py --superpoint $RUNS/superpoint3a/model_bn.pt --lightglue $RUNS/lightglue3b/model.pt
+  $PY training/export_models.py --superpoint $RUNS/superpoint3a/model_bn.pt --lightglue "$LIGHTGLUE"
   $PY training/eval_adaptive_depth.py
+  if [ "${ROUND}" = 4 ]; then
+    $PY training/eval_sim_pairs.py --lightglue "round4=models/lightglue_supervins.safetensors" \
+      --json models/eval_sim_pairs.json
+  fi
 else
-  echo "ROUND must be 1, 2 or 3" >&2
+  echo "ROUND must be 1, 2, 3 or 4" >&2
   exit 2
 fi
 $PY training/check_evaluation.py
