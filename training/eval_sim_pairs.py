@@ -200,7 +200,8 @@ def main() -> int:
         for method in methods:
             s, f = table[f"{preset}/{method}"]["all"], table[f"{preset}/{method}"]["far"]
             print(f"| {preset} | {method} | {s['precision']:.3f} | {s['recall']:.3f} | {s['matches']:.0f} | "
-                  f"{s['correct']:.0f} | {s['rot_err_median_deg']:.3f} | {s['pose_acc_5deg']:.2f} ({s['pose_pairs']}) | "
+                  f"{s['correct']:.0f} | {s['rot_err_median_deg']:.3f} | "
+                  f"{s['pose_acc_5deg']:.2f} ({s['pose_pairs']}) | "
                   f"{f.get('precision', float('nan')):.3f} | {f.get('recall', float('nan')):.3f} | "
                   f"{f.get('pose_acc_5deg', float('nan')):.2f} ({f.get('pairs', 0)}) |")
     if args.json:

@@ -11,9 +11,9 @@
    projecting A->B->A returns to the start; points behind the square are labelled occluded,
    exactly where the scene says so; the photometric check (below) passes with the true poses and
    fails with the inverted transform; malformed files are refused with their name.
-2. A simulator sequence (normal preset, 2 s of V1_01 from 45 s in, mono; generated with --supervins into --scratch, or an
-   existing --sequence written with --depth): the same round trip and photometric check on real
-   renders, where nothing in this script knows the scene.
+2. A simulator sequence (normal preset, 2 s of V1_01 from 45 s in, mono; generated with
+   --supervins into --scratch, or an existing --sequence written with --depth): the same round trip
+   and photometric check on real renders, where nothing in this script knows the scene.
 
 The photometric check: Shi-Tomasi corners of frame A that are visible in B, 11x11 patches of A
 around them against B's patches at the ground-truth projection and at the projection shifted by
