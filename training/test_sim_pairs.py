@@ -22,8 +22,8 @@ resampling and the small rotation of the view between 1-3 frames lower it) and f
 shifted patches (texture decorrelates within a few pixels); wrong geometry gives no such gap.
 Thresholds: median NCC >= 0.8 at the projection, >= 0.3 above the shifted patches' median, and the
 projection beats the shift on >= 80 % of the points. Measured (printed by each run): with the
-ground truth 0.88-0.90 (hand-made, 1 DN noise on smooth texture) and 0.93-0.99 (simulator) /
-0.5-0.9 / 99-100 %; with the inverted transform -0.06-0.01 / -0.15-0.04 / 34-62 %.
+ground truth 0.88-0.90 (hand-made, 1 DN noise on smooth texture) and 0.93-0.96 (simulator) /
+0.78-0.92 / 99-100 %; with the inverted transform -0.06-0.01 / -0.15-0.04 / 34-62 %.
 Exits non-zero on a failure.
 """
 
