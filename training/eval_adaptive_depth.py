@@ -21,7 +21,6 @@ defaults of config/models.yaml) and at full depth and width. Reported:
 
 import argparse
 import glob
-import json
 import os
 import sys
 
@@ -116,10 +115,7 @@ def main() -> int:
               f"(exit needs > 95 %), of which stable {100 * c['stable_when_above']:.1f} %; stable overall "
               f"{100 * c['stable']:.1f} %")
     if args.json:
-        tmp = args.json + ".tmp"
-        with open(tmp, "w") as f:
-            json.dump(result, f, indent=1)
-        os.replace(tmp, args.json)
+        common.write_json_atomically(args.json, result)
     return 0
 
 

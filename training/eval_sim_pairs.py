@@ -30,7 +30,6 @@ Metrics, per preset and over all pairs (and over the pairs more than 3 frames ap
 """
 
 import argparse
-import json
 import os
 import sys
 import time
@@ -208,10 +207,7 @@ def main() -> int:
         out = {"sequences": [c.sequence for c in cameras], "pairs_per_sequence": args.pairs_per_sequence,
                "max_keypoints": args.max_keypoints, "matchers": matchers, "superpoint": args.superpoint,
                "table": table, "pairs": {f"{p}/{m}": r for (p, m), r in rows.items()}}
-        tmp = args.json + ".tmp"
-        with open(tmp, "w") as fh:
-            json.dump(out, fh, indent=1)
-        os.replace(tmp, args.json)
+        common.write_json_atomically(args.json, out)
     return 0
 
 

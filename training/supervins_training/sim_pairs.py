@@ -168,24 +168,23 @@ class SimCamera:
     def __len__(self) -> int:
         return len(self.timestamps)
 
-    def image(self, i: int) -> np.ndarray:
-        img = cv2.imread(self.images[i], cv2.IMREAD_UNCHANGED)
-        if img is None or img.ndim != 2 or img.dtype != np.uint8:
-            raise SimDataError(f"{self.images[i]}: not an 8-bit single-channel image")
+    def _read_checked(self, path: str, dtype, what: str) -> np.ndarray:
+        """A single-channel image of `dtype` with the calibration's size, or SimDataError naming the file."""
+        img = cv2.imread(path, cv2.IMREAD_UNCHANGED)
+        if img is None or img.ndim != 2 or img.dtype != dtype:
+            raise SimDataError(f"{path}: not {what}")
         if img.shape != (self.calibration.height, self.calibration.width):
-            raise SimDataError(f"{self.images[i]}: {img.shape[1]}x{img.shape[0]}, the calibration says "
+            raise SimDataError(f"{path}: {img.shape[1]}x{img.shape[0]}, the calibration says "
                                f"{self.calibration.width}x{self.calibration.height}")
         return img
+
+    def image(self, i: int) -> np.ndarray:
+        return self._read_checked(self.images[i], np.uint8, "an 8-bit single-channel image")
 
     def depth(self, i: int) -> np.ndarray:
         """Metres along the optical axis, 0 where there is no surface (cached: pairs reuse frames)."""
         if i not in self._depth_cache:
-            d = cv2.imread(self.depths[i], cv2.IMREAD_UNCHANGED)
-            if d is None or d.ndim != 2 or d.dtype != np.uint16:
-                raise SimDataError(f"{self.depths[i]}: not a 16-bit single-channel PNG")
-            if d.shape != (self.calibration.height, self.calibration.width):
-                raise SimDataError(f"{self.depths[i]}: {d.shape[1]}x{d.shape[0]}, the calibration says "
-                                   f"{self.calibration.width}x{self.calibration.height}")
+            d = self._read_checked(self.depths[i], np.uint16, "a 16-bit single-channel PNG")
             if len(self._depth_cache) > 64:
                 self._depth_cache.clear()
             self._depth_cache[i] = d.astype(np.float32) * 1e-3
