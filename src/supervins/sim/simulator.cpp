@@ -77,6 +77,19 @@ void writeText(const fs::path& path, const std::string& text) {
                       [&](std::ostream& out) { out.write(text.data(), static_cast<std::streamsize>(text.size())); });
 }
 
+void writeBytes(const fs::path& path, const std::vector<unsigned char>& bytes) {
+  writeFileAtomically(path, [&](std::ostream& out) {
+    out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+  });
+}
+
+/// PNG-encodes `image` into `out` (reused across frames); `what` names it if encoding fails.
+void encodePng(const cv::Mat& image, const std::vector<int>& parameters, std::vector<unsigned char>& out,
+               const std::string& what) {
+  if (!cv::imencode(".png", image, out, parameters))
+    throw std::runtime_error(fmt::format("sim: PNG encoding failed for {}", what));
+}
+
 }  // namespace
 
 std::optional<fs::path> eurocGroundTruthFolder() {
@@ -249,12 +262,10 @@ SimSummary simulateSequence(const SimConfig& config, const std::string& source, 
       const cv::Mat& image = renderers[c]->render(toSeconds(offset), f);
       subframe_sum += renderers[c]->lastSubframes();
       summary.max_subframes = std::max(summary.max_subframes, renderers[c]->lastSubframes());
-      if (!cv::imencode(".png", image, encoded[c], png_parameters))
-        throw std::runtime_error(fmt::format("sim: PNG encoding failed for {}", name));
+      encodePng(image, png_parameters, encoded[c], name);
       if (options.depth) {
         encodeDepthMillimetres(renderers[c]->renderDepth(toSeconds(offset)), image.cols, image.rows, depth_mm);
-        if (!cv::imencode(".png", depth_mm, encoded_depth[c], png_parameters))
-          throw std::runtime_error(fmt::format("sim: PNG encoding failed for depth {}", name));
+        encodePng(depth_mm, png_parameters, encoded_depth[c], "depth " + name);
         const Eigen::Isometry3d T_wc = renderers[c]->cameraPose(toSeconds(offset));
         const Eigen::Quaterniond q(T_wc.linear());
         const Eigen::Vector3d p = T_wc.translation();
@@ -263,17 +274,10 @@ SimSummary simulateSequence(const SimConfig& config, const std::string& source, 
       }
     }
     for (std::size_t c = 0; c < cameras.size(); ++c) {
-      const fs::path path = mav0 / fmt::format("cam{}", c) / "data" / name;
-      writeFileAtomically(path, [&](std::ostream& stream) {
-        stream.write(reinterpret_cast<const char*>(encoded[c].data()), static_cast<std::streamsize>(encoded[c].size()));
-      });
+      const fs::path folder = mav0 / fmt::format("cam{}", c);
+      writeBytes(folder / "data" / name, encoded[c]);
       lists[c] += fmt::format("{},{}\n", stamp, name);
-      if (options.depth) {
-        writeFileAtomically(mav0 / fmt::format("cam{}", c) / "depth" / "data" / name, [&](std::ostream& stream) {
-          stream.write(reinterpret_cast<const char*>(encoded_depth[c].data()),
-                       static_cast<std::streamsize>(encoded_depth[c].size()));
-        });
-      }
+      if (options.depth) writeBytes(folder / "depth" / "data" / name, encoded_depth[c]);
     }
     if (progress) {
       SimProgress p;
