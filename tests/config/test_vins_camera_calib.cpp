@@ -12,13 +12,15 @@ using test::writeText;
 
 // The message names the file and the key; that is what lets a user fix it.
 template <typename F>
-void expectConfigError(F&& f, const std::string& key) {
+::testing::AssertionResult configErrorNames(F&& f, const std::string& key) {
   try {
     f();
-    FAIL() << "expected a ConfigError naming '" << key << "'";
   } catch (const ConfigError& e) {
-    EXPECT_NE(std::string(e.what()).find("'" + key + "'"), std::string::npos) << e.what();
+    if (std::string(e.what()).find("'" + key + "'") == std::string::npos)
+      return ::testing::AssertionFailure() << "the message does not name '" << key << "': " << e.what();
+    return ::testing::AssertionSuccess();
   }
+  return ::testing::AssertionFailure() << "expected a ConfigError naming '" << key << "'";
 }
 
 TEST(VinsCameraCalib, PinholeReadsIntrinsicsAndRadtan) {
@@ -78,7 +80,7 @@ projection_parameters:
 TEST(VinsCameraCalib, UnknownModelMissingAndBadValuesNameTheKey) {
   const auto dir = scratchDir("calib_bad");
   writeText(dir / "mei.yaml", "%YAML:1.0\nmodel_type: MEI\nimage_width: 752\nimage_height: 480\n");
-  expectConfigError([&] { readVinsCameraCalib(dir / "mei.yaml"); }, "model_type");
+  EXPECT_TRUE(configErrorNames([&] { readVinsCameraCalib(dir / "mei.yaml"); }, "model_type"));
 
   writeText(dir / "no_fx.yaml", R"(model_type: PINHOLE
 image_width: 752
@@ -86,7 +88,7 @@ image_height: 480
 distortion_parameters: {k1: 0, k2: 0, p1: 0, p2: 0}
 projection_parameters: {fy: 400, cx: 300, cy: 200}
 )");
-  expectConfigError([&] { readVinsCameraCalib(dir / "no_fx.yaml"); }, "projection_parameters.fx");
+  EXPECT_TRUE(configErrorNames([&] { readVinsCameraCalib(dir / "no_fx.yaml"); }, "projection_parameters.fx"));
 
   writeText(dir / "bad_k1.yaml", R"(model_type: PINHOLE
 image_width: 752
@@ -94,14 +96,14 @@ image_height: 480
 distortion_parameters: {k1: abc, k2: 0, p1: 0, p2: 0}
 projection_parameters: {fx: 400, fy: 400, cx: 300, cy: 200}
 )");
-  expectConfigError([&] { readVinsCameraCalib(dir / "bad_k1.yaml"); }, "distortion_parameters.k1");
+  EXPECT_TRUE(configErrorNames([&] { readVinsCameraCalib(dir / "bad_k1.yaml"); }, "distortion_parameters.k1"));
 
   writeText(dir / "no_distortion.yaml", R"(model_type: PINHOLE
 image_width: 752
 image_height: 480
 projection_parameters: {fx: 400, fy: 400, cx: 300, cy: 200}
 )");
-  expectConfigError([&] { readVinsCameraCalib(dir / "no_distortion.yaml"); }, "distortion_parameters");
+  EXPECT_TRUE(configErrorNames([&] { readVinsCameraCalib(dir / "no_distortion.yaml"); }, "distortion_parameters"));
 
   writeText(dir / "zero_width.yaml", R"(model_type: PINHOLE
 image_width: 0
@@ -109,7 +111,7 @@ image_height: 480
 distortion_parameters: {k1: 0, k2: 0, p1: 0, p2: 0}
 projection_parameters: {fx: 400, fy: 400, cx: 300, cy: 200}
 )");
-  expectConfigError([&] { readVinsCameraCalib(dir / "zero_width.yaml"); }, "image_width");
+  EXPECT_TRUE(configErrorNames([&] { readVinsCameraCalib(dir / "zero_width.yaml"); }, "image_width"));
 
   writeText(dir / "negative_f.yaml", R"(model_type: PINHOLE
 image_width: 752
@@ -117,7 +119,7 @@ image_height: 480
 distortion_parameters: {k1: 0, k2: 0, p1: 0, p2: 0}
 projection_parameters: {fx: -400, fy: 400, cx: 300, cy: 200}
 )");
-  expectConfigError([&] { readVinsCameraCalib(dir / "negative_f.yaml"); }, "projection_parameters");
+  EXPECT_TRUE(configErrorNames([&] { readVinsCameraCalib(dir / "negative_f.yaml"); }, "projection_parameters"));
 }
 
 }  // namespace

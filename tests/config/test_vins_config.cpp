@@ -131,11 +131,20 @@ std::string configErrorMessage(F&& f) {
   return {};
 }
 
-void expectErrorNaming(const std::string& text, const std::string& key, const std::string& name) {
+/// Reading `text` (written as `name`) throws a ConfigError whose message names `key` and the file.
+::testing::AssertionResult errorNames(const std::string& text, const std::string& key, const std::string& name) {
   const auto path = writeConfig(name, text);
-  const std::string message = configErrorMessage([&] { readVinsConfig(path); });
-  EXPECT_NE(message.find("'" + key + "'"), std::string::npos) << message;
-  EXPECT_NE(message.find(path.string()), std::string::npos) << message;
+  try {
+    readVinsConfig(path);
+  } catch (const ConfigError& e) {
+    const std::string message = e.what();
+    if (message.find("'" + key + "'") == std::string::npos)
+      return ::testing::AssertionFailure() << "the message does not name '" << key << "': " << message;
+    if (message.find(path.string()) == std::string::npos)
+      return ::testing::AssertionFailure() << "the message does not name " << path << ": " << message;
+    return ::testing::AssertionSuccess();
+  }
+  return ::testing::AssertionFailure() << "expected a ConfigError naming '" << key << "'";
 }
 
 TEST(VinsConfig, ReadsAVinsFusionStereoConfigAsItIs) {
@@ -203,7 +212,7 @@ TEST(VinsConfig, MissingRequiredKeysAreNamed) {
         "max_num_iterations", "estimate_extrinsic", "estimate_td", "td", "g_norm", "acc_n", "gyr_w", "cam0_calib",
         "cam1_calib", "body_T_cam0", "body_T_cam1"}) {
     SCOPED_TRACE(key);
-    expectErrorNaming(without(kStereoConfig, key), key, "missing_" + key);
+    EXPECT_TRUE(errorNames(without(kStereoConfig, key), key, "missing_" + key));
   }
 }
 
@@ -218,22 +227,22 @@ TEST(VinsConfig, WrongMatrixSizeIsNamed) {
 }
 
 TEST(VinsConfig, BadValuesAreNamed) {
-  expectErrorNaming(with(kStereoConfig, "num_of_cam", "3"), "num_of_cam", "bad_num_of_cam");
-  expectErrorNaming(with(kStereoConfig, "imu", "2"), "imu", "bad_imu");
-  expectErrorNaming(with(kStereoConfig, "flow_back", "yes"), "flow_back", "bad_flow_back");
-  expectErrorNaming(with(kStereoConfig, "max_cnt", "0"), "max_cnt", "bad_max_cnt");
-  expectErrorNaming(with(kStereoConfig, "min_dist", "-3"), "min_dist", "bad_min_dist");
-  expectErrorNaming(with(kStereoConfig, "F_threshold", "abc"), "F_threshold", "bad_f");
-  expectErrorNaming(with(kStereoConfig, "estimate_extrinsic", "3"), "estimate_extrinsic", "bad_extrinsic");
-  expectErrorNaming(with(kStereoConfig, "acc_n", "-0.1"), "acc_n", "bad_acc_n");
-  expectErrorNaming(with(kStereoConfig, "max_num_iterations", "0"), "max_num_iterations", "bad_iterations");
-  expectErrorNaming(with(kStereoConfig, "image_width", "640"), "image_width", "bad_width");
-  expectErrorNaming(with(kStereoConfig, "freq", "-1"), "freq", "bad_freq");
-  expectErrorNaming(with(kStereoConfig, "cam1_calib", "\"absent.yaml\""), "cam1_calib", "bad_calib_path");
+  EXPECT_TRUE(errorNames(with(kStereoConfig, "num_of_cam", "3"), "num_of_cam", "bad_num_of_cam"));
+  EXPECT_TRUE(errorNames(with(kStereoConfig, "imu", "2"), "imu", "bad_imu"));
+  EXPECT_TRUE(errorNames(with(kStereoConfig, "flow_back", "yes"), "flow_back", "bad_flow_back"));
+  EXPECT_TRUE(errorNames(with(kStereoConfig, "max_cnt", "0"), "max_cnt", "bad_max_cnt"));
+  EXPECT_TRUE(errorNames(with(kStereoConfig, "min_dist", "-3"), "min_dist", "bad_min_dist"));
+  EXPECT_TRUE(errorNames(with(kStereoConfig, "F_threshold", "abc"), "F_threshold", "bad_f"));
+  EXPECT_TRUE(errorNames(with(kStereoConfig, "estimate_extrinsic", "3"), "estimate_extrinsic", "bad_extrinsic"));
+  EXPECT_TRUE(errorNames(with(kStereoConfig, "acc_n", "-0.1"), "acc_n", "bad_acc_n"));
+  EXPECT_TRUE(errorNames(with(kStereoConfig, "max_num_iterations", "0"), "max_num_iterations", "bad_iterations"));
+  EXPECT_TRUE(errorNames(with(kStereoConfig, "image_width", "640"), "image_width", "bad_width"));
+  EXPECT_TRUE(errorNames(with(kStereoConfig, "freq", "-1"), "freq", "bad_freq"));
+  EXPECT_TRUE(errorNames(with(kStereoConfig, "cam1_calib", "\"absent.yaml\""), "cam1_calib", "bad_calib_path"));
   // A rotation block that is not a rotation.
   const std::string scaled = std::regex_replace(
       std::string(kStereoConfig), std::regex("0.999557249008, 0.0149672133247"), "1.999557249008, 0.0149672133247");
-  expectErrorNaming(scaled, "body_T_cam0", "bad_rotation");
+  EXPECT_TRUE(errorNames(scaled, "body_T_cam0", "bad_rotation"));
 }
 
 TEST(VinsConfig, UnknownCameraModelInTheCalibrationFileIsNamed) {

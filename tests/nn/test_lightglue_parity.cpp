@@ -81,7 +81,7 @@ TEST_F(LightGlueParity, FullDepthSuperPointSizeMatchesPyTorch) {
   config.n_layers = 3;
   config.depth_confidence = -1;
   config.width_confidence = -1;
-  expectParity(dir, config, 20);
+  ASSERT_NO_FATAL_FAILURE(expectParity(dir, config, 20));
 }
 
 TEST_F(LightGlueParity, TwoComputeThreadsMatchPyTorch) {
@@ -94,7 +94,7 @@ TEST_F(LightGlueParity, TwoComputeThreadsMatchPyTorch) {
   config.depth_confidence = -1;
   config.width_confidence = -1;
   config.threads = 2;
-  expectParity(dir, config, 20);
+  ASSERT_NO_FATAL_FAILURE(expectParity(dir, config, 20));
 }
 
 TEST_F(LightGlueParity, LighterGlueShapeWithInputProjectionMatchesPyTorch) {
@@ -108,7 +108,7 @@ TEST_F(LightGlueParity, LighterGlueShapeWithInputProjectionMatchesPyTorch) {
   LightGlueConfig config = config0;
   config.depth_confidence = -1;
   config.width_confidence = -1;
-  expectParity(dir, config, 10);
+  ASSERT_NO_FATAL_FAILURE(expectParity(dir, config, 10));
 }
 
 TEST_F(LightGlueParity, AdaptiveDepthAndWidthMatchPyTorch) {
@@ -121,7 +121,7 @@ TEST_F(LightGlueParity, AdaptiveDepthAndWidthMatchPyTorch) {
   config.n_layers = 5;
   config.depth_confidence = 0.6f;
   config.width_confidence = 0.5f;
-  expectParity(dir, config, 10);
+  ASSERT_NO_FATAL_FAILURE(expectParity(dir, config, 10));
 }
 
 }  // namespace
