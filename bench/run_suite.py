@@ -42,6 +42,9 @@ import run_klt_suite as klt  # noqa: E402  (the estimator engineer's helpers, re
 REPO = klt.REPO
 # Issue 7's targets: learned ATE / KLT ATE on the degraded presets, and on normal.
 TARGET_RATIO = {"dark": 0.7, "blur": 0.7, "dark_blur": 0.7, "normal": 1.1}
+# `supervins run --frontend` names, in table order. hybrid = superpoint's networks and config with
+# KLT carrying the tracks (learned_temporal_matcher: klt).
+FRONTENDS = ("klt", "superpoint", "hybrid", "xfeat")
 
 
 def config_for(args, frontend, mode, real):
@@ -49,7 +52,7 @@ def config_for(args, frontend, mode, real):
     if frontend == "klt":
         return os.path.join(REPO, "config", f"{base}.yaml")
     learned = os.path.join(REPO, "config", f"{base}_superpoint.yaml")
-    if frontend == "superpoint":
+    if frontend in ("superpoint", "hybrid"):
         return learned
     # xfeat: the superpoint config plus the converted third-party weights, written into OUT (the
     # weights are never copied into the repository).
@@ -242,8 +245,8 @@ def main():
         if m not in ("mono", "stereo"):
             p.error(f"--modes: unknown mode '{m}' (mono, stereo)")
     for fe in frontends:
-        if fe not in ("klt", "superpoint", "xfeat"):
-            p.error(f"--frontends: unknown front end '{fe}' (klt, superpoint, xfeat)")
+        if fe not in FRONTENDS:
+            p.error(f"--frontends: unknown front end '{fe}' ({', '.join(FRONTENDS)})")
     suite = klt.load_suite(args.suite)
     known = {s["name"] for s in suite} | {REAL_CLIP}
     for name in only:
@@ -308,8 +311,7 @@ def main():
     order = [s["name"] for s in suite] + [REAL_CLIP]
     cells = list(dict.fromkeys(requested + list(present)))
     cells.sort(key=lambda c: (order.index(c[0]) if c[0] in order else len(order), c[0], c[2],
-                              ["klt", "superpoint", "xfeat"].index(c[1]) if c[1] in ("klt", "superpoint", "xfeat")
-                              else 9, c[1]))
+                              FRONTENDS.index(c[1]) if c[1] in FRONTENDS else 9, c[1]))
     summaries, all_runs = [], []
     for (name, frontend, mode) in cells:
         runs = [r for r in present.get((name, frontend, mode), [])

@@ -300,12 +300,17 @@ TEST(LearnedFeatureTracker, RansacRemovesAnIndependentlyMovingObject) {
 
 // A region that goes blank for one frame (an occlusion, a flash) loses its tracks; when it comes
 // back, recovery gives those points their old ids. Without recovery they come back as new ids.
+// Both temporal matchers: LightGlue misses the blanked points; the hybrid's KLT loses them and
+// LightGlue finds them again among the third frame's unclaimed keypoints.
 TEST(LearnedFeatureTracker, PointsMissedForOneFrameAreRecovered) {
   REQUIRE_XFEAT(xfeat);
   const cv::Mat& texture = real_scene;
   const cv::Rect hidden(0, 0, kWidth / 2, kHeight);
+  for (const auto matcher : {LearnedTemporalMatcher::kLightGlue, LearnedTemporalMatcher::kKlt})
   for (const int recovery_frames : {0, 2}) {
+    SCOPED_TRACE(matcher == LearnedTemporalMatcher::kKlt ? "hybrid (KLT tracking)" : "LightGlue tracking");
     FrontendConfig config = xfeat;
+    config.learned.temporal_matcher = matcher;
     config.learned.recovery_frames = recovery_frames;
     auto tracker = makeTracker(config, monoCameras());
     const FeatureFrame first = tracker->track({0, view(texture, 0, 0), {}});
@@ -315,18 +320,29 @@ TEST(LearnedFeatureTracker, PointsMissedForOneFrameAreRecovered) {
     const FeatureFrame third = tracker->track({2 * kFrameNs, view(texture, -6.0, 0.0), {}});
     const auto a = pixelsById(first, 0);
     const auto b = pixelsById(second, 0);
+    int missed = 0;  // first-frame tracks the second frame does not have
+    for (const auto& [id, uv] : a) missed += b.count(id) ? 0 : 1;
     int returned = 0, returned_right = 0;
     for (const auto& [id, uv] : pixelsById(third, 0)) {
       if (b.count(id) || !a.count(id)) continue;  // only ids missed in the second frame
       ++returned;
       if ((uv - a.at(id) - Eigen::Vector2d(-6, 0)).norm() < 3.0) ++returned_right;
     }
-    std::cout << "recovery_frames " << recovery_frames << ": " << returned << " ids back (" << returned_right
+    std::cout << "recovery_frames " << recovery_frames << ": " << missed << " missed, " << returned << " ids back ("
+              << returned_right
               << " at the right place), recovered stat " << tracker->lastLearnedStats().recovered << "\n";
     if (recovery_frames == 0) {
       EXPECT_EQ(returned, 0);
     } else {
-      EXPECT_GE(returned, 20);
+      // About a third of the missed points are re-detected and matched by LighterGlue-L3 (29 of
+      // 77 for LightGlue tracking, 17 of 50 for the hybrid, whose KLT keeps more of the visible
+      // half's tracks and so misses fewer).
+      if (matcher == LearnedTemporalMatcher::kLightGlue) {
+        EXPECT_GE(returned, 20);
+      } else {
+        EXPECT_GE(returned, missed / 4);
+        EXPECT_GE(missed, 30);  // the blanked half held tracks
+      }
       // A recovered id must be the same point: at its first-frame position moved by the 6 px pan.
       EXPECT_GE(returned_right, 0.9 * returned);
       EXPECT_EQ(tracker->lastLearnedStats().recovered, returned);
@@ -435,6 +451,46 @@ TEST(LearnedFeatureTracker, KltContinuesTracksLightGlueMissed) {
   }
 }
 
+// The hybrid (the `hybrid` front end: learned_temporal_matcher klt): KLT carries the tracks, so
+// a carried id moves by the true motion to KLT's precision whatever the networks' quality (the
+// shipped weights here), and LightGlue does not run while no track is lost.
+TEST(LearnedFeatureTracker, HybridCarriesTracksByKltAtTheTrueMotion) {
+  const cv::Mat texture = scene(7);
+  const std::unique_ptr<FeatureTracker> made = makeLearnedFeatureTracker("hybrid", shippedConfig(), monoCameras());
+  ASSERT_EQ(made->name(), "hybrid");
+  auto* tracker = dynamic_cast<LearnedFeatureTracker*>(made.get());
+  ASSERT_NE(tracker, nullptr);
+  const FeatureFrame first = tracker->track({0, view(texture, 0, 0), {}});
+  const FeatureFrame second = tracker->track({kFrameNs, view(texture, -3.0, 1.0), {}});
+  const auto before = pixelsById(first, 0);
+  ASSERT_GE(before.size(), 50U);
+  int carried = 0;
+  for (const auto& [id, uv] : pixelsById(second, 0)) {
+    const auto it = before.find(id);
+    if (it == before.end()) continue;
+    ++carried;
+    // As in KltStereoMatchesFollowTheDisparity: 0.1 px for windows (21 px) inside the image.
+    const bool inside = uv.x() >= 11 && uv.y() >= 11 && uv.x() < kWidth - 11 && uv.y() < kHeight - 11;
+    if (!inside) continue;
+    EXPECT_NEAR(uv.x(), it->second.x() - 3.0, 0.1) << id;
+    EXPECT_NEAR(uv.y(), it->second.y() + 1.0, 0.1) << id;
+  }
+  const LearnedTrackingStats& learned = tracker->lastLearnedStats();
+  const TrackingStats& stats = tracker->lastStats();
+  // A textured pan: KLT keeps nearly every track (those at the border excepted).
+  EXPECT_GE(carried, 0.8 * static_cast<double>(before.size())) << carried << " of " << before.size();
+  EXPECT_EQ(carried, learned.klt_tracked - stats.rejected_ransac - stats.dropped_by_mask);
+  EXPECT_EQ(learned.matches, 0);
+  EXPECT_EQ(learned.recovered, 0);
+
+  // The same frames through the LightGlue tracker: its tracks are matched, not KLT-tracked.
+  auto lightglue = makeTracker(shippedConfig(), monoCameras());
+  lightglue->track({0, view(texture, 0, 0), {}});
+  lightglue->track({kFrameNs, view(texture, -3.0, 1.0), {}});
+  EXPECT_EQ(lightglue->lastLearnedStats().klt_tracked, 0);
+  EXPECT_GT(lightglue->lastLearnedStats().matches, 0);
+}
+
 TEST(HomographyRansac, RemovesInjectedOutliers) {
   // 200 points on the normalised plane moved by a known homography, 40 of them replaced by
   // points 5-40 virtual px away from where the model puts them.
@@ -500,10 +556,13 @@ namespace {
 // The named-choice keys read their values and refuse anything else, listing the choices.
 TEST(LearnedTrackerConfig, ChoiceKeysReadTheirValuesAndNameTheChoicesOnError) {
   const auto dir = test::scratchDir("learned_config");
-  test::writeText(dir / "ok.yaml", "learned_ransac_model: fundamental\nlearned_stereo_matcher: lightglue\n");
+  test::writeText(dir / "ok.yaml",
+                  "learned_ransac_model: fundamental\nlearned_stereo_matcher: lightglue\n"
+                  "learned_temporal_matcher: klt\n");
   const LearnedTrackerConfig ok = readLearnedTrackerConfig(YamlFile(dir / "ok.yaml"), dir);
   EXPECT_EQ(ok.ransac_model, LearnedRansacModel::kFundamental);
   EXPECT_EQ(ok.stereo_matcher, LearnedStereoMatcher::kLightGlue);
+  EXPECT_EQ(ok.temporal_matcher, LearnedTemporalMatcher::kKlt);
 
   const auto expectRefused = [&](const std::string& text, const std::string& key, const std::string& choices) {
     test::writeText(dir / "bad.yaml", text);
@@ -519,6 +578,8 @@ TEST(LearnedTrackerConfig, ChoiceKeysReadTheirValuesAndNameTheChoicesOnError) {
   expectRefused("learned_ransac_model: affine\n", "learned_ransac_model",
                 "must be homography, fundamental or none, found 'affine'");
   expectRefused("learned_stereo_matcher: sgbm\n", "learned_stereo_matcher", "must be lightglue or klt, found 'sgbm'");
+  expectRefused("learned_temporal_matcher: flow\n", "learned_temporal_matcher",
+                "must be lightglue or klt, found 'flow'");
 }
 
 }  // namespace

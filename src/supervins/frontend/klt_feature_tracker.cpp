@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 
 #include "supervins/common/error.h"
+#include "supervins/frontend/klt_options.h"
 #include "supervins/frontend/stereo_klt_match.h"
 #include "supervins/frontend/track_arrays.h"
 
@@ -16,31 +17,9 @@ namespace {
 
 using frontend_detail::keepFlagged;
 using frontend_detail::matchRightByKlt;
+using frontend_detail::stereoKltOptions;
+using frontend_detail::temporalKltOptions;
 using frontend_detail::toEigen;
-
-features::KltOptions temporalKltOptions(const FrontendConfig& c) {
-  features::KltOptions o;
-  o.window = c.klt_window;
-  o.max_level = c.klt_levels;
-  o.backward_check = c.flow_back;
-  o.max_backward_error_px = c.flow_back_max_error_px;
-  // Between frames the backward pass starts from where the point was, a good guess.
-  o.backward_max_level = 1;
-  o.backward_from_original = true;
-  return o;
-}
-
-features::KltOptions stereoKltOptions(const FrontendConfig& c) {
-  features::KltOptions o = temporalKltOptions(c);
-  // Left to right the disparity can be large and the backward pass has no guess: it runs
-  // from the right-image position through the whole pyramid, as VINS-Fusion does. The check
-  // always runs in stereo (VINS-Fusion ties it to flow_back; a wrong stereo match costs more
-  // than a lost one, because it puts a wrong depth into the estimator at once).
-  o.backward_check = true;
-  o.backward_max_level = c.klt_levels;
-  o.backward_from_original = false;
-  return o;
-}
 
 }  // namespace
 

@@ -9,6 +9,7 @@
 #include <fmt/format.h>
 
 #include "supervins/common/error.h"
+#include "supervins/frontend/klt_options.h"
 #include "supervins/frontend/stereo_klt_match.h"
 #include "supervins/frontend/track_arrays.h"
 
@@ -18,6 +19,8 @@ namespace {
 
 using frontend_detail::keepFlagged;
 using frontend_detail::matchRightByKlt;
+using frontend_detail::stereoKltOptions;
+using frontend_detail::temporalKltOptions;
 using frontend_detail::toEigen;
 using frontend_detail::toPoint;
 
@@ -61,19 +64,6 @@ features::KltOptions refineKltOptions(const FrontendConfig& c) {
   return o;
 }
 
-// Left to right, as the KLT front end (VINS-Fusion): the disparity can be large and there is no
-// guess, so the whole pyramid runs both ways and the backward pass starts from the right position.
-features::KltOptions stereoKltOptions(const FrontendConfig& c) {
-  features::KltOptions o;
-  o.window = c.klt_window;
-  o.max_level = c.klt_levels;
-  o.backward_check = true;
-  o.max_backward_error_px = c.flow_back_max_error_px;
-  o.backward_max_level = c.klt_levels;
-  o.backward_from_original = false;
-  return o;
-}
-
 }  // namespace
 
 void LearnedFeatureTracker::LostTracks::clear() {
@@ -99,6 +89,7 @@ LearnedFeatureTracker::LearnedFeatureTracker(const FrontendConfig& config, Track
       fundamental_ransac_(
           features::FundamentalRansacOptions{config.ransac_reproj_threshold, config.virtual_focal_px, 0.99}),
       refine_klt_(refineKltOptions(config)),
+      temporal_klt_(temporalKltOptions(config)),
       stereo_klt_(stereoKltOptions(config)) {
   if (!cameras_.cam0) throw std::invalid_argument("LearnedFeatureTracker: cam0 is required");
   if (matcher_.config().input_dim != extractor_.descriptorDim())
@@ -147,14 +138,18 @@ FeatureFrame LearnedFeatureTracker::track(const StereoImages& images) {
   learned_stats_.extract_ms = msSince(t0);
   learned_stats_.keypoints = static_cast<int>(current_.size());
 
-  t0 = std::chrono::steady_clock::now();
-  matchToReference();
-  learned_stats_.match_ms = msSince(t0);
-  t0 = std::chrono::steady_clock::now();
-  // KLT (refinement and stereo) sees the raw images, what the refinement was measured with; only
-  // the networks see the equalised ones when `equalize` is set.
-  if (learned_.klt_refine) refineWithKlt(images.left);
-  learned_stats_.refine_ms = msSince(t0);
+  // KLT (refinement, the hybrid's tracking and stereo) sees the raw images, what the refinement
+  // was measured with; only the networks see the equalised ones when `equalize` is set.
+  if (learned_.temporal_matcher == LearnedTemporalMatcher::kKlt) {
+    trackWithKlt(images.left);
+  } else {
+    t0 = std::chrono::steady_clock::now();
+    matchToReference();
+    learned_stats_.match_ms = msSince(t0);
+    t0 = std::chrono::steady_clock::now();
+    if (learned_.klt_refine) refineWithKlt(images.left);
+    learned_stats_.refine_ms = msSince(t0);
+  }
   t0 = std::chrono::steady_clock::now();
   rejectWithRansac();
   learned_stats_.ransac_ms = msSince(t0);
@@ -179,7 +174,7 @@ FeatureFrame LearnedFeatureTracker::track(const StereoImages& images) {
   return frame;
 }
 
-void LearnedFeatureTracker::matchToReference() {
+void LearnedFeatureTracker::clearTracks() {
   ids_.clear();
   track_lengths_.clear();
   keypoint_index_.clear();
@@ -190,6 +185,22 @@ void LearnedFeatureTracker::matchToReference() {
   from_uv_.clear();
   previous_matched_.assign(previous_ids_.size(), 0);
   lost_.matched.assign(lost_.ids.size(), 0);
+}
+
+void LearnedFeatureTracker::appendTrack(FeatureId id, int length, int keypoint, cv::Point2f uv,
+                                        const Eigen::Vector2d& previous_xy, bool recovered, cv::Point2f from_uv) {
+  ids_.push_back(id);
+  track_lengths_.push_back(length);
+  keypoint_index_.push_back(keypoint);
+  uv_.push_back(uv);
+  xy_.push_back(cameras_.cam0->liftToNormalizedPlane(toEigen(uv)));
+  previous_xy_.push_back(previous_xy);
+  recovered_.push_back(recovered ? 1 : 0);
+  from_uv_.push_back(from_uv);
+}
+
+void LearnedFeatureTracker::matchToReference() {
+  clearTracks();
   if (reference_keypoints_.empty() || current_.size() == 0) return;
 
   // The recently lost tracks join the previous frame's keypoints as extra reference points.
@@ -205,30 +216,100 @@ void LearnedFeatureTracker::matchToReference() {
   for (const nn::Match& m : match_result_.matches) {
     const auto r = static_cast<std::size_t>(m.index0);
     const auto j = static_cast<std::size_t>(m.index1);
+    const cv::Point2f uv = toPoint(current_.uv[j]);
     if (r < reference_frame_points_) {
       const int t = reference_track_[r];
       if (t < 0) continue;  // an untracked keypoint of the previous frame
       const auto ti = static_cast<std::size_t>(t);
       previous_matched_[ti] = 1;
-      ids_.push_back(previous_ids_[ti]);
-      track_lengths_.push_back(previous_lengths_[ti] + 1);
-      previous_xy_.push_back(previous_track_xy_[ti]);
-      from_uv_.push_back(previous_track_uv_[ti]);
-      recovered_.push_back(0);
+      appendTrack(previous_ids_[ti], previous_lengths_[ti] + 1, static_cast<int>(j), uv, previous_track_xy_[ti], false,
+                  previous_track_uv_[ti]);
     } else {
       const std::size_t l = r - reference_frame_points_;
       lost_.matched[l] = 1;
-      ids_.push_back(lost_.ids[l]);
-      track_lengths_.push_back(lost_.lengths[l] + 1);
-      previous_xy_.push_back(lost_.xy[l]);
-      from_uv_.push_back(cv::Point2f(-1.f, -1.f));  // not in the previous image: no refinement
-      recovered_.push_back(1);
+      // Not in the previous image: no refinement (from_uv is unset).
+      appendTrack(lost_.ids[l], lost_.lengths[l] + 1, static_cast<int>(j), uv, lost_.xy[l], true,
+                  cv::Point2f(-1.f, -1.f));
     }
-    keypoint_index_.push_back(static_cast<int>(j));
-    uv_.push_back(toPoint(current_.uv[j]));
-    xy_.push_back(cameras_.cam0->liftToNormalizedPlane(current_.uv[j]));
   }
   stats_.tracked = static_cast<int>(ids_.size());
+}
+
+void LearnedFeatureTracker::trackWithKlt(const cv::Mat& left) {
+  auto t0 = std::chrono::steady_clock::now();
+  clearTracks();
+  current_pyramid_.build(left, config_.klt_window, leftPyramidLevels());
+  if (!previous_pyramid_.empty() && !previous_track_uv_.empty()) {
+    temporal_klt_.track(previous_pyramid_, current_pyramid_, previous_track_uv_, refine_to_, status_);
+    for (std::size_t t = 0; t < previous_ids_.size(); ++t) {
+      if (!status_[t]) continue;
+      previous_matched_[t] = 1;
+      appendTrack(previous_ids_[t], previous_lengths_[t] + 1, -1, refine_to_[t], previous_track_xy_[t], false,
+                  previous_track_uv_[t]);
+    }
+  }
+  learned_stats_.klt_tracked = static_cast<int>(ids_.size());
+  snapToKeypoints();
+  std::swap(previous_pyramid_, current_pyramid_);  // stereo KLT finds this frame's pyramid there
+  learned_stats_.refine_ms = msSince(t0);
+  t0 = std::chrono::steady_clock::now();
+  recoverLostTracks();
+  learned_stats_.match_ms = msSince(t0);
+  stats_.tracked = static_cast<int>(ids_.size());
+}
+
+void LearnedFeatureTracker::snapToKeypoints() {
+  // A KLT track keeps KLT's position; the keypoint beside it lends its descriptor, so that the
+  // track can be recovered by LightGlue if KLT loses it later, and so that the keypoint does not
+  // start a second track on the same point. Nearest first-come: tracks are few (max_cnt), a
+  // brute-force search over the keypoints costs ~0.1 ms.
+  used_.assign(current_.size(), 0);
+  const double max_sq = learned_.klt_max_px * learned_.klt_max_px;
+  for (std::size_t i = 0; i < ids_.size(); ++i) {
+    const Eigen::Vector2d uv = toEigen(uv_[i]);
+    int best = -1;
+    double best_sq = max_sq;
+    for (std::size_t k = 0; k < current_.size(); ++k) {
+      if (used_[k]) continue;
+      const double d_sq = (current_.uv[k] - uv).squaredNorm();
+      if (d_sq <= best_sq) {
+        best_sq = d_sq;
+        best = static_cast<int>(k);
+      }
+    }
+    if (best < 0) continue;
+    keypoint_index_[i] = best;
+    used_[static_cast<std::size_t>(best)] = 1;
+    ++learned_stats_.snapped;
+  }
+}
+
+void LearnedFeatureTracker::recoverLostTracks() {
+  if (lost_.ids.empty() || current_.size() == 0) return;
+  // Only keypoints no live track claimed can be a lost track's point.
+  const auto dim = static_cast<std::size_t>(extractor_.descriptorDim());
+  subset_keypoints_.clear();
+  subset_descriptors_.clear();
+  candidate_keypoint_.clear();
+  for (std::size_t k = 0; k < current_.size(); ++k) {
+    if (used_[k]) continue;
+    subset_keypoints_.push_back(current_.net.keypoints[k]);
+    subset_descriptors_.insert(subset_descriptors_.end(), current_.net.descriptors.data() + k * dim,
+                               current_.net.descriptors.data() + (k + 1) * dim);
+    candidate_keypoint_.push_back(k);
+  }
+  if (subset_keypoints_.empty()) return;
+  matcher_.match(lost_.keypoints, lost_.descriptors.data(), reference_size_, subset_keypoints_,
+                 subset_descriptors_.data(), current_.net_size, match_result_);
+  learned_stats_.matches = static_cast<int>(match_result_.matches.size());
+  for (const nn::Match& m : match_result_.matches) {
+    const auto l = static_cast<std::size_t>(m.index0);
+    const std::size_t k = candidate_keypoint_[static_cast<std::size_t>(m.index1)];
+    lost_.matched[l] = 1;
+    used_[k] = 1;
+    appendTrack(lost_.ids[l], lost_.lengths[l] + 1, static_cast<int>(k), toPoint(current_.uv[k]), lost_.xy[l], true,
+                cv::Point2f(-1.f, -1.f));
+  }
 }
 
 void LearnedFeatureTracker::keepTracks(const std::vector<std::uint8_t>& keep) {
@@ -287,14 +368,8 @@ void LearnedFeatureTracker::refineWithKlt(const cv::Mat& left) {
       if (!status_[r]) continue;
       const std::size_t t = refine_index_[r];
       previous_matched_[t] = 1;  // followed, not lost
-      ids_.push_back(previous_ids_[t]);
-      track_lengths_.push_back(previous_lengths_[t] + 1);
-      keypoint_index_.push_back(-1);
-      uv_.push_back(refine_to_[r]);
-      xy_.push_back(cameras_.cam0->liftToNormalizedPlane(toEigen(refine_to_[r])));
-      previous_xy_.push_back(previous_track_xy_[t]);
-      recovered_.push_back(0);
-      from_uv_.push_back(previous_track_uv_[t]);
+      appendTrack(previous_ids_[t], previous_lengths_[t] + 1, -1, refine_to_[r], previous_track_xy_[t], false,
+                  previous_track_uv_[t]);
       ++learned_stats_.klt_continued;
     }
     stats_.tracked = static_cast<int>(ids_.size());
@@ -388,14 +463,19 @@ void LearnedFeatureTracker::detectNewFeatures(cv::Size image_size) {
 
 int LearnedFeatureTracker::leftPyramidLevels() const {
   const bool stereo_klt = cameras_.cam1 && learned_.stereo && learned_.stereo_matcher == LearnedStereoMatcher::kKlt;
-  return stereo_klt ? std::max(1, config_.klt_levels) : 1;
+  const bool klt_tracking = learned_.temporal_matcher == LearnedTemporalMatcher::kKlt;
+  return stereo_klt || klt_tracking ? std::max(1, config_.klt_levels) : 1;
+}
+
+bool LearnedFeatureTracker::temporalStepBuildsPyramid() const {
+  return learned_.klt_refine || learned_.temporal_matcher == LearnedTemporalMatcher::kKlt;
 }
 
 void LearnedFeatureTracker::matchRightWithKlt(const cv::Mat& left_image, const cv::Mat& right_image) {
   auto t0 = std::chrono::steady_clock::now();
-  // The refinement left this frame's pyramid in previous_pyramid_ (swapped for the next frame);
-  // without the refinement there is none yet.
-  if (!learned_.klt_refine) {
+  // The refinement (or the hybrid's tracking) left this frame's pyramid in previous_pyramid_
+  // (swapped for the next frame); without either there is none yet.
+  if (!temporalStepBuildsPyramid()) {
     previous_pyramid_.build(left_image, config_.klt_window, leftPyramidLevels());
   }
   right_pyramid_.build(right_image, config_.klt_window, config_.klt_levels);
@@ -514,7 +594,7 @@ std::unique_ptr<FeatureTracker> makeLearnedFeatureTracker(const std::string& nam
       throw ConfigError("front end config", key, fmt::format("'{}' does not exist ({})", path, hint));
     return std::filesystem::path(path);
   };
-  if (name == "superpoint") {
+  if (name == "superpoint" || name == "hybrid") {
     const std::string hint = "the shipped weights are models/*_supervins.safetensors, see config/models.yaml";
     networks.extractor = LearnedExtractorKind::kSuperPoint;
     networks.extractor_weights = require(config.extractor_weight_path, "extractor_weight_path", hint);
@@ -528,6 +608,11 @@ std::unique_ptr<FeatureTracker> makeLearnedFeatureTracker(const std::string& nam
     networks.matcher_weights = require(config.learned.lighterglue_weight_path, "lighterglue_weight_path", hint);
   } else {
     throw ConfigError("command line", "frontend", fmt::format("'{}' is not a learned front end", name));
+  }
+  if (name == "hybrid") {
+    FrontendConfig hybrid = config;
+    hybrid.learned.temporal_matcher = LearnedTemporalMatcher::kKlt;
+    return std::make_unique<LearnedFeatureTracker>(hybrid, cameras, networks);
   }
   return std::make_unique<LearnedFeatureTracker>(config, cameras, networks);
 }

@@ -16,6 +16,10 @@
 //     estimator's keyframes (the data flow goes one way), so this memory of recently lost
 //     tracks is what stands in for "the last keyframe"; being one call, it costs only the few
 //     extra points;
+//   - the KLT-first hybrid (`learned_temporal_matcher: klt`, the `hybrid` front end): KLT carries
+//     the tracks between frames, as the classical tracker does, and the networks do what KLT
+//     cannot: detect where new tracks should start, and recover tracks KLT lost (LightGlue on the
+//     lost tracks' last descriptors against this frame's unclaimed keypoints);
 //   - stereo: left tracks found in the right image by KLT (`learned_stereo_matcher: klt`, the
 //     default: no second network pass), or matched to the right image's keypoints by LightGlue
 //     (`lightglue`, the paper's), then the calibrated epipolar check (`stereo_epipolar_threshold`).
@@ -59,11 +63,13 @@ struct LearnedTrackingStats {
   int klt_refined = 0;    ///< tracked positions refined by KLT
   int klt_dropped = 0;    ///< tracks dropped because KLT and LightGlue disagreed
   int klt_continued = 0;  ///< tracks LightGlue missed that KLT followed (learned_klt_continue)
+  int klt_tracked = 0;    ///< hybrid: tracks KLT followed from the previous frame
+  int snapped = 0;        ///< hybrid: of those, given the descriptor of a keypoint beside them
   // Wall-clock milliseconds of the stages of the last call (they run one after the other, so
   // they add up to nearly the whole call; the networks may use the compute threads inside).
   double extract_ms = 0.0;         ///< left extraction
-  double match_ms = 0.0;           ///< temporal LightGlue (previous frame + recovery)
-  double refine_ms = 0.0;          ///< KLT refinement / continuation (with the pyramid build)
+  double match_ms = 0.0;           ///< temporal LightGlue (previous frame + recovery; hybrid: recovery)
+  double refine_ms = 0.0;          ///< KLT refinement / continuation (hybrid: tracking), with the pyramid
   double ransac_ms = 0.0;          ///< the matching enhancement's RANSAC
   double mask_detect_ms = 0.0;     ///< spread mask, lost-track memory, new tracks
   double stereo_extract_ms = 0.0;  ///< right extraction (LightGlue stereo) or pyramid (KLT stereo)
@@ -85,7 +91,15 @@ class LearnedFeatureTracker final : public FeatureTracker {
  private:
   void checkImage(const cv::Mat& image, const camera::CameraModel& camera, const char* which) const;
   const cv::Mat& prepare(const cv::Mat& image, cv::Mat& buffer) const;
+  /// Empties the current tracks and marks every previous and lost track unmatched.
+  void clearTracks();
+  void appendTrack(FeatureId id, int length, int keypoint, cv::Point2f uv, const Eigen::Vector2d& previous_xy,
+                   bool recovered, cv::Point2f from_uv);
   void matchToReference();
+  /// The hybrid's temporal step: KLT, the keypoints' descriptors for the tracks, recovery.
+  void trackWithKlt(const cv::Mat& left);
+  void snapToKeypoints();
+  void recoverLostTracks();
   void refineWithKlt(const cv::Mat& left);
   void rejectWithRansac();
   void applySpreadMask();
@@ -94,8 +108,11 @@ class LearnedFeatureTracker final : public FeatureTracker {
   void matchRight(const cv::Mat& right_image);
   void matchRightToKeypoints();
   void matchRightWithKlt(const cv::Mat& left_image, const cv::Mat& right_image);
-  /// Pyramid levels of the left image: one for the refinement, the stereo KLT's when it runs.
+  /// Pyramid levels of the left image: one for the refinement, klt_levels for the hybrid's
+  /// tracking or the stereo KLT.
   int leftPyramidLevels() const;
+  /// Whether this frame's left pyramid is built before stereo (by the refinement or the hybrid).
+  bool temporalStepBuildsPyramid() const;
   FeatureFrame makeFrame(TimestampNs t, double dt);
   void becomeReference();
 
@@ -113,6 +130,7 @@ class LearnedFeatureTracker final : public FeatureTracker {
   features::FundamentalRansac fundamental_ransac_;
   std::optional<features::StereoEpipolarCheck> epipolar_check_;
   features::PyramidalKlt refine_klt_;
+  features::PyramidalKlt temporal_klt_;  // learned_temporal_matcher: klt
   features::PyramidalKlt stereo_klt_;  // learned_stereo_matcher: klt
   features::ImagePyramid previous_pyramid_, current_pyramid_, right_pyramid_;
   cv::Ptr<cv::CLAHE> clahe_;  // null unless config.equalize
@@ -180,6 +198,7 @@ class LearnedFeatureTracker final : public FeatureTracker {
   std::vector<Eigen::Vector2f> subset_keypoints_;
   std::vector<float> subset_descriptors_;
   std::vector<std::size_t> subset_track_;  ///< track of each subset point
+  std::vector<std::size_t> candidate_keypoint_;  ///< hybrid recovery: keypoint of each subset point
   std::vector<std::uint8_t> status_;
   std::vector<std::uint8_t> used_;
   std::vector<std::size_t> order_;
@@ -187,7 +206,8 @@ class LearnedFeatureTracker final : public FeatureTracker {
 };
 
 /// Builds the learned tracker named `name` ("superpoint": extractor_weight_path +
-/// matcher_weight_path; "xfeat": xfeat_weight_path + lighterglue_weight_path) from `config`.
+/// matcher_weight_path; "hybrid": the same networks with learned_temporal_matcher forced to klt;
+/// "xfeat": xfeat_weight_path + lighterglue_weight_path) from `config`.
 /// Throws ConfigError naming the key when a weight path is not set or the file is absent.
 std::unique_ptr<FeatureTracker> makeLearnedFeatureTracker(const std::string& name, const FrontendConfig& config,
                                                           const TrackerCameras& cameras);

@@ -78,7 +78,8 @@ const std::set<std::string>& learnedTrackerConfigKeys() {
                                              "lighterglue_weight_path",
                                              "learned_klt_refine",
                                              "learned_klt_max_px",
-                                             "learned_klt_continue"};
+                                             "learned_klt_continue",
+                                             "learned_temporal_matcher"};
   return keys;
 }
 
@@ -104,6 +105,9 @@ LearnedTrackerConfig readLearnedTrackerConfig(const YamlFile& yaml, const std::f
   c.klt_refine = readSwitch(yaml, "learned_klt_refine", c.klt_refine);
   c.klt_max_px = yaml.getDouble("learned_klt_max_px", c.klt_max_px);
   c.klt_continue = readSwitch(yaml, "learned_klt_continue", c.klt_continue);
+  constexpr std::pair<const char*, LearnedTemporalMatcher> kTemporalMatchers[] = {
+      {"lightglue", LearnedTemporalMatcher::kLightGlue}, {"klt", LearnedTemporalMatcher::kKlt}};
+  c.temporal_matcher = readChoice(yaml, "learned_temporal_matcher", kTemporalMatchers, c.temporal_matcher);
   c.precision = yaml.getString("nn_precision", c.precision);
   if (yaml.has("xfeat_weight_path")) c.xfeat_weight_path = resolved(dir, yaml.getString("xfeat_weight_path")).string();
   if (yaml.has("lighterglue_weight_path"))

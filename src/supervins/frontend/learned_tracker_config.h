@@ -26,6 +26,12 @@ enum class LearnedStereoMatcher {
   kKlt,        ///< KLT left -> right from each track's left position, as VINS-Fusion (no 2nd network pass)
 };
 
+/// How the learned tracker carries its tracks from one frame to the next.
+enum class LearnedTemporalMatcher {
+  kLightGlue,  ///< LightGlue to the previous frame's keypoints (SuperVINS), KLT refinement optional
+  kKlt,        ///< KLT from each track's position; the networks detect new tracks and recover lost ones
+};
+
 struct LearnedTrackerConfig {
   /// `learned_long_side` [px]: the image is resized so that its longer side has this many
   /// pixels before the networks see it; keypoints are mapped back to the original pixels.
@@ -71,6 +77,14 @@ struct LearnedTrackerConfig {
   /// match and recover). Such a track has no descriptor in this frame, so it is not matched to
   /// the right image and not remembered for recovery. Off by default until measured better.
   bool klt_continue = false;
+  /// `learned_temporal_matcher`: "lightglue" (SuperVINS: every track is matched by LightGlue,
+  /// then refined / continued by KLT as set above) or "klt" (the KLT-first hybrid, the `hybrid`
+  /// front end): tracks follow pyramidal KLT from frame to frame, with VINS' backward check
+  /// (klt_window, klt_levels, flow_back_max_error); each followed track takes the descriptor of
+  /// the keypoint within learned_klt_max_px of it, if any; tracks KLT loses are offered for
+  /// `recovery_frames` frames to LightGlue against this frame's unclaimed keypoints; new tracks
+  /// are the strongest keypoints outside the masks. LightGlue then runs only on the lost tracks.
+  LearnedTemporalMatcher temporal_matcher = LearnedTemporalMatcher::kLightGlue;
   /// `nn_precision`: "fp32" or "bf16" convolutions (bf16 only pays on CPUs with AVX512-BF16).
   std::string precision = "fp32";
   /// `xfeat_weight_path`, `lighterglue_weight_path`: the `xfeat` front end's networks
