@@ -62,10 +62,10 @@ sim-suite: configure
 
 # End-to-end benchmark of every front end with the estimator (docs/benchmarks.md, "Learned front
 # end (end to end)"): the suite above (generated first when missing) plus the real V1_01 clip,
-# klt and superpoint, mono and stereo, 3 runs. Resumable: runs whose result JSON is complete are
-# skipped, and the table is made from every result in $(BUILD)/bench-suite, so the suite can be run
-# in chunks. SUITE_ARGS passes options, e.g. SUITE_ARGS="--only V101_dark --modes mono",
-# SUITE_ARGS=--rerun (run everything again), SUITE_ARGS=--table-only.
+# klt, superpoint, hybrid (and xfeat when ../shared has its weights), mono and stereo, 3 runs.
+# Resumable: runs whose result JSON is complete are skipped, and the table is made from every
+# result in $(BUILD)/bench-suite, so the suite can be run in chunks. SUITE_ARGS passes options,
+# e.g. SUITE_ARGS="--only V101_dark --modes mono", SUITE_ARGS=--rerun (run everything again), SUITE_ARGS=--table-only.
 SUITE_ARGS ?=
 .PHONY: bench-suite
 bench-suite: sim-suite

@@ -3,8 +3,9 @@
 # truth), run the visual-inertial estimator on it, score its trajectory against the ground truth
 # and write the HTML report. A few minutes on 2 cores.
 #   scripts/demo.sh [BUILD]
-# Environment: FRONTEND (superpoint | klt, default superpoint: the learned front end with the
-# project's shipped weights in models/), MODE (stereo | mono, default stereo), DURATION (simulated
+# Environment: FRONTEND (superpoint | hybrid | klt, default superpoint: the learned front end with
+# the project's shipped weights in models/; hybrid: the same networks with KLT carrying the tracks),
+# MODE (stereo | mono, default stereo), DURATION (simulated
 # seconds, default 20).
 set -euo pipefail
 repo=$(cd "$(dirname "$0")/.." && pwd)
@@ -16,8 +17,8 @@ MODE=${MODE:-stereo}
 DURATION=${DURATION:-20}
 case "$FRONTEND" in
   klt) config="$repo/config/sim_${MODE}_imu.yaml" ;;
-  superpoint) config="$repo/config/sim_${MODE}_imu_superpoint.yaml" ;;
-  *) echo "demo: FRONTEND must be superpoint or klt, not '$FRONTEND' (xfeat needs third-party weights: bench/run_suite.py)" >&2; exit 2 ;;
+  superpoint | hybrid) config="$repo/config/sim_${MODE}_imu_superpoint.yaml" ;;
+  *) echo "demo: FRONTEND must be superpoint, hybrid or klt, not '$FRONTEND' (xfeat needs third-party weights: bench/run_suite.py)" >&2; exit 2 ;;
 esac
 case "$MODE" in
   stereo | mono) ;;
