@@ -322,21 +322,24 @@ TEST(LearnedFeatureTracker, PointsMissedForOneFrameAreRecovered) {
     const auto b = pixelsById(second, 0);
     int missed = 0;  // first-frame tracks the second frame does not have
     for (const auto& [id, uv] : a) missed += b.count(id) ? 0 : 1;
-    int returned = 0, returned_right = 0;
+    int returned = 0, returned_right = 0, returned_exact = 0;
     for (const auto& [id, uv] : pixelsById(third, 0)) {
       if (b.count(id) || !a.count(id)) continue;  // only ids missed in the second frame
       ++returned;
-      if ((uv - a.at(id) - Eigen::Vector2d(-6, 0)).norm() < 3.0) ++returned_right;
+      const double error = (uv - a.at(id) - Eigen::Vector2d(-6, 0)).norm();
+      if (error < 3.0) ++returned_right;
+      if (error < 0.5) ++returned_exact;
     }
     std::cout << "recovery_frames " << recovery_frames << ": " << missed << " missed, " << returned << " ids back ("
-              << returned_right
-              << " at the right place), recovered stat " << tracker->lastLearnedStats().recovered << "\n";
+              << returned_right << " at the right place, " << returned_exact << " within 0.5 px), recovered stat "
+              << tracker->lastLearnedStats().recovered << ", dropped by the refinement "
+              << tracker->lastLearnedStats().recovered_dropped << "\n";
     if (recovery_frames == 0) {
       EXPECT_EQ(returned, 0);
     } else {
-      // About a third of the missed points are re-detected and matched by LighterGlue-L3 (29 of
-      // 77 for LightGlue tracking, 17 of 50 for the hybrid, whose KLT keeps more of the visible
-      // half's tracks and so misses fewer).
+      // A third to a half of the missed points are re-detected and matched by LighterGlue-L3 (29
+      // of 77 for LightGlue tracking, 25 of 50 for the hybrid, whose KLT keeps more of the
+      // visible half's tracks and so misses fewer).
       if (matcher == LearnedTemporalMatcher::kLightGlue) {
         EXPECT_GE(returned, 20);
       } else {
@@ -345,6 +348,11 @@ TEST(LearnedFeatureTracker, PointsMissedForOneFrameAreRecovered) {
       }
       // A recovered id must be the same point: at its first-frame position moved by the 6 px pan.
       EXPECT_GE(returned_right, 0.9 * returned);
+      // The hybrid's are at KLT's precision, not the keypoints' (~1.5 px at 376 px): each
+      // recovered position is refined by KLT from where the point was last seen, two frames back.
+      if (matcher == LearnedTemporalMatcher::kKlt) {
+        EXPECT_GE(returned_exact, 0.9 * returned);
+      }
       EXPECT_EQ(tracker->lastLearnedStats().recovered, returned);
     }
   }

@@ -72,6 +72,7 @@ void LearnedFeatureTracker::LostTracks::clear() {
   keypoints.clear();
   descriptors.clear();
   xy.clear();
+  uv.clear();
   age.clear();
   matched.clear();
 }
@@ -150,6 +151,10 @@ FeatureFrame LearnedFeatureTracker::track(const StereoImages& images) {
     if (learned_.klt_refine) refineWithKlt(images.left);
     learned_stats_.refine_ms = msSince(t0);
   }
+  // Only the hybrid: with LightGlue tracking the same refinement made V101_normal mono worse
+  // (ATE 0.0164 -> 0.0258 m, one run each; docs/benchmarks.md "The KLT-first hybrid").
+  const bool hybrid = learned_.temporal_matcher == LearnedTemporalMatcher::kKlt;
+  if (hybrid) refineRecoveredWithKlt();
   t0 = std::chrono::steady_clock::now();
   rejectWithRansac();
   learned_stats_.ransac_ms = msSince(t0);
@@ -170,6 +175,7 @@ FeatureFrame LearnedFeatureTracker::track(const StereoImages& images) {
 
   FeatureFrame frame = makeFrame(images.t, dt);
   becomeReference();
+  if (hybrid) keepPyramidHistory();
   previous_t_ = images.t;
   return frame;
 }
@@ -188,14 +194,14 @@ void LearnedFeatureTracker::clearTracks() {
 }
 
 void LearnedFeatureTracker::appendTrack(FeatureId id, int length, int keypoint, cv::Point2f uv,
-                                        const Eigen::Vector2d& previous_xy, bool recovered, cv::Point2f from_uv) {
+                                        const Eigen::Vector2d& previous_xy, int recovered_from, cv::Point2f from_uv) {
   ids_.push_back(id);
   track_lengths_.push_back(length);
   keypoint_index_.push_back(keypoint);
   uv_.push_back(uv);
   xy_.push_back(cameras_.cam0->liftToNormalizedPlane(toEigen(uv)));
   previous_xy_.push_back(previous_xy);
-  recovered_.push_back(recovered ? 1 : 0);
+  recovered_.push_back(static_cast<std::uint8_t>(recovered_from));
   from_uv_.push_back(from_uv);
 }
 
@@ -222,14 +228,13 @@ void LearnedFeatureTracker::matchToReference() {
       if (t < 0) continue;  // an untracked keypoint of the previous frame
       const auto ti = static_cast<std::size_t>(t);
       previous_matched_[ti] = 1;
-      appendTrack(previous_ids_[ti], previous_lengths_[ti] + 1, static_cast<int>(j), uv, previous_track_xy_[ti], false,
+      appendTrack(previous_ids_[ti], previous_lengths_[ti] + 1, static_cast<int>(j), uv, previous_track_xy_[ti], 0,
                   previous_track_uv_[ti]);
     } else {
       const std::size_t l = r - reference_frame_points_;
       lost_.matched[l] = 1;
-      // Not in the previous image: no refinement (from_uv is unset).
-      appendTrack(lost_.ids[l], lost_.lengths[l] + 1, static_cast<int>(j), uv, lost_.xy[l], true,
-                  cv::Point2f(-1.f, -1.f));
+      appendTrack(lost_.ids[l], lost_.lengths[l] + 1, static_cast<int>(j), uv, lost_.xy[l], lost_.age[l] + 1,
+                  lost_.uv[l]);
     }
   }
   stats_.tracked = static_cast<int>(ids_.size());
@@ -244,7 +249,7 @@ void LearnedFeatureTracker::trackWithKlt(const cv::Mat& left) {
     for (std::size_t t = 0; t < previous_ids_.size(); ++t) {
       if (!status_[t]) continue;
       previous_matched_[t] = 1;
-      appendTrack(previous_ids_[t], previous_lengths_[t] + 1, -1, refine_to_[t], previous_track_xy_[t], false,
+      appendTrack(previous_ids_[t], previous_lengths_[t] + 1, -1, refine_to_[t], previous_track_xy_[t], 0,
                   previous_track_uv_[t]);
     }
   }
@@ -307,9 +312,66 @@ void LearnedFeatureTracker::recoverLostTracks() {
     const std::size_t k = candidate_keypoint_[static_cast<std::size_t>(m.index1)];
     lost_.matched[l] = 1;
     used_[k] = 1;
-    appendTrack(lost_.ids[l], lost_.lengths[l] + 1, static_cast<int>(k), toPoint(current_.uv[k]), lost_.xy[l], true,
-                cv::Point2f(-1.f, -1.f));
+    appendTrack(lost_.ids[l], lost_.lengths[l] + 1, static_cast<int>(k), toPoint(current_.uv[k]), lost_.xy[l],
+                lost_.age[l] + 1, lost_.uv[l]);
   }
+}
+
+void LearnedFeatureTracker::refineRecoveredWithKlt() {
+  // This frame's pyramid is in previous_pyramid_ (the temporal step swapped it there); a track
+  // last seen a frames ago was seen in older_pyramids_[a - 2]. One KLT call per age.
+  used_.assign(ids_.size(), 1);
+  const double max_sq = learned_.klt_max_px * learned_.klt_max_px;
+  bool dropped = false;
+  for (std::size_t a = 2; a < older_pyramids_.size() + 2; ++a) {
+    refine_from_.clear();
+    refine_to_.clear();
+    refine_index_.clear();
+    for (std::size_t i = 0; i < ids_.size(); ++i) {
+      if (static_cast<std::size_t>(recovered_[i]) != a) continue;
+      refine_from_.push_back(from_uv_[i]);
+      refine_to_.push_back(uv_[i]);
+      refine_index_.push_back(i);
+    }
+    if (refine_index_.empty()) continue;
+    const features::ImagePyramid& then = older_pyramids_[a - 2];
+    if (then.empty()) {
+      status_.assign(refine_index_.size(), 0);
+    } else {
+      refine_klt_.track(then, previous_pyramid_, refine_from_, refine_to_, status_, true);
+    }
+    for (std::size_t r = 0; r < refine_index_.size(); ++r) {
+      const std::size_t i = refine_index_[r];
+      const cv::Point2f d = refine_to_[r] - uv_[i];
+      if (!status_[r] || static_cast<double>(d.dot(d)) > max_sq) {
+        used_[i] = 0;
+        dropped = true;
+        ++learned_stats_.recovered_dropped;
+        continue;
+      }
+      uv_[i] = refine_to_[r];
+      xy_[i] = cameras_.cam0->liftToNormalizedPlane(toEigen(uv_[i]));
+    }
+  }
+  // Any recovered track older than the history (recovery_frames changed?) has no pyramid.
+  for (std::size_t i = 0; i < ids_.size(); ++i) {
+    if (static_cast<std::size_t>(recovered_[i]) >= older_pyramids_.size() + 2 && used_[i]) {
+      used_[i] = 0;
+      dropped = true;
+      ++learned_stats_.recovered_dropped;
+    }
+  }
+  if (dropped) keepTracks(used_);
+  stats_.tracked = static_cast<int>(ids_.size());
+}
+
+void LearnedFeatureTracker::keepPyramidHistory() {
+  // previous_pyramid_ holds this frame's pyramid (next frame's "previous"), current_pyramid_ the
+  // previous frame's: it becomes the 2-frames-ago one, and the oldest buffer is reused.
+  older_pyramids_.resize(static_cast<std::size_t>(learned_.recovery_frames));
+  if (older_pyramids_.empty()) return;
+  std::rotate(older_pyramids_.rbegin(), older_pyramids_.rbegin() + 1, older_pyramids_.rend());
+  std::swap(older_pyramids_.front(), current_pyramid_);
 }
 
 void LearnedFeatureTracker::keepTracks(const std::vector<std::uint8_t>& keep) {
@@ -395,7 +457,8 @@ void LearnedFeatureTracker::applySpreadMask() {
   const auto kept = static_cast<int>(std::count(status_.begin(), status_.end(), std::uint8_t{1}));
   stats_.dropped_by_mask = static_cast<int>(ids_.size()) - kept;
   if (stats_.dropped_by_mask > 0) keepTracks(status_);
-  learned_stats_.recovered = static_cast<int>(std::count(recovered_.begin(), recovered_.end(), std::uint8_t{1}));
+  learned_stats_.recovered =
+      static_cast<int>(std::count_if(recovered_.begin(), recovered_.end(), [](std::uint8_t r) { return r != 0; }));
 }
 
 void LearnedFeatureTracker::rememberLostTracks() {
@@ -409,24 +472,25 @@ void LearnedFeatureTracker::rememberLostTracks() {
   }
   const auto dim = static_cast<std::size_t>(extractor_.descriptorDim());
   auto remember = [&](FeatureId id, int length, const Eigen::Vector2f& keypoint, const float* descriptor,
-                      const Eigen::Vector2d& xy, int age) {
+                      const Eigen::Vector2d& xy, cv::Point2f uv, int age) {
     next_lost_.ids.push_back(id);
     next_lost_.lengths.push_back(length);
     next_lost_.keypoints.push_back(keypoint);
     next_lost_.descriptors.insert(next_lost_.descriptors.end(), descriptor, descriptor + dim);
     next_lost_.xy.push_back(xy);
+    next_lost_.uv.push_back(uv);
     next_lost_.age.push_back(age);
   };
   for (std::size_t t = 0; t < previous_ids_.size(); ++t) {
     if (previous_matched_[t] || previous_keypoint_index_[t] < 0) continue;
     const auto k = static_cast<std::size_t>(previous_keypoint_index_[t]);
     remember(previous_ids_[t], previous_lengths_[t], reference_keypoints_[k], reference_descriptors_.data() + k * dim,
-             previous_track_xy_[t], 1);
+             previous_track_xy_[t], previous_track_uv_[t], 1);
   }
   for (std::size_t l = 0; l < lost_.ids.size(); ++l) {
     if (lost_.matched[l] || lost_.age[l] + 1 > learned_.recovery_frames) continue;
     remember(lost_.ids[l], lost_.lengths[l], lost_.keypoints[l], lost_.descriptors.data() + l * dim, lost_.xy[l],
-             lost_.age[l] + 1);
+             lost_.uv[l], lost_.age[l] + 1);
   }
   std::swap(lost_, next_lost_);
 }
@@ -448,15 +512,9 @@ void LearnedFeatureTracker::detectNewFeatures(cv::Size image_size) {
     if (x < 0 || y < 0 || x >= image_size.width || y >= image_size.height) continue;
     if (free_mask_.at<std::uint8_t>(y, x) == 0) continue;
     if (radius > 0) cv::circle(free_mask_, cv::Point(x, y), radius, cv::Scalar(0), cv::FILLED);
-    const Eigen::Vector2d xy = cameras_.cam0->liftToNormalizedPlane(uv);
-    ids_.push_back(next_id_++);
-    track_lengths_.push_back(1);
-    keypoint_index_.push_back(static_cast<int>(k));
-    uv_.push_back(toPoint(uv));
-    xy_.push_back(xy);
-    previous_xy_.push_back(xy);
-    recovered_.push_back(0);
-    from_uv_.push_back(toPoint(uv));
+    // A new track has no motion yet: its previous position is this one.
+    appendTrack(next_id_++, 1, static_cast<int>(k), toPoint(uv), cameras_.cam0->liftToNormalizedPlane(uv), 0,
+                toPoint(uv));
   }
   stats_.detected = static_cast<int>(ids_.size() - before);
 }

@@ -19,7 +19,8 @@
 //   - the KLT-first hybrid (`learned_temporal_matcher: klt`, the `hybrid` front end): KLT carries
 //     the tracks between frames, as the classical tracker does, and the networks do what KLT
 //     cannot: detect where new tracks should start, and recover tracks KLT lost (LightGlue on the
-//     lost tracks' last descriptors against this frame's unclaimed keypoints);
+//     lost tracks' last descriptors against this frame's unclaimed keypoints, each recovered
+//     position then refined by KLT from where the track was last seen);
 //   - stereo: left tracks found in the right image by KLT (`learned_stereo_matcher: klt`, the
 //     default: no second network pass), or matched to the right image's keypoints by LightGlue
 //     (`lightglue`, the paper's), then the calibrated epipolar check (`stereo_epipolar_threshold`).
@@ -60,6 +61,7 @@ struct LearnedTrackingStats {
   int keypoints = 0;      ///< extracted in the left image
   int matches = 0;        ///< LightGlue matches above the score threshold (previous frame + recovery)
   int recovered = 0;      ///< of the tracked, ids recovered after being missed
+  int recovered_dropped = 0;  ///< recovered matches dropped because KLT from the last sighting disagreed
   int klt_refined = 0;    ///< tracked positions refined by KLT
   int klt_dropped = 0;    ///< tracks dropped because KLT and LightGlue disagreed
   int klt_continued = 0;  ///< tracks LightGlue missed that KLT followed (learned_klt_continue)
@@ -93,13 +95,22 @@ class LearnedFeatureTracker final : public FeatureTracker {
   const cv::Mat& prepare(const cv::Mat& image, cv::Mat& buffer) const;
   /// Empties the current tracks and marks every previous and lost track unmatched.
   void clearTracks();
+  /// `recovered_from`: 0, or how many frames ago a recovered track was last seen; `from_uv`: its
+  /// pixel there (the previous frame for a tracked one).
   void appendTrack(FeatureId id, int length, int keypoint, cv::Point2f uv, const Eigen::Vector2d& previous_xy,
-                   bool recovered, cv::Point2f from_uv);
+                   int recovered_from, cv::Point2f from_uv);
   void matchToReference();
   /// The hybrid's temporal step: KLT, the keypoints' descriptors for the tracks, recovery.
   void trackWithKlt(const cv::Mat& left);
   void snapToKeypoints();
   void recoverLostTracks();
+  /// Hybrid: recovered tracks take KLT's position from where they were last seen (in that frame's
+  /// pyramid) instead of the keypoint's, so that all its tracks have KLT's precision; those KLT
+  /// cannot follow there, or that land farther than learned_klt_max_px from their keypoint, are
+  /// dropped.
+  void refineRecoveredWithKlt();
+  /// Keeps the left pyramids of the last recovery_frames frames before the previous one.
+  void keepPyramidHistory();
   void refineWithKlt(const cv::Mat& left);
   void rejectWithRansac();
   void applySpreadMask();
@@ -133,6 +144,9 @@ class LearnedFeatureTracker final : public FeatureTracker {
   features::PyramidalKlt temporal_klt_;  // learned_temporal_matcher: klt
   features::PyramidalKlt stereo_klt_;  // learned_stereo_matcher: klt
   features::ImagePyramid previous_pyramid_, current_pyramid_, right_pyramid_;
+  /// Hybrid: left pyramids of 2, 3, ... frames ago (recovery_frames of them), where recovered
+  /// tracks were last seen.
+  std::vector<features::ImagePyramid> older_pyramids_;
   cv::Ptr<cv::CLAHE> clahe_;  // null unless config.equalize
 
   FeatureId next_id_ = 0;
@@ -159,6 +173,7 @@ class LearnedFeatureTracker final : public FeatureTracker {
   std::vector<cv::Point2f> uv_;
   std::vector<Eigen::Vector2d> xy_;
   std::vector<Eigen::Vector2d> previous_xy_;  ///< where it was last seen (normalised plane)
+  /// 0, or for a recovered track how many frames ago it was last seen (2 or more).
   std::vector<std::uint8_t> recovered_;
   std::vector<cv::Point2f> from_uv_;  ///< previous-frame pixel of each tracked one (KLT refinement)
 
@@ -177,6 +192,7 @@ class LearnedFeatureTracker final : public FeatureTracker {
     std::vector<Eigen::Vector2f> keypoints;
     std::vector<float> descriptors;
     std::vector<Eigen::Vector2d> xy;
+    std::vector<cv::Point2f> uv;  ///< last pixel (the refinement starts there)
     std::vector<int> age;
     std::vector<std::uint8_t> matched;
     void clear();
