@@ -48,7 +48,8 @@ learned_stereo: 1
 learned_klt_refine: 1          # KLT refines each matched position from the previous frame
 learned_klt_max_px: 3.0
 nn_precision: bf16             # SuperPoint convolutions in bfloat16: 1.7x faster extraction, ATE no worse (docs/benchmarks.md); fp32 on CPUs without AVX512-BF16
-learned_klt_continue: 1        # the hybrid: KLT follows tracks LightGlue missed (mono needs long tracks to initialise)
+learned_temporal_matcher: lightglue  # SuperVINS; klt = the KLT-first hybrid (what `--frontend hybrid` runs)
+learned_klt_continue: 1        # KLT follows tracks LightGlue missed (mono needs long tracks to initialise)
 
 #optimization parameters
 max_solver_time: 0.04   # max solver time per window solve [s]

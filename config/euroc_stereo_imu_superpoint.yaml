@@ -58,6 +58,7 @@ learned_stereo: 1
 learned_klt_refine: 1          # KLT refines each matched position from the previous frame
 learned_klt_max_px: 3.0
 nn_precision: bf16             # SuperPoint convolutions in bfloat16: 1.7x faster extraction, ATE no worse (docs/benchmarks.md); fp32 on CPUs without AVX512-BF16
+learned_temporal_matcher: lightglue  # SuperVINS; klt = the KLT-first hybrid (what `--frontend hybrid` runs)
 learned_stereo_matcher: klt    # right observations by KLT from the left tracks (VINS-Fusion): 1.5x cheaper, lower ATE than LightGlue stereo (docs/benchmarks.md)
 
 #optimization parameters
