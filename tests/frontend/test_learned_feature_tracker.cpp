@@ -307,55 +307,55 @@ TEST(LearnedFeatureTracker, PointsMissedForOneFrameAreRecovered) {
   const cv::Mat& texture = real_scene;
   const cv::Rect hidden(0, 0, kWidth / 2, kHeight);
   for (const auto matcher : {LearnedTemporalMatcher::kLightGlue, LearnedTemporalMatcher::kKlt})
-  for (const int recovery_frames : {0, 2}) {
-    SCOPED_TRACE(matcher == LearnedTemporalMatcher::kKlt ? "hybrid (KLT tracking)" : "LightGlue tracking");
-    FrontendConfig config = xfeat;
-    config.learned.temporal_matcher = matcher;
-    config.learned.recovery_frames = recovery_frames;
-    auto tracker = makeTracker(config, monoCameras());
-    const FeatureFrame first = tracker->track({0, view(texture, 0, 0), {}});
-    cv::Mat occluded = view(texture, -3.0, 0.0);
-    occluded(hidden).setTo(cv::Scalar(128));
-    const FeatureFrame second = tracker->track({kFrameNs, occluded, {}});
-    const FeatureFrame third = tracker->track({2 * kFrameNs, view(texture, -6.0, 0.0), {}});
-    const auto a = pixelsById(first, 0);
-    const auto b = pixelsById(second, 0);
-    int missed = 0;  // first-frame tracks the second frame does not have
-    for (const auto& [id, uv] : a) missed += b.count(id) ? 0 : 1;
-    int returned = 0, returned_right = 0, returned_exact = 0;
-    for (const auto& [id, uv] : pixelsById(third, 0)) {
-      if (b.count(id) || !a.count(id)) continue;  // only ids missed in the second frame
-      ++returned;
-      const double error = (uv - a.at(id) - Eigen::Vector2d(-6, 0)).norm();
-      if (error < 3.0) ++returned_right;
-      if (error < 0.5) ++returned_exact;
-    }
-    std::cout << "recovery_frames " << recovery_frames << ": " << missed << " missed, " << returned << " ids back ("
-              << returned_right << " at the right place, " << returned_exact << " within 0.5 px), recovered stat "
-              << tracker->lastLearnedStats().recovered << ", dropped by the refinement "
-              << tracker->lastLearnedStats().recovered_dropped << "\n";
-    if (recovery_frames == 0) {
-      EXPECT_EQ(returned, 0);
-    } else {
-      // A third to a half of the missed points are re-detected and matched by LighterGlue-L3 (29
-      // of 77 for LightGlue tracking, 25 of 50 for the hybrid, whose KLT keeps more of the
-      // visible half's tracks and so misses fewer).
-      if (matcher == LearnedTemporalMatcher::kLightGlue) {
-        EXPECT_GE(returned, 20);
+    for (const int recovery_frames : {0, 2}) {
+      SCOPED_TRACE(matcher == LearnedTemporalMatcher::kKlt ? "hybrid (KLT tracking)" : "LightGlue tracking");
+      FrontendConfig config = xfeat;
+      config.learned.temporal_matcher = matcher;
+      config.learned.recovery_frames = recovery_frames;
+      auto tracker = makeTracker(config, monoCameras());
+      const FeatureFrame first = tracker->track({0, view(texture, 0, 0), {}});
+      cv::Mat occluded = view(texture, -3.0, 0.0);
+      occluded(hidden).setTo(cv::Scalar(128));
+      const FeatureFrame second = tracker->track({kFrameNs, occluded, {}});
+      const FeatureFrame third = tracker->track({2 * kFrameNs, view(texture, -6.0, 0.0), {}});
+      const auto a = pixelsById(first, 0);
+      const auto b = pixelsById(second, 0);
+      int missed = 0;  // first-frame tracks the second frame does not have
+      for (const auto& [id, uv] : a) missed += b.count(id) ? 0 : 1;
+      int returned = 0, returned_right = 0, returned_exact = 0;
+      for (const auto& [id, uv] : pixelsById(third, 0)) {
+        if (b.count(id) || !a.count(id)) continue;  // only ids missed in the second frame
+        ++returned;
+        const double error = (uv - a.at(id) - Eigen::Vector2d(-6, 0)).norm();
+        if (error < 3.0) ++returned_right;
+        if (error < 0.5) ++returned_exact;
+      }
+      std::cout << "recovery_frames " << recovery_frames << ": " << missed << " missed, " << returned << " ids back ("
+                << returned_right << " at the right place, " << returned_exact << " within 0.5 px), recovered stat "
+                << tracker->lastLearnedStats().recovered << ", dropped by the refinement "
+                << tracker->lastLearnedStats().recovered_dropped << "\n";
+      if (recovery_frames == 0) {
+        EXPECT_EQ(returned, 0);
       } else {
-        EXPECT_GE(returned, missed / 4);
-        EXPECT_GE(missed, 30);  // the blanked half held tracks
+        // A third to a half of the missed points are re-detected and matched by LighterGlue-L3 (29
+        // of 77 for LightGlue tracking, 25 of 50 for the hybrid, whose KLT keeps more of the
+        // visible half's tracks and so misses fewer).
+        if (matcher == LearnedTemporalMatcher::kLightGlue) {
+          EXPECT_GE(returned, 20);
+        } else {
+          EXPECT_GE(returned, missed / 4);
+          EXPECT_GE(missed, 30);  // the blanked half held tracks
+        }
+        // A recovered id must be the same point: at its first-frame position moved by the 6 px pan.
+        EXPECT_GE(returned_right, 0.9 * returned);
+        // The hybrid's are at KLT's precision, not the keypoints' (~1.5 px at 376 px): each
+        // recovered position is refined by KLT from where the point was last seen, two frames back.
+        if (matcher == LearnedTemporalMatcher::kKlt) {
+          EXPECT_GE(returned_exact, 0.9 * returned);
+        }
+        EXPECT_EQ(tracker->lastLearnedStats().recovered, returned);
       }
-      // A recovered id must be the same point: at its first-frame position moved by the 6 px pan.
-      EXPECT_GE(returned_right, 0.9 * returned);
-      // The hybrid's are at KLT's precision, not the keypoints' (~1.5 px at 376 px): each
-      // recovered position is refined by KLT from where the point was last seen, two frames back.
-      if (matcher == LearnedTemporalMatcher::kKlt) {
-        EXPECT_GE(returned_exact, 0.9 * returned);
-      }
-      EXPECT_EQ(tracker->lastLearnedStats().recovered, returned);
     }
-  }
 }
 
 // Stereo on a fronto-parallel plane at depth Z: the right image is the left one moved by the

@@ -58,15 +58,15 @@ struct LearnedNetworks {
 
 /// What the learned parts of the last track() call did, beyond TrackingStats.
 struct LearnedTrackingStats {
-  int keypoints = 0;      ///< extracted in the left image
-  int matches = 0;        ///< LightGlue matches above the score threshold (previous frame + recovery)
-  int recovered = 0;      ///< of the tracked, ids recovered after being missed
+  int keypoints = 0;          ///< extracted in the left image
+  int matches = 0;            ///< LightGlue matches above the score threshold (previous frame + recovery)
+  int recovered = 0;          ///< of the tracked, ids recovered after being missed
   int recovered_dropped = 0;  ///< recovered matches dropped because KLT from the last sighting disagreed
-  int klt_refined = 0;    ///< tracked positions refined by KLT
-  int klt_dropped = 0;    ///< tracks dropped because KLT and LightGlue disagreed
-  int klt_continued = 0;  ///< tracks LightGlue missed that KLT followed (learned_klt_continue)
-  int klt_tracked = 0;    ///< hybrid: tracks KLT followed from the previous frame
-  int snapped = 0;        ///< hybrid: of those, given the descriptor of a keypoint beside them
+  int klt_refined = 0;        ///< tracked positions refined by KLT
+  int klt_dropped = 0;        ///< tracks dropped because KLT and LightGlue disagreed
+  int klt_continued = 0;      ///< tracks LightGlue missed that KLT followed (learned_klt_continue)
+  int klt_tracked = 0;        ///< hybrid: tracks KLT followed from the previous frame
+  int snapped = 0;            ///< hybrid: of those, given the descriptor of a keypoint beside them
   // Wall-clock milliseconds of the stages of the last call (they run one after the other, so
   // they add up to nearly the whole call; the networks may use the compute threads inside).
   double extract_ms = 0.0;         ///< left extraction
@@ -142,7 +142,7 @@ class LearnedFeatureTracker final : public FeatureTracker {
   std::optional<features::StereoEpipolarCheck> epipolar_check_;
   features::PyramidalKlt refine_klt_;
   features::PyramidalKlt temporal_klt_;  // learned_temporal_matcher: klt
-  features::PyramidalKlt stereo_klt_;  // learned_stereo_matcher: klt
+  features::PyramidalKlt stereo_klt_;    // learned_stereo_matcher: klt
   features::ImagePyramid previous_pyramid_, current_pyramid_, right_pyramid_;
   /// Hybrid: left pyramids of 2, 3, ... frames ago (recovery_frames of them), where recovered
   /// tracks were last seen.
@@ -213,7 +213,7 @@ class LearnedFeatureTracker final : public FeatureTracker {
   std::vector<std::size_t> refine_index_;
   std::vector<Eigen::Vector2f> subset_keypoints_;
   std::vector<float> subset_descriptors_;
-  std::vector<std::size_t> subset_track_;  ///< track of each subset point
+  std::vector<std::size_t> subset_track_;        ///< track of each subset point
   std::vector<std::size_t> candidate_keypoint_;  ///< hybrid recovery: keypoint of each subset point
   std::vector<std::uint8_t> status_;
   std::vector<std::uint8_t> used_;

@@ -17,7 +17,8 @@ const std::vector<std::string>& featureTrackerNames() {
 std::unique_ptr<FeatureTracker> makeFeatureTracker(const std::string& name, const FrontendConfig& config,
                                                    const TrackerCameras& cameras) {
   if (name == "klt") return std::make_unique<KltFeatureTracker>(config, cameras);
-  if (name == "superpoint" || name == "hybrid" || name == "xfeat") return makeLearnedFeatureTracker(name, config, cameras);
+  if (name == "superpoint" || name == "hybrid" || name == "xfeat")
+    return makeLearnedFeatureTracker(name, config, cameras);
   throw ConfigError(
       "command line", "frontend",
       fmt::format("unknown front end '{}' (available: {})", name, fmt::join(featureTrackerNames(), ", ")));
