@@ -44,8 +44,8 @@ import run_klt_suite as klt  # noqa: E402  (the estimator engineer's helpers, re
 REPO = klt.REPO
 # Issue 7's targets: learned ATE / KLT ATE on the degraded presets, and on normal.
 TARGET_RATIO = {"dark": 0.7, "blur": 0.7, "dark_blur": 0.7, "normal": 1.1}
-# `supervins run --frontend` names, in table order. hybrid = superpoint's networks and config with
-# KLT carrying the tracks (learned_temporal_matcher: klt).
+# `supervins run --frontend` names, in table order. hybrid = superpoint's networks with KLT carrying
+# the tracks (learned_temporal_matcher: klt), config/*_hybrid.yaml.
 FRONTENDS = ("klt", "superpoint", "hybrid", "xfeat")
 
 
@@ -53,8 +53,10 @@ def config_for(args, frontend, mode, real):
     base = f"euroc_{mode}_imu" if real else f"sim_{mode}_imu"
     if frontend == "klt":
         return os.path.join(REPO, "config", f"{base}.yaml")
+    if frontend == "hybrid":
+        return os.path.join(REPO, "config", f"{base}_hybrid.yaml")
     learned = os.path.join(REPO, "config", f"{base}_superpoint.yaml")
-    if frontend in ("superpoint", "hybrid"):
+    if frontend == "superpoint":
         return learned
     # xfeat: the superpoint config plus the converted third-party weights, written into OUT (the
     # weights are never copied into the repository).
