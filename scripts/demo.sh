@@ -4,7 +4,8 @@
 # and write the HTML report. A few minutes on 2 cores.
 #   scripts/demo.sh [BUILD]
 # Environment: FRONTEND (superpoint | hybrid | klt, default superpoint: the learned front end with
-# the project's shipped weights in models/; hybrid: the same networks with KLT carrying the tracks),
+# the project's shipped weights in models/; hybrid: the same networks with KLT carrying the tracks,
+# config/sim_*_imu_hybrid.yaml),
 # MODE (stereo | mono, default stereo), DURATION (simulated
 # seconds, default 20).
 set -euo pipefail
@@ -17,7 +18,8 @@ MODE=${MODE:-stereo}
 DURATION=${DURATION:-20}
 case "$FRONTEND" in
   klt) config="$repo/config/sim_${MODE}_imu.yaml" ;;
-  superpoint | hybrid) config="$repo/config/sim_${MODE}_imu_superpoint.yaml" ;;
+  superpoint) config="$repo/config/sim_${MODE}_imu_superpoint.yaml" ;;
+  hybrid) config="$repo/config/sim_${MODE}_imu_hybrid.yaml" ;;
   *) echo "demo: FRONTEND must be superpoint, hybrid or klt, not '$FRONTEND' (xfeat needs third-party weights: bench/run_suite.py)" >&2; exit 2 ;;
 esac
 case "$MODE" in
