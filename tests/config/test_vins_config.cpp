@@ -1,6 +1,9 @@
 #include <gtest/gtest.h>
 
+#include <array>
 #include <regex>
+#include <string>
+#include <vector>
 
 #include "supervins/common/error.h"
 #include "supervins/config/vins_config.h"
@@ -227,18 +230,23 @@ TEST(VinsConfig, WrongMatrixSizeIsNamed) {
 }
 
 TEST(VinsConfig, BadValuesAreNamed) {
-  EXPECT_TRUE(errorNames(with(kStereoConfig, "num_of_cam", "3"), "num_of_cam", "bad_num_of_cam"));
-  EXPECT_TRUE(errorNames(with(kStereoConfig, "imu", "2"), "imu", "bad_imu"));
-  EXPECT_TRUE(errorNames(with(kStereoConfig, "flow_back", "yes"), "flow_back", "bad_flow_back"));
-  EXPECT_TRUE(errorNames(with(kStereoConfig, "max_cnt", "0"), "max_cnt", "bad_max_cnt"));
-  EXPECT_TRUE(errorNames(with(kStereoConfig, "min_dist", "-3"), "min_dist", "bad_min_dist"));
-  EXPECT_TRUE(errorNames(with(kStereoConfig, "F_threshold", "abc"), "F_threshold", "bad_f"));
-  EXPECT_TRUE(errorNames(with(kStereoConfig, "estimate_extrinsic", "3"), "estimate_extrinsic", "bad_extrinsic"));
-  EXPECT_TRUE(errorNames(with(kStereoConfig, "acc_n", "-0.1"), "acc_n", "bad_acc_n"));
-  EXPECT_TRUE(errorNames(with(kStereoConfig, "max_num_iterations", "0"), "max_num_iterations", "bad_iterations"));
-  EXPECT_TRUE(errorNames(with(kStereoConfig, "image_width", "640"), "image_width", "bad_width"));
-  EXPECT_TRUE(errorNames(with(kStereoConfig, "freq", "-1"), "freq", "bad_freq"));
-  EXPECT_TRUE(errorNames(with(kStereoConfig, "cam1_calib", "\"absent.yaml\""), "cam1_calib", "bad_calib_path"));
+  // key, bad value, scratch file name
+  const std::vector<std::array<std::string, 3>> bad_values = {
+      {"num_of_cam", "3", "bad_num_of_cam"},
+      {"imu", "2", "bad_imu"},
+      {"flow_back", "yes", "bad_flow_back"},
+      {"max_cnt", "0", "bad_max_cnt"},
+      {"min_dist", "-3", "bad_min_dist"},
+      {"F_threshold", "abc", "bad_f"},
+      {"estimate_extrinsic", "3", "bad_extrinsic"},
+      {"acc_n", "-0.1", "bad_acc_n"},
+      {"max_num_iterations", "0", "bad_iterations"},
+      {"image_width", "640", "bad_width"},
+      {"freq", "-1", "bad_freq"},
+      {"cam1_calib", "\"absent.yaml\"", "bad_calib_path"},
+  };
+  for (const auto& [key, value, name] : bad_values)
+    EXPECT_TRUE(errorNames(with(kStereoConfig, key, value), key, name)) << key << ": " << value;
   // A rotation block that is not a rotation.
   const std::string scaled = std::regex_replace(
       std::string(kStereoConfig), std::regex("0.999557249008, 0.0149672133247"), "1.999557249008, 0.0149672133247");

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -11,6 +12,7 @@
 #include "supervins/common/error.h"
 #include "supervins/common/so3.h"
 #include "supervins/estimator/sliding_window_estimator.h"
+#include "support/check_list.h"
 #include "synthetic_vio.h"
 #include "trajectory_alignment.h"
 
@@ -270,20 +272,23 @@ RecoveryResult runWithBlackout(bool stereo, double duration, double blackout_beg
   return out;
 }
 
-void expectRecovery(const RecoveryResult& r, double max_error) {
-  EXPECT_EQ(r.failures, 1);
-  EXPECT_NE(r.failure_event.find("failure"), std::string::npos) << r.failure_event;
-  EXPECT_EQ(r.recoveries, 1);
-  EXPECT_NE(r.recovery_event.find("re-initialised"), std::string::npos) << r.recovery_event;
+::testing::AssertionResult recoveredWithin(const RecoveryResult& r, double max_error) {
+  test::CheckList checks;
+  checks.expect(r.failures == 1, "failures: " + std::to_string(r.failures) + ", expected 1");
+  checks.expect(r.failure_event.find("failure") != std::string::npos, "failure event: '" + r.failure_event + "'");
+  checks.expect(r.recoveries == 1, "recoveries: " + std::to_string(r.recoveries) + ", expected 1");
+  checks.expect(r.recovery_event.find("re-initialised") != std::string::npos,
+                "recovery event: '" + r.recovery_event + "'");
   // Re-initialisation needs a new window (stereo: 11 frames, mono: a 1.8 s span): within 3 s
   // of the features coming back, as for the first initialisation.
-  EXPECT_GT(r.recovered_after, 0.0);
-  EXPECT_LT(r.recovered_after, 3.0);
+  checks.expectLess(0.0, r.recovered_after, "recovered after [s] (must be positive)");
+  checks.expectLess(r.recovered_after, 3.0, "recovered after [s]");
   // The output stays continuous: between consecutive frames the estimate moves as the body
   // does, give or take 0.05 m (the dead-reckoning drift absorbed when re-anchoring; a tracking
   // frame's own step error is ~1 cm: velocity error ~0.05 m/s x 50 ms plus pose noise).
-  EXPECT_LT(r.max_step, 0.05) << "at " << r.max_step_t << " s";
-  EXPECT_LT(r.max_error_after, max_error);
+  checks.expectLess(r.max_step, 0.05, "largest step [m] (at " + std::to_string(r.max_step_t) + " s)");
+  checks.expectLess(r.max_error_after, max_error, "largest error after recovery [m]");
+  return checks.result();
 }
 
 TEST(SlidingWindowEstimator, MonoRecoversFromABlackoutWithAContinuousTrajectory) {
@@ -292,13 +297,13 @@ TEST(SlidingWindowEstimator, MonoRecoversFromABlackoutWithAContinuousTrajectory)
   // known to ~0.02 m/s^2 and the tilt to ~0.1 deg (what the window reaches before the failure,
   // see the 20 s tests), 3.3 s of IMU integration drift by 1/2 (0.02 + 9.81 * 0.0017) * 3.3^2
   // ~ 0.2 m, plus velocity error x time (0.02 m/s x 3.3 s); 0.4 m bounds that with margin.
-  expectRecovery(r, 0.4);
+  EXPECT_TRUE(recoveredWithin(r, 0.4));
 }
 
 TEST(SlidingWindowEstimator, StereoRecoversFromABlackoutWithAContinuousTrajectory) {
   const RecoveryResult r = runWithBlackout(true, 12.0, 6.0, 7.0);
   // ~1.5 s of dead reckoning: ~0.05 m by the same budget; 0.2 m bounds it.
-  expectRecovery(r, 0.2);
+  EXPECT_TRUE(recoveredWithin(r, 0.2));
 }
 
 }  // namespace

@@ -18,6 +18,7 @@
 #include <optional>
 #include <set>
 
+#include <fmt/format.h>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -26,6 +27,7 @@
 #include "supervins/common/yaml_file.h"
 #include "supervins/features/homography_ransac.h"
 #include "supervins/frontend/learned_feature_tracker.h"
+#include "support/check_list.h"
 #include "support/test_support.h"
 #include "synthetic_images.h"
 
@@ -186,9 +188,16 @@ TEST(LearnedFeatureTracker, TracksFollowAKnownHomography) {
   EXPECT_LT(errors[errors.size() * 9 / 10], 4.0);
 }
 
-// Five frames of a 4 px/frame pan; returns how many ids were carried from one frame to the next
-// (over the four pairs), and how many of those moved by the true motion.
-std::pair<int, int> checkIdsAndMaskRadius(const FrontendConfig& config, const cv::Mat& texture) {
+// Five frames of a 4 px/frame pan: how many ids were carried from one frame to the next (over the
+// four pairs), how many of those moved by the true motion, and the id / max_cnt / mask checks.
+struct PanTracking {
+  int carried = 0;
+  int carried_right = 0;
+  ::testing::AssertionResult checks = ::testing::AssertionSuccess();
+};
+
+PanTracking trackPanCheckingIdsAndMaskRadius(const FrontendConfig& config, const cv::Mat& texture) {
+  test::CheckList checks;
   auto tracker = makeTracker(config, monoCameras());
   std::map<FeatureId, int> seen;  // id -> frames seen in
   std::map<FeatureId, Eigen::Vector2d> previous;
@@ -205,12 +214,15 @@ std::pair<int, int> checkIdsAndMaskRadius(const FrontendConfig& config, const cv
       if (all_ids.insert(o.id).second) {
         ++fresh;
         if (k > 0) {
-          EXPECT_GT(o.id, largest_before);
+          checks.expect(o.id > largest_before,
+                        fmt::format("frame {}: new id {} is not above {}", k, o.id, largest_before));
         }
       }
     }
-    EXPECT_EQ(fresh, stats.detected) << "frame " << k;
-    EXPECT_LE(static_cast<int>(frame.observations.size()), config.max_cnt);
+    checks.expect(fresh == stats.detected,
+                  fmt::format("frame {}: {} fresh ids, {} detected", k, fresh, stats.detected));
+    checks.expect(static_cast<int>(frame.observations.size()) <= config.max_cnt,
+                  fmt::format("frame {}: {} tracks above max_cnt {}", k, frame.observations.size(), config.max_cnt));
     for (const auto& o : frame.observations) largest_before = std::max(largest_before, o.id);
     // A carried id must be the same point: moved by the pan (-4, 1.5) px, within RANSAC's 3 px
     // threshold plus ~1 px for the two independent detections' localisation.
@@ -223,22 +235,24 @@ std::pair<int, int> checkIdsAndMaskRadius(const FrontendConfig& config, const cv
     previous = pixelsById(frame, 0);
     // Sorted by id, as the estimator expects.
     for (std::size_t i = 1; i < frame.observations.size(); ++i)
-      EXPECT_LT(frame.observations[i - 1].id, frame.observations[i].id);
+      checks.expect(frame.observations[i - 1].id < frame.observations[i].id,
+                    fmt::format("frame {}: ids not ascending at {}", k, i));
     // The mask radius: no two tracks closer than min_dist. The masks are rasterised discs on
     // integer pixels and a point is tested at its rounded pixel, so two kept points may come
     // within min_dist - 1.5 px (0.71 px of rounding each, plus the disc's edge pixel), not closer.
     for (std::size_t i = 0; i < frame.observations.size(); ++i)
       for (std::size_t j = i + 1; j < frame.observations.size(); ++j)
-        EXPECT_GE((frame.observations[i].uv - frame.observations[j].uv).norm(), config.min_dist - 1.5);
+        checks.expect((frame.observations[i].uv - frame.observations[j].uv).norm() >= config.min_dist - 1.5,
+                      fmt::format("frame {}: tracks {} and {} closer than min_dist - 1.5", k, i, j));
     if (k > 0) {
-      EXPECT_GT(stats.tracked, 0);
+      checks.expect(stats.tracked > 0, fmt::format("frame {}: nothing tracked", k));
     }
   }
   int persistent = 0;
   for (const auto& [id, n] : seen) persistent += n == 5 ? 1 : 0;
   std::cout << "ids seen in all 5 frames: " << persistent << " of " << seen.size() << "; carried " << carried << ", "
             << carried_right << " of them by the true motion\n";
-  return {carried, carried_right};
+  return {carried, carried_right, checks.result()};
 }
 
 TEST(LearnedFeatureTracker, IdsPersistAndTheMaskRadiusHolds) {
@@ -246,14 +260,15 @@ TEST(LearnedFeatureTracker, IdsPersistAndTheMaskRadiusHolds) {
   // Four frame pairs of up to 150 tracks each: with about half of the matches right (see
   // TracksFollowAKnownHomography), at least a quarter of the 600 track slots are carried on,
   // and RANSAC must have left almost only right ones: 95 % by the true motion.
-  const auto [carried, right] = checkIdsAndMaskRadius(config, real_scene);
-  EXPECT_GE(carried, 150);
-  EXPECT_GE(right, 0.95 * carried);
+  const PanTracking pan = trackPanCheckingIdsAndMaskRadius(config, real_scene);
+  EXPECT_TRUE(pan.checks);
+  EXPECT_GE(pan.carried, 150);
+  EXPECT_GE(pan.carried_right, 0.95 * pan.carried);
 }
 
 TEST(LearnedFeatureTracker, ShippedWeightsTrackWithFreshIdsAndTheMaskRadius) {
   // The id, sorting, max_cnt and mask-radius checks hold whatever the weights' quality.
-  checkIdsAndMaskRadius(shippedConfig(), scene());
+  EXPECT_TRUE(trackPanCheckingIdsAndMaskRadius(shippedConfig(), scene()).checks);
 }
 
 // An independently moving block (12 px down, against a 5 px left pan of the background) gives

@@ -11,6 +11,7 @@
 #include "supervins/io/trajectory_io.h"
 #include "supervins/sim/imu_synthesizer.h"
 #include "supervins/sim/procedural_path.h"
+#include "support/check_list.h"
 #include "support/test_support.h"
 
 namespace supervins::sim {
@@ -98,27 +99,29 @@ IntegrationResult integrateAt(const BodyMotion& motion, TimestampNs period) {
 
 /// `tight_rotation` / `tight_position`: upper limits on the bound itself, so that the test
 /// cannot pass with a bound too loose to catch a real error.
-void expectIntegrationWithinBound(const BodyMotion& motion, const std::string& what, double tight_rotation,
-                                  double tight_position) {
+::testing::AssertionResult integrationWithinBound(const BodyMotion& motion, const std::string& what,
+                                                  double tight_rotation, double tight_position) {
+  test::CheckList checks;
   const IntegrationResult error = integrateAt(motion, 5'000'000);
   const IntegrationResult bound = derivedBound(motion, 2000, 0.005);
   std::cout << what << ": rotation " << error.rotation_error << " rad (bound " << bound.rotation_error << "), velocity "
             << error.velocity_error << " m/s (bound " << bound.velocity_error << "), position " << error.position_error
             << " m (bound " << bound.position_error << ")\n";
-  EXPECT_LT(error.rotation_error, bound.rotation_error) << what;
-  EXPECT_LT(error.velocity_error, bound.velocity_error) << what;
-  EXPECT_LT(error.position_error, bound.position_error) << what;
-  EXPECT_LT(bound.rotation_error, tight_rotation) << what;
-  EXPECT_LT(bound.position_error, tight_position) << what;
+  checks.expectLess(error.rotation_error, bound.rotation_error, what + " rotation error vs bound");
+  checks.expectLess(error.velocity_error, bound.velocity_error, what + " velocity error vs bound");
+  checks.expectLess(error.position_error, bound.position_error, what + " position error vs bound");
+  checks.expectLess(bound.rotation_error, tight_rotation, what + " rotation bound");
+  checks.expectLess(bound.position_error, tight_position, what + " position bound");
   // The measurements are exact, so the only error is the scheme's O(dt^2): sampling 4x faster
   // must shrink it ~16x. Any error in the measurements themselves (a time shift, a frame or
   // gravity mistake, a wrong speed scaling) would not shrink with dt; demand at least 10x.
   const IntegrationResult fine = integrateAt(motion, 1'250'000);
   std::cout << what << " at 800 Hz: rotation " << fine.rotation_error << " rad, velocity " << fine.velocity_error
             << " m/s, position " << fine.position_error << " m\n";
-  EXPECT_LT(fine.rotation_error, error.rotation_error / 10.0) << what;
-  EXPECT_LT(fine.velocity_error, error.velocity_error / 10.0) << what;
-  EXPECT_LT(fine.position_error, error.position_error / 10.0) << what;
+  checks.expectLess(fine.rotation_error, error.rotation_error / 10.0, what + " rotation at 800 Hz vs 200 Hz / 10");
+  checks.expectLess(fine.velocity_error, error.velocity_error / 10.0, what + " velocity at 800 Hz vs 200 Hz / 10");
+  checks.expectLess(fine.position_error, error.position_error / 10.0, what + " position at 800 Hz vs 200 Hz / 10");
+  return checks.result();
 }
 
 TEST(ImuSynthesis, NoiseFreeIntegrationReproducesProceduralGroundTruth) {
@@ -127,7 +130,7 @@ TEST(ImuSynthesis, NoiseFreeIntegrationReproducesProceduralGroundTruth) {
   // The smooth path gives a bound of ~1e-5 rad and ~2 mm: a gyroscope late by a tenth of a
   // sample (0.5 ms at ~0.5 rad/s: 2.5e-4 rad) or gravity off by 1e-3 m/s^2 (5 cm in 10 s)
   // would break it.
-  expectIntegrationWithinBound(motion, "procedural", 5e-5, 0.01);
+  EXPECT_TRUE(integrationWithinBound(motion, "procedural", 5e-5, 0.01));
 }
 
 TEST(ImuSynthesis, NoiseFreeIntegrationReproducesEurocGroundTruth) {
@@ -135,7 +138,7 @@ TEST(ImuSynthesis, NoiseFreeIntegrationReproducesEurocGroundTruth) {
   // V1_02 from 20 s on, its most dynamic part (|omega| to 1.2 rad/s, |omega'| to 13 rad/s^2):
   // the real flight's fast wobbles make the bound looser, still well under a degree and 0.2 m.
   const Trajectory source = readTrajectory(gt);
-  expectIntegrationWithinBound(BodyMotion::fitTrajectory(source, 20.0, 10.0, 1.0, 0.1), "V1_02", 5e-3, 0.2);
+  EXPECT_TRUE(integrationWithinBound(BodyMotion::fitTrajectory(source, 20.0, 10.0, 1.0, 0.1), "V1_02", 5e-3, 0.2));
 }
 
 TEST(ImuSynthesis, NoiseFreeIntegrationConvergesAtDoubleSpeed) {
@@ -144,7 +147,7 @@ TEST(ImuSynthesis, NoiseFreeIntegrationConvergesAtDoubleSpeed) {
   // step-wise bound holds but is loose there (the wobbles' local errors alternate in sign), so
   // the convergence check carries the weight.
   const Trajectory source = readTrajectory(gt);
-  expectIntegrationWithinBound(BodyMotion::fitTrajectory(source, 20.0, 10.0, 2.0, 0.1), "V1_02 x2", 0.05, 5.0);
+  EXPECT_TRUE(integrationWithinBound(BodyMotion::fitTrajectory(source, 20.0, 10.0, 2.0, 0.1), "V1_02 x2", 0.05, 5.0));
 }
 
 TEST(ImuSynthesis, WhiteNoiseAndBiasWalkHaveTheConfiguredDensities) {
