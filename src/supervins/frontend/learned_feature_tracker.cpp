@@ -319,10 +319,11 @@ void LearnedFeatureTracker::recoverLostTracks() {
 
 void LearnedFeatureTracker::refineRecoveredWithKlt() {
   // This frame's pyramid is in previous_pyramid_ (the temporal step swapped it there); a track
-  // last seen a frames ago was seen in older_pyramids_[a - 2]. One KLT call per age.
+  // last seen a frames ago was seen in older_pyramids_[a - 2]. One KLT call per age. Lost tracks
+  // live at most recovery_frames frames (rememberLostTracks), so a is at most recovery_frames + 1
+  // and its pyramid is always kept.
   used_.assign(ids_.size(), 1);
   const double max_sq = learned_.klt_max_px * learned_.klt_max_px;
-  bool dropped = false;
   for (std::size_t a = 2; a < older_pyramids_.size() + 2; ++a) {
     refine_from_.clear();
     refine_to_.clear();
@@ -345,7 +346,6 @@ void LearnedFeatureTracker::refineRecoveredWithKlt() {
       const cv::Point2f d = refine_to_[r] - uv_[i];
       if (!status_[r] || static_cast<double>(d.dot(d)) > max_sq) {
         used_[i] = 0;
-        dropped = true;
         ++learned_stats_.recovered_dropped;
         continue;
       }
@@ -353,15 +353,7 @@ void LearnedFeatureTracker::refineRecoveredWithKlt() {
       xy_[i] = cameras_.cam0->liftToNormalizedPlane(toEigen(uv_[i]));
     }
   }
-  // Any recovered track older than the history (recovery_frames changed?) has no pyramid.
-  for (std::size_t i = 0; i < ids_.size(); ++i) {
-    if (static_cast<std::size_t>(recovered_[i]) >= older_pyramids_.size() + 2 && used_[i]) {
-      used_[i] = 0;
-      dropped = true;
-      ++learned_stats_.recovered_dropped;
-    }
-  }
-  if (dropped) keepTracks(used_);
+  if (learned_stats_.recovered_dropped > 0) keepTracks(used_);
   stats_.tracked = static_cast<int>(ids_.size());
 }
 
