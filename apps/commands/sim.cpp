@@ -48,7 +48,7 @@ void registerSimCommand(CLI::App& app) {
   };
   auto o = std::make_shared<Options>();
   auto* preset = cmd->add_option("--preset", o->preset,
-                                 fmt::format("Start from a preset: {}", fmt::join(sim::presetNames(), ", ")));
+                                 fmt::format("Start from a preset: {}", fmt::join(sim::allPresetNames(), ", ")));
   auto* config = cmd->add_option("--config", o->config, "YAML configuration (it may name a preset and override keys)");
   auto* suite = cmd->add_option("--suite", o->suite,
                                 "Generate every sequence of a suite (bench/suites/sim.yaml) into OUT/<name>/");

@@ -103,16 +103,19 @@ TEST(SimCommand, SameSeedGivesByteIdenticalFilesAndAnotherSeedDoesNot) {
   ASSERT_GT(files.size(), 20u);
   EXPECT_EQ(files, filesUnder(dir / "b"));
   EXPECT_EQ(files, filesUnder(dir / "d"));
-  std::size_t differing = 0;
+  std::size_t differing = 0, seeded = 0;
   for (const auto& f : files) {
     const std::string a = test::readText(dir / "a" / f);
     EXPECT_EQ(a, test::readText(dir / "b" / f)) << f << " differs between two runs with seed 11 (1 vs 2 threads)";
     EXPECT_EQ(a, test::readText(dir / "d" / f)) << f << " differs when rerun from the saved sim_config.yaml";
+    // Without auto-exposure every frame has the configured exposure, whatever the seed.
+    if (f.filename() == "exposure.csv") continue;
+    ++seeded;
     if (fs::exists(dir / "c" / f) && a != test::readText(dir / "c" / f)) ++differing;
   }
   // Seed 12: other noise in every image and IMU sample, another scene (sensor.yaml files
   // agree; sim_config.yaml differs in its seed).
-  EXPECT_GE(differing, files.size() - 8) << "another seed must change the data";
+  EXPECT_GE(differing, seeded - 8) << "another seed must change the data";
 }
 
 TEST(SimCommand, BadConfigurationsFailWithTheKey) {

@@ -27,6 +27,10 @@ enum class RandomStream : std::uint64_t {
   kInitialBias = 3,
   kScene = 4,
   kTexture = 5,
+  // 6 is the sub-frame jitter (frame_renderer.cpp).
+  kPaint = 7,      ///< paint textures
+  kMaterials = 8,  ///< which surfaces are plain or specular
+  kLamps = 9,      ///< lamp placement
 };
 
 class CounterRng {

@@ -25,7 +25,7 @@ double fraction(double x) {
 
 FrameRenderer::FrameRenderer(const CameraCalibration& calibration, int camera_index, const BodyMotion& motion,
                              const Scene& scene, const TextureLibrary& textures, const ImagingConfig& imaging,
-                             std::uint64_t seed, int threads)
+                             std::uint64_t seed, int threads, const SceneLightmaps* lightmaps)
     : model_(camera::makeCameraModel(calibration)),
       T_body_camera_(calibration.T_B_S),
       camera_index_(camera_index),
@@ -34,14 +34,14 @@ FrameRenderer::FrameRenderer(const CameraCalibration& calibration, int camera_in
       imaging_(imaging),
       seed_(seed),
       rays_(*model_),
-      renderer_(scene, textures, RendererOptions{4.0f, threads}),
+      renderer_(scene, textures, RendererOptions{4.0f, threads}, lightmaps),
       formation_(imaging, rays_, threads) {}
 
 Eigen::Isometry3d FrameRenderer::cameraPose(double t) const {
   return motion_.pose(t) * T_body_camera_;
 }
 
-int FrameRenderer::subframeCount(double t) const {
+int FrameRenderer::subframeCount(double t, double exposure_s) const {
   const int lo = imaging_.min_subframes;
   const int hi = imaging_.max_subframes;
   if (lo == hi) return lo;
@@ -52,7 +52,7 @@ int FrameRenderer::subframeCount(double t) const {
   const Eigen::Isometry3d T_mid = cameraPose(t);
   Eigen::Isometry3d T_cw[kInstants];
   for (int k = 0; k < kInstants; ++k)
-    T_cw[k] = cameraPose(t + imaging_.exposure_s * (static_cast<double>(k) / (kInstants - 1) - 0.5)).inverse();
+    T_cw[k] = cameraPose(t + exposure_s * (static_cast<double>(k) / (kInstants - 1) - 0.5)).inverse();
   double longest = 0.0;
   for (int gy = 0; gy < kGrid; ++gy) {
     for (int gx = 0; gx < kGrid; ++gx) {
@@ -87,7 +87,13 @@ const std::vector<float>& FrameRenderer::renderDepth(double t) {
 }
 
 const cv::Mat& FrameRenderer::render(double t, std::uint64_t frame_index) {
-  const int count = subframeCount(t);
+  return render(t, frame_index, ExposureSetting{imaging_.exposure_s, imaging_.gain});
+}
+
+const cv::Mat& FrameRenderer::render(double t, std::uint64_t frame_index, const ExposureSetting& setting) {
+  const double exposure_s = setting.exposure_s;
+  formation_.setExposure(exposure_s, setting.gain);
+  const int count = subframeCount(t, exposure_s);
   last_subframes_ = count;
   samples_.resize(static_cast<std::size_t>(count));
   CounterRng rng(seed_, kJitterStream, frame_index);
@@ -95,7 +101,7 @@ const cv::Mat& FrameRenderer::render(double t, std::uint64_t frame_index) {
   const double phase_v = rng.uniform();
   for (int k = 0; k < count; ++k) {
     // Stratified in time: the centres of `count` equal slices of the exposure.
-    const double offset = imaging_.exposure_s * ((k + 0.5) / count - 0.5);
+    const double offset = exposure_s * ((k + 0.5) / count - 0.5);
     RenderSample& s = samples_[static_cast<std::size_t>(k)];
     s.T_world_camera = cameraPose(t + offset);
     s.jitter_phase = Eigen::Vector2f(static_cast<float>(fraction(phase_u + k * kR2a)),

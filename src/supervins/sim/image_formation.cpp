@@ -23,13 +23,24 @@ ImageFormation::ImageFormation(const ImagingConfig& config, const CameraRays& ra
   if (!(config.exposure_s > 0.0)) throw std::invalid_argument("exposure must be positive");
   if (!(config.gamma > 0.0)) throw std::invalid_argument("gamma must be positive");
   const auto n = static_cast<std::size_t>(width_) * static_cast<std::size_t>(height_);
-  electrons_per_radiance_.assign(n, 0.0f);
-  const double scale = config.sensor.electrons_per_radiance_second * config.exposure_s * config.illumination;
+  vignetting_.assign(n, 0.0);
   for (std::size_t i = 0; i < rays.image_index.size(); ++i) {
     const double cos_theta = 1.0 / rays.ray_length[i];
-    electrons_per_radiance_[rays.image_index[i]] =
-        static_cast<float>(scale * std::pow(cos_theta, config.vignetting_power));
+    vignetting_[rays.image_index[i]] = std::pow(cos_theta, config.vignetting_power);
   }
+  setExposure(config.exposure_s, config.gain);
+}
+
+void ImageFormation::setExposure(double exposure_s, double gain) {
+  if (!(exposure_s > 0.0)) throw std::invalid_argument("exposure must be positive");
+  if (!(gain > 0.0)) throw std::invalid_argument("gain must be positive");
+  if (exposure_s == exposure_s_ && gain == gain_ && !electrons_per_radiance_.empty()) return;
+  exposure_s_ = exposure_s;
+  gain_ = gain;
+  const double scale = config_.sensor.electrons_per_radiance_second * exposure_s * config_.illumination;
+  electrons_per_radiance_.resize(vignetting_.size());
+  for (std::size_t i = 0; i < vignetting_.size(); ++i)
+    electrons_per_radiance_[i] = static_cast<float>(scale * vignetting_[i]);
 }
 
 double ImageFormation::expectedElectrons(float radiance, std::size_t pixel) const {
@@ -37,7 +48,7 @@ double ImageFormation::expectedElectrons(float radiance, std::size_t pixel) cons
 }
 
 double ImageFormation::toDn(double electrons) const {
-  return std::min(electrons, config_.sensor.full_well_electrons) * config_.gain / config_.sensor.electrons_per_dn;
+  return std::min(electrons, config_.sensor.full_well_electrons) * gain_ / config_.sensor.electrons_per_dn;
 }
 
 void ImageFormation::develop(const std::vector<float>& radiance, std::uint64_t seed, std::uint64_t image_index,
@@ -54,7 +65,7 @@ void ImageFormation::develop(const std::vector<float>& radiance, std::uint64_t s
                      cv::BORDER_REFLECT);
     source = scratch.data();
   }
-  const double dn_per_electron = config_.gain / config_.sensor.electrons_per_dn;
+  const double dn_per_electron = gain_ / config_.sensor.electrons_per_dn;
   const double full_well = config_.sensor.full_well_electrons;
   const double read_noise = config_.sensor.read_noise_electrons;
   const double inverse_gamma = 1.0 / config_.gamma;

@@ -12,6 +12,7 @@
 
 #include <opencv2/core.hpp>
 
+#include "supervins/sim/auto_exposure.h"
 #include "supervins/sim/camera_rays.h"
 
 namespace supervins::sim {
@@ -47,6 +48,9 @@ struct ImagingConfig {
   /// Jitter each sub-frame's rays within the pixel (anti-aliased edges).
   bool jitter = true;
   SensorConfig sensor;
+  /// Off by default: exposure_s and gain hold for the whole sequence. On, they are the
+  /// starting point of the controller.
+  AutoExposureConfig auto_exposure;
 };
 
 class ImageFormation {
@@ -58,6 +62,12 @@ class ImageFormation {
   void develop(const std::vector<float>& radiance, std::uint64_t seed, std::uint64_t image_index, cv::Mat& image,
                std::vector<float>& scratch) const;
 
+  /// The exposure time and analog gain of the next develop() calls (auto-exposure changes them
+  /// per frame; the constructor starts from the configured ones).
+  void setExposure(double exposure_s, double gain);
+  double exposure() const { return exposure_s_; }
+  double gain() const { return gain_; }
+
   /// Expected electrons of a pixel (before noise), for tests of the noise statistics.
   double expectedElectrons(float radiance, std::size_t pixel) const;
   /// Expected DN for a given electron count, without quantisation.
@@ -67,6 +77,8 @@ class ImageFormation {
   ImagingConfig config_;
   int width_, height_;
   int threads_;
+  double exposure_s_ = 0.0, gain_ = 1.0;
+  std::vector<double> vignetting_;             ///< cos(theta)^n per pixel
   std::vector<float> electrons_per_radiance_;  ///< flux x exposure x illumination x vignetting
 };
 

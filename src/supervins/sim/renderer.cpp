@@ -72,8 +72,12 @@ void intersectInterior(const float* R, const float* lo_in, const float* hi_in, s
 
 }  // namespace
 
-Renderer::Renderer(const Scene& scene, const TextureLibrary& textures, RendererOptions options)
-    : scene_(scene), options_(options) {
+Renderer::Renderer(const Scene& scene, const TextureLibrary& textures, RendererOptions options,
+                   const SceneLightmaps* lightmaps)
+    : scene_(scene), options_(options), lightmaps_(lightmaps) {
+  if (lightmaps_ != nullptr && lightmaps_->empty()) lightmaps_ = nullptr;
+  if (lightmaps_ != nullptr && lightmaps_->lampCount() != scene.lamps.size())
+    throw std::invalid_argument("Renderer: the lightmaps were baked for another set of lamps");
   if (scene.boxes.empty()) throw std::invalid_argument("Renderer: empty scene");
   if (scene.boxes.size() > kMaxBoxes)
     throw std::invalid_argument(
@@ -87,11 +91,85 @@ Renderer::Renderer(const Scene& scene, const TextureLibrary& textures, RendererO
             fmt::format("Renderer: box {} face {} names texture {} of {}", b, f, m.texture, textures.size()));
       if (!(m.metres_per_repeat > 0.0f)) throw std::invalid_argument("Renderer: metres_per_repeat must be positive");
       const MipmappedTexture& texture = textures.texture(m.texture);
-      materials_.push_back(MaterialView{&texture, 1.0f / m.metres_per_repeat,
-                                        static_cast<float>(texture.size()) / m.metres_per_repeat, m.u_offset,
-                                        m.v_offset, m.brightness, m.swap_uv});
+      if (m.lamp >= static_cast<std::int32_t>(scene.lamps.size()))
+        throw std::invalid_argument(
+            fmt::format("Renderer: box {} face {} names lamp {} of {}", b, f, m.lamp, scene.lamps.size()));
+      materials_.push_back(MaterialView{
+          &texture, 1.0f / m.metres_per_repeat, static_cast<float>(texture.size()) / m.metres_per_repeat, m.u_offset,
+          m.v_offset, m.brightness, m.swap_uv, m.reflectance, m.specular, m.shininess, m.emission, m.lamp});
+      if (m.specular > 0.0f || (m.emission > 0.0f && m.lamp >= 0)) lighting_ = true;
     }
   }
+  if (lightmaps_ != nullptr) lighting_ = true;
+  lamp_levels_.assign(scene.lamps.size(), 1.0f);
+  box_light_.resize(3 * scene.boxes.size());
+  box_lamps_.resize(3 * scene.boxes.size() * scene.lamps.size());
+  const Eigen::Vector3d light = scene.light_direction.normalized();
+  for (std::size_t b = 0; b < scene.boxes.size(); ++b) {
+    const Eigen::Matrix3d R_bw = scene.boxes[b].R_world_box.transpose();
+    const Eigen::Vector3d l = R_bw * light;
+    for (int k = 0; k < 3; ++k) box_light_[3 * b + static_cast<std::size_t>(k)] = static_cast<float>(l[k]);
+    for (std::size_t i = 0; i < scene.lamps.size(); ++i) {
+      const Eigen::Vector3d q = R_bw * (scene.lamps[i].position - scene.boxes[b].center);
+      for (int k = 0; k < 3; ++k)
+        box_lamps_[3 * (b * scene.lamps.size() + i) + static_cast<std::size_t>(k)] = static_cast<float>(q[k]);
+    }
+  }
+}
+
+void Renderer::setLightLevels(double ambient, std::span<const double> lamp_levels) {
+  if (lamp_levels.size() != lamp_levels_.size())
+    throw std::invalid_argument(
+        fmt::format("Renderer::setLightLevels: {} levels for {} lamps", lamp_levels.size(), lamp_levels_.size()));
+  ambient_level_ = static_cast<float>(ambient);
+  for (std::size_t i = 0; i < lamp_levels.size(); ++i) lamp_levels_[i] = static_cast<float>(lamp_levels[i]);
+  if (ambient_level_ != 1.0f) lighting_ = true;
+}
+
+float Renderer::shadeLit(const MaterialView& m, const BoxView& v, int axis, int face, const float* p, const float* d,
+                         float texture) const {
+  float value = m.brightness * ambient_level_ * texture;
+  const int a = axis == 2 ? 0 : axis + 1;
+  const int b = axis == 0 ? 2 : axis - 1;
+  const float fa = p[a] + v.h[a], fb = p[b] + v.h[b];
+  if (lightmaps_ != nullptr && m.reflectance > 0.0f)
+    value += m.reflectance * texture * lightmaps_->irradiance(v.box, face, fa, fb);
+  if (m.lamp >= 0) value += m.emission * lamp_levels_[static_cast<std::size_t>(m.lamp)];
+  if (m.specular > 0.0f) {
+    // Blinn-Phong in the box frame: n is the face normal (into the room for the room), V
+    // the direction back along the ray, H the half vector of V and the light direction.
+    const float sign = (p[axis] > 0.0f ? 1.0f : -1.0f) * (v.interior ? -1.0f : 1.0f);
+    const float inv_d = 1.0f / std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+    const float V[3] = {-d[0] * inv_d, -d[1] * inv_d, -d[2] * inv_d};
+    auto highlight = [&](const float* L) {
+      const float H[3] = {L[0] + V[0], L[1] + V[1], L[2] + V[2]};
+      const float h_norm = std::sqrt(H[0] * H[0] + H[1] * H[1] + H[2] * H[2]);
+      if (!(h_norm > 1e-6f)) return 0.0f;
+      const float n_dot_h = sign * H[axis] / h_norm;
+      return n_dot_h > 0.0f ? std::pow(n_dot_h, m.shininess) : 0.0f;
+    };
+    const float* L_dir = box_light_.data() + 3 * v.box;
+    if (sign * L_dir[axis] > 0.0f && scene_.directional_share > 0.0f)
+      value += m.specular * scene_.directional_share * ambient_level_ * highlight(L_dir);
+    if (lightmaps_ != nullptr) {
+      const std::size_t lamps = lamp_levels_.size();
+      for (std::size_t l = 0; l < lamps; ++l) {
+        const float* q = box_lamps_.data() + 3 * (v.box * lamps + l);
+        float L[3] = {q[0] - p[0], q[1] - p[1], q[2] - p[2]};
+        const float distance = std::sqrt(L[0] * L[0] + L[1] * L[1] + L[2] * L[2]);
+        if (!(distance > 1e-6f)) continue;
+        for (float& x : L) x /= distance;
+        const float cos_incidence = sign * L[axis];
+        if (cos_incidence <= 0.0f) continue;
+        // The baked irradiance holds intensity x cone x visibility x cos / r^2; the highlight
+        // needs it without the cos.
+        const float incoming =
+            lightmaps_->lampIrradiance(v.box, face, fa, fb, l) / std::max(cos_incidence, 0.05f) * lamp_levels_[l];
+        if (incoming > 0.0f) value += m.specular * incoming * highlight(L);
+      }
+    }
+  }
+  return value;
 }
 
 void Renderer::prepareViews(std::span<const RenderSample> samples, std::vector<BoxView>& views) const {
@@ -253,7 +331,10 @@ void Renderer::renderTile(const CameraRays& rays, const RayTile& tile, std::span
       const float stretch = std::min(inverse_cos, options_.max_anisotropy);
       const float texels = footprint[i] * footprint_scale * t * stretch * m.texels_per_metre;
       const float lod = fastLog2(std::max(texels, 1e-6f));
-      accumulated[i] += m.brightness * m.texture->sample(su, sv, lod);
+      if (!lighting_)
+        accumulated[i] += m.brightness * m.texture->sample(su, sv, lod);
+      else
+        accumulated[i] += shadeLit(m, v, axis, face, p, d, m.texture->sample(su, sv, lod));
     }
   }
   const float inv = 1.0f / static_cast<float>(samples.size());

@@ -16,6 +16,7 @@
 #include <Eigen/Geometry>
 
 #include "supervins/sim/camera_rays.h"
+#include "supervins/sim/lightmap.h"
 #include "supervins/sim/scene.h"
 #include "supervins/sim/texture_library.h"
 
@@ -38,7 +39,18 @@ struct RendererOptions {
 
 class Renderer {
  public:
-  Renderer(const Scene& scene, const TextureLibrary& textures, RendererOptions options = {});
+  /// `lightmaps` (may be null: no lamps) must outlive the renderer; the caller combines it
+  /// for each frame's lamp levels before render().
+  Renderer(const Scene& scene, const TextureLibrary& textures, RendererOptions options = {},
+           const SceneLightmaps* lightmaps = nullptr);
+
+  /// This frame's light: the ambient level (multiplies the scene's fixed shading) and each
+  /// lamp's level (its emission and specular highlights; its diffuse light is in the combined
+  /// lightmap). Defaults: ambient 1, lamps at 1.
+  void setLightLevels(double ambient, std::span<const double> lamp_levels);
+  /// True when lamps, specular or emitting surfaces or an ambient level other than 1 are in
+  /// play; otherwise shading is the scene's fixed per-face brightness, as it always was.
+  bool usesLighting() const { return lighting_; }
 
   /// Mean radiance over `samples` for every pixel, row-major into `radiance` (resized to
   /// width x height; reuse it across calls to avoid fresh allocations). Without `jitter` every
@@ -59,6 +71,8 @@ class Renderer {
     float u_offset, v_offset;
     float brightness;
     bool swap_uv;
+    float reflectance, specular, shininess, emission;
+    std::int32_t lamp;
   };
   /// One box as seen from one sub-frame's camera pose.
   struct BoxView {
@@ -78,11 +92,20 @@ class Renderer {
   void nearestHits(const RayTile& tile, const BoxView* view, int n, const float* rx, const float* ry, float* best_t,
                    std::int32_t* best_box) const;
   void prepareViews(std::span<const RenderSample> samples, std::vector<BoxView>& views) const;
+  /// The shading of one hit with lamps, specular and emission (usesLighting()).
+  float shadeLit(const MaterialView& m, const BoxView& v, int axis, int face, const float* p, const float* d,
+                 float texture) const;
   void renderTile(const CameraRays& rays, const RayTile& tile, std::span<const RenderSample> samples,
                   const std::vector<BoxView>& views, bool jitter, float footprint_scale, float* radiance) const;
 
   const Scene& scene_;
   RendererOptions options_;
+  const SceneLightmaps* lightmaps_ = nullptr;
+  bool lighting_ = false;
+  float ambient_level_ = 1.0f;
+  std::vector<float> lamp_levels_;
+  std::vector<float> box_light_;         ///< per box: the directional light in the box frame (3 floats)
+  std::vector<float> box_lamps_;         ///< per box and lamp: the lamp's position in the box frame (3 floats)
   std::vector<MaterialView> materials_;  ///< 6 per box, face-major
   std::vector<BoxView> views_;           // scratch, reused across calls
 };

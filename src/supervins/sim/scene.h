@@ -13,6 +13,8 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include "supervins/sim/lighting.h"
+
 namespace supervins::sim {
 
 struct SurfaceMaterial {
@@ -23,6 +25,16 @@ struct SurfaceMaterial {
   bool swap_uv = false;  ///< rotates the texture by 90 degrees
   /// Reflectance scale times the fixed light's Lambertian shading of this face.
   float brightness = 1.0f;
+  /// Reflectance scale alone (what lamp light is multiplied by).
+  float reflectance = 1.0f;
+  /// Blinn-Phong specular coefficient (0: matte) and exponent: a highlight of the lamps and of
+  /// the directional light that moves with the viewpoint (painted metal, plastic, varnish).
+  float specular = 0.0f;
+  float shininess = 32.0f;
+  /// Radiance the face emits at its lamp's full level (a lamp's own face); `lamp` indexes
+  /// Scene::lamps, -1 for none.
+  float emission = 0.0f;
+  std::int32_t lamp = -1;
 };
 
 struct SceneBox {
@@ -51,6 +63,12 @@ struct RayHit {
 class Scene {
  public:
   std::vector<SceneBox> boxes;
+  /// Light sources (lighting.h); their light on the boxes is baked by SceneLightmaps.
+  std::vector<Lamp> lamps;
+  /// Towards the fixed directional light (world, unit) and its share of the ambient shading
+  /// that SurfaceMaterial::brightness holds: what specular highlights of that light need.
+  Eigen::Vector3d light_direction = Eigen::Vector3d::UnitZ();
+  float directional_share = 0.0f;
 
   /// Distance from a point to the nearest surface; negative inside a solid box or outside the
   /// room. Used to keep the trajectory in free space.

@@ -45,8 +45,14 @@ struct Layout {
 class Builder {
  public:
   Builder(const SceneConfig& config, const std::vector<Eigen::Vector3d>& path, const TextureLibrary& textures,
-          std::uint64_t seed, const Layout& layout)
-      : config_(config), path_(path), textures_(textures), rng_(seed, RandomStream::kScene, 0), layout_(layout) {
+          std::uint64_t seed, const Layout& layout, const LightingConfig& lighting)
+      : config_(config),
+        lighting_(lighting),
+        path_(path),
+        textures_(textures),
+        seed_(seed),
+        rng_(seed, RandomStream::kScene, 0),
+        layout_(layout) {
     large_ = textures.largeTextures();
     small_ = textures.smallTextures();
     if (large_.empty()) throw std::invalid_argument("buildScene: the texture library is empty");
@@ -61,6 +67,12 @@ class Builder {
     }
     for (int i = 0; i < layout_.objects; ++i) addObject();
     for (int i = 0; i < layout_.posters; ++i) addPoster();
+    // Materials and lamps draw from streams of their own: with their defaults the scene is
+    // exactly what it was before they existed.
+    applyMaterials();
+    addLamps();
+    scene_.light_direction = light_;
+    scene_.directional_share = static_cast<float>(1.0 - config_.ambient);
     return std::move(scene_);
   }
 
@@ -89,6 +101,100 @@ class Builder {
       m.swap_uv = rng_.below(2) == 1;
       const double lambert = std::max(0.0, box.faceNormal(f).dot(light_));
       m.brightness = static_cast<float>(reflectance * (config_.ambient + (1.0 - config_.ambient) * lambert));
+      m.reflectance = static_cast<float>(reflectance);
+    }
+  }
+
+  /// Plain (painted) and specular surfaces: each room face and each object on its own draw.
+  void applyMaterials() {
+    const MaterialConfig& mc = config_.materials;
+    if (mc.plain_share <= 0.0 && mc.specular_share <= 0.0) return;
+    const std::vector<std::size_t> paints = textures_.paintTextures();
+    if (mc.plain_share > 0.0 && paints.empty())
+      throw std::invalid_argument("buildScene: plain materials need paint textures (addPaintTextures)");
+    CounterRng rng(seed_, RandomStream::kMaterials, 0);
+    auto make_plain = [&](SurfaceMaterial& m, double repeat_m) {
+      m.texture = static_cast<std::uint32_t>(paints[rng.below(paints.size())]);
+      m.metres_per_repeat = static_cast<float>(repeat_m);
+    };
+    auto make_specular = [&](SurfaceMaterial& m) {
+      m.specular = static_cast<float>(mc.specular_strength);
+      m.shininess = static_cast<float>(mc.shininess);
+    };
+    for (SceneBox& box : scene_.boxes) {
+      if (box.label == "poster") continue;
+      if (box.interior) {
+        for (SurfaceMaterial& m : box.faces) {
+          if (rng.uniform() < mc.plain_share) make_plain(m, 4.0);
+          if (rng.uniform() < mc.specular_share) make_specular(m);
+        }
+        continue;
+      }
+      const bool plain = rng.uniform() < mc.plain_share;
+      const bool specular = rng.uniform() < mc.specular_share;
+      const double repeat = std::max(1.0, 2.0 * box.half_extent.maxCoeff());
+      // One material per object: the same paint on every face.
+      const auto paint = plain ? paints[rng.below(paints.size())] : 0;
+      for (SurfaceMaterial& m : box.faces) {
+        if (plain) {
+          m.texture = static_cast<std::uint32_t>(paint);
+          m.metres_per_repeat = static_cast<float>(repeat);
+        }
+        if (specular) make_specular(m);
+      }
+    }
+  }
+
+  /// Lamps on a jittered grid under the ceiling, each in a small housing whose underside glows.
+  void addLamps() {
+    const int n = lighting_.lamps;
+    if (n <= 0) return;
+    CounterRng rng(seed_, RandomStream::kLamps, 0);
+    const Eigen::Vector3d& h = room_.half_extent;
+    const int cols = std::max(1, static_cast<int>(std::lround(std::sqrt(n * h.x() / h.y()))));
+    const int rows = (n + cols - 1) / cols;
+    const double margin = 0.8;
+    const Eigen::Vector3d housing_half =
+        layout_.machine_hall ? Eigen::Vector3d(0.3, 0.3, 0.08) : Eigen::Vector3d(0.15, 0.15, 0.04);
+    const double z = ceiling_z_ - lighting_.lamp_below_ceiling_m;
+    const double cos_inner = std::cos(lighting_.spot_half_angle_deg * std::numbers::pi / 180.0);
+    const double cos_outer =
+        std::cos(std::min(179.0, lighting_.spot_half_angle_deg + lighting_.spot_edge_deg) * std::numbers::pi / 180.0);
+    for (int i = 0; i < n; ++i) {
+      const int cx = i % cols, cy = i / cols;
+      for (int attempt = 0; attempt < 40; ++attempt) {
+        const double jx = attempt == 0 ? 0.0 : rng.uniform(-0.45, 0.45);
+        const double jy = attempt == 0 ? 0.0 : rng.uniform(-0.45, 0.45);
+        const Eigen::Vector3d position(
+            room_.center.x() - h.x() + margin + (cx + 0.5 + jx) * (2.0 * (h.x() - margin)) / cols,
+            room_.center.y() - h.y() + margin + (cy + 0.5 + jy) * (2.0 * (h.y() - margin)) / rows, z);
+        SceneBox housing;
+        housing.label = "lamp";
+        housing.half_extent = housing_half;
+        housing.center = position + Eigen::Vector3d(0.0, 0.0, 0.03 + housing_half.z());
+        if (housing.center.z() + housing_half.z() > ceiling_z_ - 0.01) continue;
+        if (!isClear(housing)) continue;
+        bool inside = false;
+        for (const SceneBox& other : scene_.boxes)
+          if (!other.interior && distanceToSolid(other, position) < 0.25 + housing_half.head<2>().norm()) inside = true;
+        if (inside) continue;
+        Lamp lamp;
+        lamp.position = position;
+        lamp.kind = lighting_.lamp_kind;
+        lamp.intensity = lighting_.lamp_intensity;
+        lamp.cos_inner = cos_inner;
+        lamp.cos_outer = cos_outer;
+        lamp.phase = static_cast<int>(scene_.lamps.size() % 3);
+        paint(housing, static_cast<std::uint32_t>(pick(large_)), 1.0, 0.2);
+        SurfaceMaterial& glow = housing.faces[4];  // the -z face: the underside
+        glow.emission = static_cast<float>(lighting_.lamp_emission);
+        glow.lamp = static_cast<std::int32_t>(scene_.lamps.size());
+        glow.brightness = 0.0f;
+        glow.reflectance = 0.0f;
+        scene_.lamps.push_back(lamp);
+        scene_.boxes.push_back(std::move(housing));
+        break;
+      }
     }
   }
 
@@ -247,8 +353,10 @@ class Builder {
   }
 
   const SceneConfig& config_;
+  const LightingConfig& lighting_;
   const std::vector<Eigen::Vector3d>& path_;
   const TextureLibrary& textures_;
+  std::uint64_t seed_;
   CounterRng rng_;
   Layout layout_;
   std::vector<std::size_t> large_, small_;
@@ -268,8 +376,19 @@ SceneKind resolveSceneKind(SceneKind kind, const std::vector<Eigen::Vector3d>& p
   return std::max(extent.x(), extent.y()) > 9.0 ? SceneKind::kMachineHall : SceneKind::kViconRoom;
 }
 
+void addPaintTextures(const MaterialConfig& config, std::uint64_t seed, TextureLibrary& textures) {
+  if (config.plain_share <= 0.0) return;
+  // Paint colours from dark grey to off-white, as halls and offices are painted.
+  constexpr int kPaints = 6;
+  for (int i = 0; i < kPaints; ++i) {
+    const double level = 0.25 + 0.55 * i / (kPaints - 1);
+    textures.add(makePaintTexture(256, seed, static_cast<std::uint64_t>(i), level, config.plain_noise),
+                 fmt::format("paint{}", i), TextureKind::kPaint);
+  }
+}
+
 Scene buildScene(const SceneConfig& config, const std::vector<Eigen::Vector3d>& path, const TextureLibrary& textures,
-                 std::uint64_t seed) {
+                 std::uint64_t seed, const LightingConfig& lighting) {
   if (path.empty()) throw std::invalid_argument("buildScene: empty path");
   Layout layout;
   if (resolveSceneKind(config.kind, path) == SceneKind::kMachineHall) {
@@ -283,7 +402,7 @@ Scene buildScene(const SceneConfig& config, const std::vector<Eigen::Vector3d>& 
   }
   if (config.object_count > 0) layout.objects = config.object_count;
   if (config.poster_count >= 0) layout.posters = config.poster_count;
-  Builder builder(config, path, textures, seed, layout);
+  Builder builder(config, path, textures, seed, layout, lighting);
   return builder.build();
 }
 

@@ -11,6 +11,7 @@
 
 #include <Eigen/Core>
 
+#include "supervins/sim/lighting.h"
 #include "supervins/sim/scene.h"
 #include "supervins/sim/texture_library.h"
 
@@ -20,6 +21,20 @@ enum class SceneKind {
   kAuto,  ///< machine hall when the path spans more than 9 m horizontally, else Vicon room
   kViconRoom,
   kMachineHall,
+};
+
+/// What the surfaces are made of beyond their textures. Defaults: every surface textured and
+/// matte, as before.
+struct MaterialConfig {
+  /// Share of the surfaces painted plain (near-uniform reflectance: painted walls, floors,
+  /// machine casings): each room face and each object independently; posters never.
+  double plain_share = 0.0;
+  double plain_noise = 0.015;  ///< relative std of a plain surface's reflectance
+  /// Share of the objects (and room faces) with a specular coat (Blinn-Phong).
+  double specular_share = 0.0;
+  /// Peak of the highlight relative to a white matte surface facing the same light.
+  double specular_strength = 0.8;
+  double shininess = 40.0;  ///< Blinn-Phong exponent: larger is a smaller, sharper highlight
 };
 
 struct SceneConfig {
@@ -41,6 +56,7 @@ struct SceneConfig {
   Eigen::Vector3d light_direction = Eigen::Vector3d(0.35, 0.2, 1.0);
   double ambient = 0.6;
   TextureConfig textures;
+  MaterialConfig materials;
 };
 
 /// The kind that kAuto picks for a path.
@@ -48,7 +64,13 @@ SceneKind resolveSceneKind(SceneKind kind, const std::vector<Eigen::Vector3d>& p
 
 /// Builds the scene. `path` holds body positions along the whole flight (any sampling dense
 /// enough that consecutive points are < clearance/2 apart). Deterministic for a given seed.
+/// With `lighting.lamps` > 0, lamps are placed under the ceiling (clear of the path and of
+/// the objects) with a small emitting housing each; plain materials need paint textures in
+/// `textures` (addPaintTextures).
 Scene buildScene(const SceneConfig& config, const std::vector<Eigen::Vector3d>& path, const TextureLibrary& textures,
-                 std::uint64_t seed);
+                 std::uint64_t seed, const LightingConfig& lighting = {});
+
+/// Adds the paint textures that plain materials use (none when plain_share is 0).
+void addPaintTextures(const MaterialConfig& config, std::uint64_t seed, TextureLibrary& textures);
 
 }  // namespace supervins::sim

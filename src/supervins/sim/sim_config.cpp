@@ -51,6 +51,18 @@ const std::vector<std::string>& presetNames() {
   return kNames;
 }
 
+const std::vector<std::string>& hardPresetNames() {
+  static const std::vector<std::string> kNames = {"aec",     "lights_off", "flicker", "low_texture",
+                                                  "shadows", "night",      "hard"};
+  return kNames;
+}
+
+std::vector<std::string> allPresetNames() {
+  std::vector<std::string> names = presetNames();
+  names.insert(names.end(), hardPresetNames().begin(), hardPresetNames().end());
+  return names;
+}
+
 SimConfig presetConfig(const std::string& name) {
   SimConfig c;
   c.preset = name;
@@ -81,8 +93,87 @@ SimConfig presetConfig(const std::string& name) {
     c.motion.speed = 2.0;
     return c;
   }
+  // The hard suite's presets (docs/simulator.md, "Hard presets"): each models a situation in
+  // which real cameras lose brightness constancy or texture. Parameters are those of EuRoC's
+  // MT9V034-class camera unless a preset says otherwise.
+  auto lamps_and_aec = [&](SimConfig& p) {
+    // A hall lit by high-bay lamps: bright pools under them, dim corners between them; the
+    // camera's AEC follows the view.
+    p.lighting.lamps = 9;
+    p.lighting.lamp_kind = LampKind::kSpot;
+    p.lighting.ambient_level = 0.25;
+    p.imaging.auto_exposure.enabled = true;
+    p.scene.materials.specular_share = 0.3;  // painted metal and plastic casings
+  };
+  if (name == "aec") {
+    lamps_and_aec(c);
+    return c;
+  }
+  if (name == "lights_off") {
+    // The same hall; every lamp switches off at 8 s and back on at 11 s (a switch thrown, a
+    // motion-sensor timer), then every other lamp dims to 30 % over 2 s at 25 s. The AEC has
+    // to follow a several-fold drop within one frame. (Shorter sequences must drop or move
+    // the events: lighting.events.)
+    lamps_and_aec(c);
+    c.lighting.events = {{8.0, LightEvent::kAllLamps, 0.0, 0.0},
+                         {11.0, LightEvent::kAllLamps, 1.0, 0.0},
+                         {25.0, 0, 0.3, 2.0},
+                         {25.0, 2, 0.3, 2.0},
+                         {25.0, 4, 0.3, 2.0},
+                         {25.0, 6, 0.3, 2.0},
+                         {25.0, 8, 0.3, 2.0}};
+    return c;
+  }
+  if (name == "flicker") {
+    // A 25 Hz camera under 60 Hz mains lighting (fluorescent tubes, cheap LED drivers: 120 Hz
+    // flicker of depth 0.5), lamps on three phases. 120 Hz is not a multiple of 25 Hz, so each
+    // frame catches the flicker at another phase: the brightness steps from frame to frame.
+    lamps_and_aec(c);
+    c.rig.cam0.rate_hz = 25.0;
+    c.rig.cam1.rate_hz = 25.0;
+    c.lighting.flicker.depth = 0.5;
+    c.lighting.flicker.frequency_hz = 120.0;
+    c.lighting.ambient_level = 0.35;
+    return c;
+  }
+  if (name == "low_texture") {
+    // Painted walls, floors and machine casings: 70 % of the surfaces near-uniform.
+    c.scene.materials.plain_share = 0.7;
+    return c;
+  }
+  if (name == "shadows") {
+    // Four strong bare bulbs hanging low, little other light: hard shadows of every object
+    // across floors and walls, that move relative to the texture as the camera moves.
+    c.lighting.lamps = 4;
+    c.lighting.lamp_kind = LampKind::kPoint;
+    c.lighting.lamp_intensity = 12.0;
+    c.lighting.lamp_below_ceiling_m = 1.5;
+    c.lighting.ambient_level = 0.08;
+    c.imaging.auto_exposure.enabled = true;
+    return c;
+  }
+  if (name == "night") {
+    // Night: the hall lights off but a few dim lamps; the AEC sits at its longest exposure
+    // and highest gain and the image is still dark and noisy.
+    c.lighting.lamps = 4;
+    c.lighting.lamp_intensity = 1.5;
+    c.lighting.ambient_level = 0.01;
+    c.imaging.auto_exposure.enabled = true;
+    c.imaging.auto_exposure.max_exposure_s = 0.02;
+    return c;
+  }
+  if (name == "hard") {
+    // All of it: lamps with AEC, flicker of depth 0.3 (a 20 Hz camera under 100 Hz flicker
+    // does not see it change from frame to frame, but within the AEC's exposure changes it
+    // does), half the surfaces plain, lamps switching off for 2 s at 15 s.
+    lamps_and_aec(c);
+    c.scene.materials.plain_share = 0.5;
+    c.lighting.flicker.depth = 0.3;
+    c.lighting.events = {{15.0, LightEvent::kAllLamps, 0.0, 0.0}, {17.0, LightEvent::kAllLamps, 1.0, 0.0}};
+    return c;
+  }
   throw ConfigError("-", "preset",
-                    fmt::format("unknown preset '{}' (known: {})", name, fmt::join(presetNames(), ", ")));
+                    fmt::format("unknown preset '{}' (known: {})", name, fmt::join(allPresetNames(), ", ")));
 }
 
 namespace {
@@ -107,6 +198,12 @@ std::string textureSourceName(TextureSource s) {
     default:
       return "auto";
   }
+}
+
+std::string lightName(int light) {
+  if (light == LightEvent::kAllLamps) return "all";
+  if (light == LightEvent::kAmbient) return "ambient";
+  return fmt::format("{}", light);
 }
 
 // Every configurable field with its dotted key, in one place, so that reading and writing
@@ -146,6 +243,28 @@ void visitFields(SimConfig& c, Visitor&& v) {
   v("scene.textures.procedural_count", t.procedural_count);
   v("scene.textures.reflectance_min", t.reflectance_min);
   v("scene.textures.reflectance_max", t.reflectance_max);
+  MaterialConfig& m = c.scene.materials;
+  v("scene.materials.plain_share", m.plain_share);
+  v("scene.materials.plain_noise", m.plain_noise);
+  v("scene.materials.specular_share", m.specular_share);
+  v("scene.materials.specular_strength", m.specular_strength);
+  v("scene.materials.shininess", m.shininess);
+  LightingConfig& l = c.lighting;
+  v("lighting.ambient_level", l.ambient_level);
+  v("lighting.lamps", l.lamps);
+  v("lighting.lamp_kind", l.lamp_kind);
+  v("lighting.lamp_intensity", l.lamp_intensity);
+  v("lighting.spot_half_angle_deg", l.spot_half_angle_deg);
+  v("lighting.spot_edge_deg", l.spot_edge_deg);
+  v("lighting.lamp_below_ceiling_m", l.lamp_below_ceiling_m);
+  v("lighting.lamp_emission", l.lamp_emission);
+  v("lighting.shadows", l.shadows);
+  v("lighting.lightmap_texel_m", l.lightmap_texel_m);
+  v("lighting.events", l.events);
+  v("lighting.flicker.depth", l.flicker.depth);
+  v("lighting.flicker.frequency_hz", l.flicker.frequency_hz);
+  v("lighting.flicker.three_phase", l.flicker.three_phase);
+  v("lighting.flicker.ambient", l.flicker.ambient);
   ImagingConfig& i = c.imaging;
   v("imaging.exposure_s", i.exposure_s);
   v("imaging.illumination", i.illumination);
@@ -162,6 +281,15 @@ void visitFields(SimConfig& c, Visitor&& v) {
   v("imaging.sensor.electrons_per_dn", i.sensor.electrons_per_dn);
   v("imaging.sensor.full_well_electrons", i.sensor.full_well_electrons);
   v("imaging.sensor.read_noise_electrons", i.sensor.read_noise_electrons);
+  AutoExposureConfig& a = i.auto_exposure;
+  v("imaging.auto_exposure.enabled", a.enabled);
+  v("imaging.auto_exposure.target_mean_dn", a.target_mean_dn);
+  v("imaging.auto_exposure.tolerance", a.tolerance);
+  v("imaging.auto_exposure.min_exposure_s", a.min_exposure_s);
+  v("imaging.auto_exposure.max_exposure_s", a.max_exposure_s);
+  v("imaging.auto_exposure.max_gain", a.max_gain);
+  v("imaging.auto_exposure.lag_frames", a.lag_frames);
+  v("imaging.auto_exposure.max_step", a.max_step);
   v("imu.noise", c.imu.enabled);
   v("imu.gyroscope_noise_density", c.imu.gyroscope_noise_density);
   v("imu.gyroscope_random_walk", c.imu.gyroscope_random_walk);
@@ -305,6 +433,64 @@ class FieldReader {
     else
       fail(key, fmt::format("unknown texture source '{}' (auto, photos, procedural)", name));
   }
+  void parse(const std::string& key, const YAML::Node& node, LampKind& field) const {
+    std::string name;
+    parse(key, node, name);
+    if (name == "point")
+      field = LampKind::kPoint;
+    else if (name == "spot")
+      field = LampKind::kSpot;
+    else
+      fail(key, fmt::format("unknown lamp kind '{}' (point, spot)", name));
+  }
+  void parse(const std::string& key, const YAML::Node& node, std::vector<LightEvent>& field) {
+    if (!node.IsSequence()) fail(key, "expected a list of {time_s, light, level, ramp_s} maps");
+    field.clear();
+    for (std::size_t k = 0; k < node.size(); ++k) {
+      const std::string item_key = fmt::format("{}[{}]", key, k);
+      const YAML::Node item = node[k];
+      if (!item.IsMap()) fail(item_key, "expected a map with time_s, light, level and ramp_s");
+      LightEvent e;
+      bool has_time = false, has_level = false;
+      for (const auto& entry : item) {
+        const std::string name = entry.first.as<std::string>();
+        const std::string sub = item_key + "." + name;
+        if (name == "time_s") {
+          parse(sub, entry.second, e.time_s);
+          has_time = true;
+        } else if (name == "level") {
+          parse(sub, entry.second, e.level);
+          has_level = true;
+        } else if (name == "ramp_s") {
+          parse(sub, entry.second, e.ramp_s);
+        } else if (name == "light") {
+          std::string text;
+          parse(sub, entry.second, text);
+          if (text == "all") {
+            e.light = LightEvent::kAllLamps;
+          } else if (text == "ambient") {
+            e.light = LightEvent::kAmbient;
+          } else {
+            std::size_t used = 0;
+            int index = -1;
+            try {
+              index = std::stoi(text, &used);
+            } catch (const std::exception&) {
+              used = 0;
+            }
+            if (used != text.size() || index < 0)
+              fail(sub, fmt::format("'{}' is not all, ambient or a lamp index", text));
+            e.light = index;
+          }
+        } else {
+          fail(sub, "unknown key (time_s, light, level, ramp_s)");
+        }
+      }
+      if (!has_time) fail(item_key + ".time_s", "every event needs a time");
+      if (!has_level) fail(item_key + ".level", "every event needs a level");
+      field.push_back(e);
+    }
+  }
   void parse(const std::string& key, const YAML::Node& node, CameraCalibration& field) {
     if (!node.IsMap()) fail(key, "expected a map with resolution, intrinsics, distortion_coefficients, T_BS");
     for (const auto& entry : node) {
@@ -371,6 +557,14 @@ struct FieldWriter {
     entries.emplace_back(key, fmt::format("[{}, {}, {}]", field.x(), field.y(), field.z()));
   }
   void operator()(const std::string& key, SceneKind field) { entries.emplace_back(key, sceneKindName(field)); }
+  void operator()(const std::string& key, LampKind field) { entries.emplace_back(key, lampKindName(field)); }
+  void operator()(const std::string& key, const std::vector<LightEvent>& field) {
+    std::vector<std::string> items;
+    for (const auto& e : field)
+      items.push_back(fmt::format("{{time_s: {}, light: {}, level: {}, ramp_s: {}}}", e.time_s, lightName(e.light),
+                                  e.level, e.ramp_s));
+    entries.emplace_back(key, fmt::format("[{}]", fmt::join(items, ", ")));
+  }
   void operator()(const std::string& key, TextureSource field) { entries.emplace_back(key, textureSourceName(field)); }
   void operator()(const std::string& key, const CameraCalibration& field) {
     entries.emplace_back(key + ".resolution", fmt::format("[{}, {}]", field.width, field.height));
@@ -410,7 +604,7 @@ SimConfig configFromNode(const YAML::Node& node, const fs::path& path, const std
   try {
     config = presetConfig(preset);
   } catch (const ConfigError&) {
-    reader.fail("preset", fmt::format("unknown preset '{}' (known: {})", preset, fmt::join(presetNames(), ", ")));
+    reader.fail("preset", fmt::format("unknown preset '{}' (known: {})", preset, fmt::join(allPresetNames(), ", ")));
   }
   visitFields(config, reader);
   reader.rejectUnknown();
@@ -529,6 +723,63 @@ void validateSimConfig(const SimConfig& c, const std::string& source) {
   positive("imaging.sensor.electrons_per_dn", i.sensor.electrons_per_dn);
   positive("imaging.sensor.full_well_electrons", i.sensor.full_well_electrons);
   non_negative("imaging.sensor.read_noise_electrons", i.sensor.read_noise_electrons);
+  const AutoExposureConfig& ae = i.auto_exposure;
+  if (!(ae.target_mean_dn > 0.0 && ae.target_mean_dn < 255.0))
+    throw ConfigError(source, "imaging.auto_exposure.target_mean_dn",
+                      fmt::format("must be within 0 .. 255 DN (exclusive), found {}", ae.target_mean_dn));
+  if (!(ae.tolerance >= 0.0 && ae.tolerance <= 0.5))
+    throw ConfigError(source, "imaging.auto_exposure.tolerance", "must be within 0 .. 0.5");
+  positive("imaging.auto_exposure.min_exposure_s", ae.min_exposure_s);
+  if (!(ae.max_exposure_s >= ae.min_exposure_s))
+    throw ConfigError(source, "imaging.auto_exposure.max_exposure_s", "must not be shorter than min_exposure_s");
+  if (ae.max_exposure_s >= 1.0 / c.rig.cam0.rate_hz)
+    throw ConfigError(source, "imaging.auto_exposure.max_exposure_s", "must be shorter than the frame period");
+  if (!(ae.max_gain >= 1.0 && ae.max_gain <= 64.0))
+    throw ConfigError(source, "imaging.auto_exposure.max_gain", "must be within 1 .. 64");
+  if (ae.lag_frames < 1 || ae.lag_frames > 10)
+    throw ConfigError(source, "imaging.auto_exposure.lag_frames", "must be within 1 .. 10");
+  if (!(ae.max_step > 1.0 && ae.max_step <= 16.0))
+    throw ConfigError(source, "imaging.auto_exposure.max_step", "must be within 1 (exclusive) .. 16");
+  const MaterialConfig& mc = c.scene.materials;
+  for (const auto& [key, value] : {std::pair<std::string, double>{"plain_share", mc.plain_share},
+                                   std::pair<std::string, double>{"specular_share", mc.specular_share}})
+    if (!(value >= 0.0 && value <= 1.0))
+      throw ConfigError(source, "scene.materials." + key, fmt::format("must be within 0 .. 1, found {}", value));
+  if (!(mc.plain_noise >= 0.0 && mc.plain_noise <= 0.5))
+    throw ConfigError(source, "scene.materials.plain_noise", "must be within 0 .. 0.5");
+  if (!(mc.specular_strength >= 0.0 && mc.specular_strength <= 10.0))
+    throw ConfigError(source, "scene.materials.specular_strength", "must be within 0 .. 10");
+  if (!(mc.shininess >= 1.0 && mc.shininess <= 10000.0))
+    throw ConfigError(source, "scene.materials.shininess", "must be within 1 .. 10000");
+  const LightingConfig& l = c.lighting;
+  non_negative("lighting.ambient_level", l.ambient_level);
+  if (l.lamps < 0 || l.lamps > 64) throw ConfigError(source, "lighting.lamps", "must be within 0 .. 64");
+  positive("lighting.lamp_intensity", l.lamp_intensity);
+  if (!(l.spot_half_angle_deg > 0.0 && l.spot_half_angle_deg <= 90.0))
+    throw ConfigError(source, "lighting.spot_half_angle_deg", "must be within 0 (exclusive) .. 90 degrees");
+  if (!(l.spot_edge_deg >= 0.0 && l.spot_half_angle_deg + l.spot_edge_deg <= 179.0))
+    throw ConfigError(source, "lighting.spot_edge_deg", "must be >= 0 with spot_half_angle_deg + it <= 179");
+  if (!(l.lamp_below_ceiling_m >= 0.05))
+    throw ConfigError(source, "lighting.lamp_below_ceiling_m", "must be >= 0.05 m");
+  non_negative("lighting.lamp_emission", l.lamp_emission);
+  if (!(l.lightmap_texel_m >= 0.01 && l.lightmap_texel_m <= 1.0))
+    throw ConfigError(source, "lighting.lightmap_texel_m", "must be within 0.01 .. 1 m");
+  for (std::size_t k = 0; k < l.events.size(); ++k) {
+    const LightEvent& e = l.events[k];
+    const std::string key = fmt::format("lighting.events[{}]", k);
+    if (!(e.time_s >= 0.0 && e.time_s <= c.duration_s))
+      throw ConfigError(source, key + ".time_s",
+                        fmt::format("{} s is outside the sequence (0 .. duration_s = {} s)", e.time_s, c.duration_s));
+    if (!(e.level >= 0.0 && e.level <= 100.0)) throw ConfigError(source, key + ".level", "must be within 0 .. 100");
+    non_negative(key + ".ramp_s", e.ramp_s);
+    if (e.light >= l.lamps)
+      throw ConfigError(source, key + ".light",
+                        fmt::format("lamp {} does not exist (lighting.lamps is {})", e.light, l.lamps));
+  }
+  if (!(l.flicker.depth >= 0.0 && l.flicker.depth <= 1.0))
+    throw ConfigError(source, "lighting.flicker.depth", "must be within 0 .. 1");
+  if (!(l.flicker.frequency_hz > 0.0 && l.flicker.frequency_hz <= 10000.0))
+    throw ConfigError(source, "lighting.flicker.frequency_hz", "must be within 0 (exclusive) .. 10000 Hz");
   non_negative("imu.gyroscope_noise_density", c.imu.gyroscope_noise_density);
   non_negative("imu.gyroscope_random_walk", c.imu.gyroscope_random_walk);
   non_negative("imu.accelerometer_noise_density", c.imu.accelerometer_noise_density);

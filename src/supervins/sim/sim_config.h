@@ -17,6 +17,7 @@
 #include "supervins/io/euroc_sensor_yaml.h"
 #include "supervins/sim/image_formation.h"
 #include "supervins/sim/imu_synthesizer.h"
+#include "supervins/sim/lighting.h"
 #include "supervins/sim/scene_builder.h"
 
 namespace supervins::sim {
@@ -55,11 +56,16 @@ struct SimConfig {
   MotionConfig motion;
   SceneConfig scene;
   ImagingConfig imaging;
+  LightingConfig lighting;
   ImuNoiseConfig imu;
 };
 
-/// normal, dark, blur, dark_blur, fast.
+/// The uniform-imaging presets of the first suite: normal, dark, blur, dark_blur, fast.
 const std::vector<std::string>& presetNames();
+/// The hard suite's presets (lamps, auto-exposure, changing light, materials; docs/simulator.md).
+const std::vector<std::string>& hardPresetNames();
+/// Both lists.
+std::vector<std::string> allPresetNames();
 /// Throws ConfigError (key "preset") for an unknown name.
 SimConfig presetConfig(const std::string& name);
 

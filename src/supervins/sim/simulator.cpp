@@ -11,10 +11,13 @@
 
 #include "supervins/common/error.h"
 #include "supervins/io/atomic_file.h"
+#include "supervins/io/camera_exposure.h"
 #include "supervins/io/euroc_sensor_yaml.h"
 #include "supervins/io/trajectory_io.h"
+#include "supervins/sim/auto_exposure.h"
 #include "supervins/sim/frame_renderer.h"
 #include "supervins/sim/imu_synthesizer.h"
+#include "supervins/sim/lighting.h"
 #include "supervins/sim/procedural_path.h"
 #include "supervins/sim/scene_builder.h"
 
@@ -153,13 +156,24 @@ SimWorld buildWorld(const SimConfig& config, const std::string& source) {
                           : trajectory.front().t + fromSeconds(config.motion.start_offset_s);
 
   world.textures = TextureLibrary::load(config.scene.textures, config.seed);
+  addPaintTextures(config.scene.materials, config.seed, world.textures);
   const std::vector<Eigen::Vector3d> points = flightPoints(trajectory, config);
   world.kind = resolveSceneKind(config.scene.kind, points);
   SceneConfig scene_config = config.scene;
   scene_config.kind = world.kind;
   // Points are up to 2.5 cm from the thinned flight: keep that much more room.
   scene_config.clearance_m += 0.025;
-  world.scene = buildScene(scene_config, points, world.textures, config.seed);
+  world.scene = buildScene(scene_config, points, world.textures, config.seed, config.lighting);
+  if (static_cast<int>(world.scene.lamps.size()) < config.lighting.lamps)
+    spdlog::warn("sim: {} of lighting.lamps = {} lamps found room under the ceiling", world.scene.lamps.size(),
+                 config.lighting.lamps);
+  for (std::size_t k = 0; k < config.lighting.events.size(); ++k)
+    if (config.lighting.events[k].light >= static_cast<int>(world.scene.lamps.size()))
+      throw ConfigError(source, fmt::format("lighting.events[{}].light", k),
+                        fmt::format("lamp {} was not placed (the scene has {} lamps)", config.lighting.events[k].light,
+                                    world.scene.lamps.size()));
+  world.lightmaps =
+      SceneLightmaps::bake(world.scene, config.lighting.lightmap_texel_m, config.lighting.shadows, config.threads);
 
   // The splines, not the thinned source, are what is flown: check them at the IMU rate,
   // over every exposure, for the body and both cameras.
@@ -241,7 +255,15 @@ SimSummary simulateSequence(const SimConfig& config, const std::string& source, 
   std::vector<std::unique_ptr<FrameRenderer>> renderers;
   for (std::size_t c = 0; c < cameras.size(); ++c)
     renderers.push_back(std::make_unique<FrameRenderer>(*cameras[c], static_cast<int>(c), *world.motion, world.scene,
-                                                        world.textures, config.imaging, config.seed, config.threads));
+                                                        world.textures, config.imaging, config.seed, config.threads,
+                                                        &world.lightmaps));
+  // Light levels per exposure, and the exposure itself: one auto-exposure controller driven by
+  // cam0 sets both cameras (stereo VI sensors expose their cameras together).
+  const LightSchedule schedule(config.lighting, world.scene.lamps);
+  AutoExposure auto_exposure(config.imaging.auto_exposure,
+                             ExposureSetting{config.imaging.exposure_s, config.imaging.gain});
+  std::vector<double> lamp_levels(world.scene.lamps.size(), 1.0);
+  std::vector<FrameExposure> exposures;
   const auto frames =
       static_cast<std::size_t>(std::floor(config.duration_s * 1e9 / static_cast<double>(camera_period) + 1e-9)) + 1;
   std::vector<std::string> lists(cameras.size(), "#timestamp [ns],filename\n");
@@ -258,8 +280,17 @@ SimSummary simulateSequence(const SimConfig& config, const std::string& source, 
     const TimestampNs offset = static_cast<TimestampNs>(f) * camera_period;
     const TimestampNs stamp = world.start_stamp + offset;
     const std::string name = fmt::format("{}.png", stamp);
+    const ExposureSetting setting = auto_exposure.next();
+    const double t_mid = toSeconds(offset);
+    const double t0 = t_mid - 0.5 * setting.exposure_s, t1 = t_mid + 0.5 * setting.exposure_s;
+    for (std::size_t l = 0; l < lamp_levels.size(); ++l) lamp_levels[l] = schedule.lampLevel(l, t0, t1);
+    if (!world.lightmaps.empty()) world.lightmaps.combine(lamp_levels);
+    const double ambient = config.lighting.ambient_level * schedule.ambientLevel(t0, t1);
+    exposures.push_back({stamp, static_cast<TimestampNs>(std::llround(setting.exposure_s * 1e9)), setting.gain});
     for (std::size_t c = 0; c < cameras.size(); ++c) {
-      const cv::Mat& image = renderers[c]->render(toSeconds(offset), f);
+      renderers[c]->setLightLevels(ambient, lamp_levels);
+      const cv::Mat& image = renderers[c]->render(t_mid, f, setting);
+      if (c == 0) auto_exposure.observe(cv::mean(image)[0]);
       subframe_sum += renderers[c]->lastSubframes();
       summary.max_subframes = std::max(summary.max_subframes, renderers[c]->lastSubframes());
       encodePng(image, png_parameters, encoded[c], name);
@@ -292,6 +323,7 @@ SimSummary simulateSequence(const SimConfig& config, const std::string& source, 
   for (std::size_t c = 0; c < cameras.size(); ++c) {
     const fs::path folder = mav0 / fmt::format("cam{}", c);
     writeText(folder / "data.csv", lists[c]);
+    writeCameraExposures(folder / "exposure.csv", exposures);
     if (options.depth) writeText(folder / "depth" / "data.csv", depth_lists[c]);
     CameraCalibration calibration = *cameras[c];
     calibration.rate_hz = config.rig.cam0.rate_hz;

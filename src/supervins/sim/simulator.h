@@ -12,6 +12,7 @@
 
 #include "supervins/common/pose.h"
 #include "supervins/sim/body_motion.h"
+#include "supervins/sim/lightmap.h"
 #include "supervins/sim/scene.h"
 #include "supervins/sim/sim_config.h"
 #include "supervins/sim/texture_library.h"
@@ -33,6 +34,8 @@ struct SimWorld {
   std::unique_ptr<BodyMotion> motion;
   TextureLibrary textures;
   Scene scene;
+  /// Lamp light on the scene's surfaces (empty without lamps).
+  SceneLightmaps lightmaps;
   SceneKind kind = SceneKind::kViconRoom;
   TimestampNs start_stamp = 0;  ///< stamp of simulation time 0
   /// Smallest distance from the body or a camera centre to the scene along the sequence.

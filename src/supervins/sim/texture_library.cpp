@@ -168,6 +168,29 @@ cv::Mat readGimpPattern(const fs::path& path) {
   return grey;
 }
 
+cv::Mat makePaintTexture(int size, std::uint64_t seed, std::uint64_t index, double level, double noise) {
+  CounterRng rng(seed, RandomStream::kPaint, index);
+  // Half the variance in blotches a few texture-tenths across (uneven paint, dirt), half in
+  // grain a texel or two across.
+  cv::Mat coarse(8, 8, CV_32F), fine(size, size, CV_32F);
+  for (int y = 0; y < 8; ++y)
+    for (int x = 0; x < 8; ++x) coarse.at<float>(y, x) = static_cast<float>(rng.normal());
+  for (int y = 0; y < size; ++y)
+    for (int x = 0; x < size; ++x) fine.at<float>(y, x) = static_cast<float>(rng.normal());
+  cv::Mat up;
+  cv::resize(coarse, up, cv::Size(size, size), 0, 0, cv::INTER_CUBIC);
+  cv::GaussianBlur(fine, fine, cv::Size(0, 0), 1.0, 1.0, cv::BORDER_REFLECT);
+  cv::Scalar mean_up, std_up, mean_fine, std_fine;
+  cv::meanStdDev(up, mean_up, std_up);
+  cv::meanStdDev(fine, mean_fine, std_fine);
+  const double a = noise * std::sqrt(0.5) / std::max(std_up[0], 1e-9);
+  const double b = noise * std::sqrt(0.5) / std::max(std_fine[0], 1e-9);
+  cv::Mat out = level * (1.0 + a * (up - mean_up[0]) + b * (fine - mean_fine[0]));
+  cv::max(out, 0.0, out);
+  cv::min(out, 1.0, out);
+  return out;
+}
+
 cv::Mat makeProceduralTexture(int size, std::uint64_t seed, std::uint64_t index) {
   CounterRng rng(seed, RandomStream::kTexture, index);
   // Value noise: random lattices of increasing density, bicubically upsampled and summed
@@ -239,7 +262,14 @@ std::size_t TextureLibrary::add(const cv::Mat& image, std::string name, TextureK
 std::vector<std::size_t> TextureLibrary::largeTextures() const {
   std::vector<std::size_t> out;
   for (std::size_t i = 0; i < kinds_.size(); ++i)
-    if (kinds_[i] != TextureKind::kPattern) out.push_back(i);
+    if (kinds_[i] != TextureKind::kPattern && kinds_[i] != TextureKind::kPaint) out.push_back(i);
+  return out;
+}
+
+std::vector<std::size_t> TextureLibrary::paintTextures() const {
+  std::vector<std::size_t> out;
+  for (std::size_t i = 0; i < kinds_.size(); ++i)
+    if (kinds_[i] == TextureKind::kPaint) out.push_back(i);
   return out;
 }
 

@@ -44,6 +44,7 @@ enum class TextureKind {
   kPhoto,    ///< a large photograph: walls, floors, big objects
   kPattern,  ///< a small tileable material: furniture
   kProcedural,
+  kPaint,  ///< a painted surface: near-uniform reflectance (scene.materials.plain_share)
 };
 
 class TextureLibrary {
@@ -60,9 +61,11 @@ class TextureLibrary {
   const MipmappedTexture& texture(std::size_t i) const { return textures_[i]; }
   const std::string& name(std::size_t i) const { return names_[i]; }
   TextureKind kind(std::size_t i) const { return kinds_[i]; }
-  /// Indices of the textures of one kind (photos and procedural count as "large").
+  /// Indices of the textures of one kind (photos and procedural count as "large"; paint is
+  /// neither, it is only used where the materials ask for plain surfaces).
   std::vector<std::size_t> largeTextures() const;
   std::vector<std::size_t> smallTextures() const;
+  std::vector<std::size_t> paintTextures() const;
 
  private:
   std::vector<MipmappedTexture> textures_;
@@ -77,5 +80,9 @@ cv::Mat readGimpPattern(const std::filesystem::path& path);
 /// A procedural texture: multi-octave value noise under random anti-aliased rectangles, discs
 /// and strokes (corners and edges at every scale), reflectances in [0, 1].
 cv::Mat makeProceduralTexture(int size, std::uint64_t seed, std::uint64_t index);
+
+/// A painted surface: reflectance `level` with a little low-frequency unevenness and fine grain,
+/// of relative std `noise` in all (0.015: 1.5 DN at 100 DN, below the sensor's own noise).
+cv::Mat makePaintTexture(int size, std::uint64_t seed, std::uint64_t index, double level, double noise);
 
 }  // namespace supervins::sim

@@ -1,0 +1,55 @@
+#pragma once
+// Auto-exposure and gain control as a machine-vision camera does it (the MT9V034's AEC/AGC and
+// those of its kind): the mean brightness of a frame is measured, and the exposure time, then
+// the analog gain, is moved towards what would bring it to the target. The sensor applies a new
+// setting only a few frames later (register latency and the frame being integrated), the step
+// per frame is limited so the image does not pump, and small errors are left alone. So when
+// the view swings between bright and dark regions, consecutive frames differ in brightness for
+// a few frames until the controller catches up: the brightness steps that break
+// brightness-constancy tracking.
+
+#include <cstddef>
+#include <deque>
+
+namespace supervins::sim {
+
+struct AutoExposureConfig {
+  bool enabled = false;
+  double target_mean_dn = 90.0;  ///< mean brightness the controller aims at [DN, 0-255]
+  /// Errors within this fraction of the target are left alone (no hunting).
+  double tolerance = 0.08;
+  double min_exposure_s = 2e-5;
+  /// The longest exposure it will use; VIO cameras cap it to limit motion blur.
+  double max_exposure_s = 0.012;
+  double max_gain = 4.0;  ///< the MT9V034's analog gain range is 1-4x
+  /// A measurement of frame k sets the exposure of frame k + lag_frames.
+  int lag_frames = 2;
+  /// At most this factor of change in exposure x gain per frame.
+  double max_step = 1.25;
+};
+
+struct ExposureSetting {
+  double exposure_s = 0.003;
+  double gain = 1.0;
+};
+
+class AutoExposure {
+ public:
+  /// Starts from `initial` (the configured exposure and gain).
+  AutoExposure(const AutoExposureConfig& config, ExposureSetting initial);
+
+  /// The setting of the next frame to be exposed.
+  ExposureSetting next() const { return current_; }
+  /// The mean brightness of the frame just exposed with next(); moves to the following frame.
+  void observe(double mean_dn);
+
+ private:
+  AutoExposureConfig config_;
+  ExposureSetting current_;
+  /// Settings decided but not yet applied (the sensor's latency), oldest first.
+  std::deque<ExposureSetting> pending_;
+  /// The setting the controller last decided (what it reasons from).
+  ExposureSetting decided_;
+};
+
+}  // namespace supervins::sim
