@@ -53,12 +53,25 @@ vocabulary: configure
 # The simulated benchmark suite (bench/suites/sim.yaml, docs/simulator.md) into
 # $(BUILD)/sim-suite/<name>/; sequences already generated with the same configuration are
 # skipped. SIM_ARGS passes options, e.g. SIM_ARGS="--only V101_dark --duration 10".
+# SUITE=hard picks the hard suite (bench/suites/sim_hard.yaml: lamps, auto-exposure, changing
+# light, low texture, night) into $(BUILD)/sim-suite-hard/; bench-suite follows the same choice.
+SUITE ?= default
+ifeq ($(SUITE),hard)
+SUITE_FILE := bench/suites/sim_hard.yaml
+SIM_SUITE_OUT ?= $(BUILD)/sim-suite-hard
+BENCH_SUITE_OUT ?= $(BUILD)/bench-suite-hard
+else ifeq ($(SUITE),default)
+SUITE_FILE := bench/suites/sim.yaml
 SIM_SUITE_OUT ?= $(BUILD)/sim-suite
+BENCH_SUITE_OUT ?= $(BUILD)/bench-suite
+else
+$(error SUITE must be default or hard, not '$(SUITE)')
+endif
 SIM_ARGS ?=
 .PHONY: sim-suite
 sim-suite: configure
 	cmake --build $(BUILD) --target supervins -j$(JOBS)
-	./$(BUILD)/bin/supervins sim --suite bench/suites/sim.yaml --out $(SIM_SUITE_OUT) $(SIM_ARGS)
+	./$(BUILD)/bin/supervins sim --suite $(SUITE_FILE) --out $(SIM_SUITE_OUT) $(SIM_ARGS)
 
 # End-to-end benchmark of every front end with the estimator (docs/benchmarks.md, "Learned front
 # end (end to end)"): the suite above (generated first when missing) plus the real V1_01 clip,
@@ -69,8 +82,8 @@ sim-suite: configure
 SUITE_ARGS ?=
 .PHONY: bench-suite
 bench-suite: sim-suite
-	/usr/bin/python3 bench/run_suite.py --supervins $(BUILD)/bin/supervins --sequences $(SIM_SUITE_OUT) \
-	    --out $(BUILD)/bench-suite --markdown $(BUILD)/bench-suite/table.md $(SUITE_ARGS)
+	/usr/bin/python3 bench/run_suite.py --supervins $(BUILD)/bin/supervins --suite $(SUITE_FILE) \
+	    --sequences $(SIM_SUITE_OUT) --out $(BENCH_SUITE_OUT) --markdown $(BENCH_SUITE_OUT)/table.md $(SUITE_ARGS)
 
 # End-to-end benchmark of the classical (KLT) front end with the estimator (docs/benchmarks.md,
 # "Classical front end + estimator (end to end)"): every suite sequence above (generated first
