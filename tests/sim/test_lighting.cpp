@@ -299,6 +299,12 @@ TEST(AutoExposure, BrightnessStepsWhenTheViewMovesFromBrightToDarkThenRecovers) 
   EXPECT_NEAR(means.back(), 100.0, 100.0 * config.tolerance + 1e-9);
   EXPECT_NEAR(settings.back().exposure_s, 0.012, 1e-12);
   EXPECT_NEAR(settings.back().gain, 2.0, 2.0 * config.tolerance);
+  // Settling on a first view (the camera ran before the recording) starts it at the target.
+  AutoExposure settled(config, ExposureSetting{0.001, 1.0});
+  const int taken = settled.settle([&](const ExposureSetting& s) { return brightness(20, s); });
+  EXPECT_GT(taken, 5);
+  EXPECT_LT(taken, 60);
+  EXPECT_NEAR(brightness(20, settled.next()), 100.0, 100.0 * config.tolerance + 1e-9);
   // Disabled, it never moves.
   AutoExposure fixed(AutoExposureConfig{}, ExposureSetting{0.003, 1.0});
   for (int f = 0; f < 20; ++f) fixed.observe(f < 10 ? 100.0 : 12.5);
@@ -411,13 +417,14 @@ TEST(SimOutput, ExposureOfEveryFrameIsWrittenAndReadBackAndFollowsTheLight) {
     ASSERT_FALSE(image.empty());
     means.push_back(cv::mean(image)[0]);
   }
-  // The lamps go off at 0.5 s (frame 10): the image darkens at once, then the exposure rises.
+  // The lamps go off at 0.5 s (frame 10 is exposed across the switch, frame 11 is the first
+  // dark one): the image darkens at once, then the exposure rises.
   ASSERT_EQ(means.size(), rows.size());
-  const double before_off = means.at(9), after_off = means.at(10), last = means.at(24);
+  const double before_off = means.at(9), after_off = means.at(11), last = means.at(24);
   EXPECT_LT(after_off, 0.6 * before_off);
   auto total = [&](std::size_t f) { return static_cast<double>(rows[f].exposure) * rows[f].gain; };
-  EXPECT_GE(total(10), total(9)) << "the darkening is the light's, not the exposure's";
-  EXPECT_GT(total(24), 1.5 * total(10)) << "the controller raises exposure x gain after the lights go off";
+  EXPECT_GE(total(11), total(9)) << "the darkening is the light's, not the exposure's";
+  EXPECT_GT(total(24), 1.5 * total(11)) << "the controller raises exposure x gain after the lights go off";
   EXPECT_GT(last, after_off);
 }
 
@@ -452,7 +459,7 @@ void expectConfigError(const std::string& yaml, const std::string& key) {
 }
 
 TEST(SimConfigV2, EveryNewKeyIsValidatedWithTheKeyNamed) {
-  expectConfigError("lighting: {lamps: 2, lamp_intensity: -1}\n", "lighting.lamp_intensity");
+  expectConfigError("lighting: {lamps: 2, lamp_floor_level: -1}\n", "lighting.lamp_floor_level");
   expectConfigError("lighting: {lamps: 70}\n", "lighting.lamps");
   expectConfigError("duration_s: 10\nlighting: {lamps: 2, events: [{time_s: 12, light: all, level: 0}]}\n",
                     "lighting.events[0].time_s");

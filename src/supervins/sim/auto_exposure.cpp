@@ -36,4 +36,11 @@ void AutoExposure::observe(double mean_dn) {
   pending_.pop_front();
 }
 
+bool AutoExposure::atRest(const ExposureSetting& before, double mean_dn) const {
+  const bool unchanged = before.exposure_s == decided_.exposure_s && before.gain == decided_.gain;
+  const bool applied = current_.exposure_s == decided_.exposure_s && current_.gain == decided_.gain;
+  // At rest also when it cannot do more: at a limit and still off target.
+  return unchanged && applied && mean_dn > 0.0;
+}
+
 }  // namespace supervins::sim

@@ -43,7 +43,25 @@ class AutoExposure {
   /// The mean brightness of the frame just exposed with next(); moves to the following frame.
   void observe(double mean_dn);
 
+  /// A camera that has been running before the recording starts: observes `measure(next())`
+  /// (the mean DN of the first view under that setting) until the controller is at rest, at
+  /// most `max_frames` times. Returns the frames it took. Does nothing when disabled.
+  template <typename Measure>
+  int settle(Measure&& measure, int max_frames = 60) {
+    if (!config_.enabled) return 0;
+    for (int k = 0; k < max_frames; ++k) {
+      const ExposureSetting before = decided_;
+      const double mean = measure(current_);
+      observe(mean);
+      if (atRest(before, mean)) return k + 1;
+    }
+    return max_frames;
+  }
+
  private:
+  /// True when the last observation changed nothing and nothing is on its way.
+  bool atRest(const ExposureSetting& before, double mean_dn) const;
+
   AutoExposureConfig config_;
   ExposureSetting current_;
   /// Settings decided but not yet applied (the sensor's latency), oldest first.

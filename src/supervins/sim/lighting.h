@@ -53,12 +53,14 @@ struct LightingConfig {
   double ambient_level = 1.0;
   int lamps = 0;  ///< lamps placed under the ceiling by the scene builder
   LampKind lamp_kind = LampKind::kSpot;
-  /// Radiant intensity of a lamp, in units of the ambient shading: a surface 1 m from the lamp,
-  /// facing it, receives `lamp_intensity` times the light that ambient level 1 gives a surface
-  /// facing the directional light.
-  double lamp_intensity = 6.0;
-  double spot_half_angle_deg = 50.0;  ///< a spot lamp's cone: full intensity inside ...
-  double spot_edge_deg = 15.0;        ///< ... falling smoothly to 0 over this much more
+  /// How strongly a lamp lights the floor directly below it, in units of the light that ambient
+  /// level 1 gives a surface facing the directional light (lighting designers specify halls by
+  /// the illuminance on the floor; 1.5 makes a bright pool under each lamp). A lamp's radiant
+  /// intensity is this times its height above the floor squared, so the same value suits a
+  /// 4 m room and a 10 m hall.
+  double lamp_floor_level = 1.5;
+  double spot_half_angle_deg = 30.0;  ///< a spot lamp's cone: full intensity inside ...
+  double spot_edge_deg = 10.0;        ///< ... falling smoothly to 0 over this much more
   double lamp_below_ceiling_m = 0.6;  ///< lamps hang this far under the ceiling
   /// Radiance of a lamp's own emitting face (in surface radiance units, 1 = a white surface in
   /// full ambient light): real lamps in view saturate the sensor.

@@ -181,7 +181,7 @@ class Builder {
         Lamp lamp;
         lamp.position = position;
         lamp.kind = lighting_.lamp_kind;
-        lamp.intensity = lighting_.lamp_intensity;
+        lamp.intensity = lighting_.lamp_floor_level * (position.z() - floor_z_) * (position.z() - floor_z_);
         lamp.cos_inner = cos_inner;
         lamp.cos_outer = cos_outer;
         lamp.phase = static_cast<int>(scene_.lamps.size() % 3);

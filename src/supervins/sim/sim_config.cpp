@@ -115,6 +115,7 @@ SimConfig presetConfig(const std::string& name) {
     // to follow a several-fold drop within one frame. (Shorter sequences must drop or move
     // the events: lighting.events.)
     lamps_and_aec(c);
+    c.lighting.ambient_level = 0.1;  // the lamps are most of the light
     c.lighting.events = {{8.0, LightEvent::kAllLamps, 0.0, 0.0},
                          {11.0, LightEvent::kAllLamps, 1.0, 0.0},
                          {25.0, 0, 0.3, 2.0},
@@ -146,7 +147,7 @@ SimConfig presetConfig(const std::string& name) {
     // across floors and walls, that move relative to the texture as the camera moves.
     c.lighting.lamps = 4;
     c.lighting.lamp_kind = LampKind::kPoint;
-    c.lighting.lamp_intensity = 12.0;
+    c.lighting.lamp_floor_level = 3.0;
     c.lighting.lamp_below_ceiling_m = 1.5;
     c.lighting.ambient_level = 0.08;
     c.imaging.auto_exposure.enabled = true;
@@ -156,8 +157,8 @@ SimConfig presetConfig(const std::string& name) {
     // Night: the hall lights off but a few dim lamps; the AEC sits at its longest exposure
     // and highest gain and the image is still dark and noisy.
     c.lighting.lamps = 4;
-    c.lighting.lamp_intensity = 1.5;
-    c.lighting.ambient_level = 0.01;
+    c.lighting.lamp_floor_level = 0.05;
+    c.lighting.ambient_level = 0.002;
     c.imaging.auto_exposure.enabled = true;
     c.imaging.auto_exposure.max_exposure_s = 0.02;
     return c;
@@ -253,7 +254,7 @@ void visitFields(SimConfig& c, Visitor&& v) {
   v("lighting.ambient_level", l.ambient_level);
   v("lighting.lamps", l.lamps);
   v("lighting.lamp_kind", l.lamp_kind);
-  v("lighting.lamp_intensity", l.lamp_intensity);
+  v("lighting.lamp_floor_level", l.lamp_floor_level);
   v("lighting.spot_half_angle_deg", l.spot_half_angle_deg);
   v("lighting.spot_edge_deg", l.spot_edge_deg);
   v("lighting.lamp_below_ceiling_m", l.lamp_below_ceiling_m);
@@ -754,7 +755,7 @@ void validateSimConfig(const SimConfig& c, const std::string& source) {
   const LightingConfig& l = c.lighting;
   non_negative("lighting.ambient_level", l.ambient_level);
   if (l.lamps < 0 || l.lamps > 64) throw ConfigError(source, "lighting.lamps", "must be within 0 .. 64");
-  positive("lighting.lamp_intensity", l.lamp_intensity);
+  positive("lighting.lamp_floor_level", l.lamp_floor_level);
   if (!(l.spot_half_angle_deg > 0.0 && l.spot_half_angle_deg <= 90.0))
     throw ConfigError(source, "lighting.spot_half_angle_deg", "must be within 0 (exclusive) .. 90 degrees");
   if (!(l.spot_edge_deg >= 0.0 && l.spot_half_angle_deg + l.spot_edge_deg <= 179.0))

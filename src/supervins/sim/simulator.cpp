@@ -264,6 +264,18 @@ SimSummary simulateSequence(const SimConfig& config, const std::string& source, 
                              ExposureSetting{config.imaging.exposure_s, config.imaging.gain});
   std::vector<double> lamp_levels(world.scene.lamps.size(), 1.0);
   std::vector<FrameExposure> exposures;
+  if (config.imaging.auto_exposure.enabled) {
+    // The camera was running before the recording: its AEC starts settled on the first view.
+    const double e0 = config.imaging.exposure_s;
+    for (std::size_t l = 0; l < lamp_levels.size(); ++l) lamp_levels[l] = schedule.lampLevel(l, -0.5 * e0, 0.5 * e0);
+    if (!world.lightmaps.empty()) world.lightmaps.combine(lamp_levels);
+    renderers[0]->setLightLevels(config.lighting.ambient_level * schedule.ambientLevel(-0.5 * e0, 0.5 * e0),
+                                 lamp_levels);
+    const int frames_taken = auto_exposure.settle(
+        [&](const ExposureSetting& s) { return cv::mean(renderers[0]->render(0.0, 0, s))[0]; });
+    spdlog::info("sim: auto-exposure settled on the first view in {} frames: {:.2f} ms, gain {:.2f}", frames_taken,
+                 1e3 * auto_exposure.next().exposure_s, auto_exposure.next().gain);
+  }
   const auto frames =
       static_cast<std::size_t>(std::floor(config.duration_s * 1e9 / static_cast<double>(camera_period) + 1e-9)) + 1;
   std::vector<std::string> lists(cameras.size(), "#timestamp [ns],filename\n");
