@@ -44,6 +44,9 @@ import run_klt_suite as klt  # noqa: E402  (the estimator engineer's helpers, re
 REPO = klt.REPO
 # Issue 7's targets: learned ATE / KLT ATE on the degraded presets, and on normal.
 TARGET_RATIO = {"dark": 0.7, "blur": 0.7, "dark_blur": 0.7, "normal": 1.1}
+# Issue 15's target on the hard suite (bench/suites/sim_hard.yaml): learned ATE <= 0.7x KLT.
+HARD_PRESETS = ("aec", "lights_off", "flicker", "low_texture", "shadows", "night", "hard")
+TARGET_RATIO.update({p: 0.7 for p in HARD_PRESETS})
 # `supervins run --frontend` names, in table order. hybrid = superpoint's networks with KLT carrying
 # the tracks (learned_temporal_matcher: klt), config/*_hybrid.yaml.
 FRONTENDS = ("klt", "superpoint", "hybrid", "xfeat")
@@ -189,6 +192,38 @@ def markdown(summaries, command):
     lines.append("")
     lines.append(f"Command: `{command}`")
     return "\n".join(lines)
+
+
+def separation(summaries):
+    """Issue 14's test of a hard suite: on every non-normal sequence, KLT's ATE against its ATE on
+    the `normal` sequence of the same motion (the name's prefix before '_', e.g. V102_aec ->
+    V102_normal), per mode; it separates when the ratio is >= 2 or KLT lost tracking; and not every
+    front end may fail there. Empty when the suite has no normal references."""
+    def cell(seq, frontend, mode):
+        for s in summaries:
+            if s["sequence"] == seq and s["frontend"] == frontend and s["mode"] == mode:
+                return s
+        return None
+    lines = []
+    for s in summaries:
+        if s["frontend"] != "klt" or s["preset"] in ("normal", "real", "?"):
+            continue
+        normal = cell(s["sequence"].split("_")[0] + "_normal", "klt", s["mode"])
+        if normal is None or not normal["ate_posyaw_m"]:
+            continue
+        lost = s["failures"] > 0 or s["ate_posyaw_m"] is None
+        r = None if s["ate_posyaw_m"] is None else s["ate_posyaw_m"] / normal["ate_posyaw_m"]
+        others = [o for o in summaries if o["sequence"] == s["sequence"] and o["mode"] == s["mode"]]
+        all_fail = bool(others) and all(o["failures"] > 0 or o["ate_posyaw_m"] is None for o in others)
+        verdict = "separates" if (lost or (r is not None and r >= 2.0)) else "does not separate"
+        if all_fail:
+            verdict += "; every front end fails"
+        lines.append(f"| {s['sequence']} | {s['mode']} | {klt.fmt(normal['ate_posyaw_m'])} | {klt.fmt(s['ate_posyaw_m'])} "
+                     f"| {klt.fmt(r, '.2f')}x | {s['failures']} | {verdict} |")
+    if not lines:
+        return ""
+    return "\n".join(["| sequence | mode | KLT ATE on normal [m] | KLT ATE here [m] | ratio (>= 2x) | KLT failures "
+                      "| verdict |", "|---|---|---|---|---|---|---|"] + lines)
 
 
 def check(summaries):
@@ -354,6 +389,9 @@ def main():
 
     command = "/usr/bin/python3 bench/run_suite.py " + " ".join(sys.argv[1:])
     table = markdown(summaries, command)
+    separating = separation(summaries)
+    if separating:
+        table += "\n\nKLT on each hard preset against the normal preset of the same motion (issue 14):\n\n" + separating
     print(table)
     if args.markdown:
         os.makedirs(os.path.dirname(os.path.abspath(args.markdown)), exist_ok=True)

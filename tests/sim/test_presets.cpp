@@ -214,3 +214,59 @@ TEST(Presets, MotionBlurExtentIsTheImageMotionDuringTheExposure) {
 
 }  // namespace
 }  // namespace supervins::sim
+
+namespace supervins::sim {
+namespace {
+
+/// Sub-pixel column of the step edge in row r (centroid of the row's gradient around its peak).
+double edgeColumn(const cv::Mat& image, int r) {
+  const auto* row = image.ptr<std::uint8_t>(r);
+  int edge = 0, best = -1;
+  for (int c = image.cols / 8; c < 7 * image.cols / 8; ++c) {
+    const int rise = std::abs(int(row[c + 3]) - int(row[c - 3]));
+    if (rise > best) {
+      best = rise;
+      edge = c;
+    }
+  }
+  double sw = 0.0, s1 = 0.0;
+  for (int c = edge - 20; c < edge + 20; ++c) {
+    const double d = std::abs(double(row[c + 1]) - double(row[c]));
+    sw += d;
+    s1 += d * (c + 0.5);
+  }
+  return s1 / sw;
+}
+
+TEST(Presets, RollingShutterSlantsAnEdgeByTheImageMotionDuringTheReadout) {
+  // Gliding at 2 m/s past the wall 2 m away: the image moves f v / Z = 458 px/s; a 20 ms readout
+  // puts the bottom rows 9.2 px further along than the top rows. A global shutter keeps the edge
+  // vertical.
+  const double speed = 2.0, readout = 0.02;
+  SimConfig config = presetConfig("normal");
+  config.imaging.noise = false;
+  const CameraCalibration& camera = config.rig.cam0;
+  EdgeRig rig = makeEdgeRig(speed, camera);
+  ImagingConfig rolling = config.imaging;
+  rolling.rolling_shutter_readout_s = readout;
+  FrameRenderer global_shutter(camera, 0, *rig.motion, rig.scene, rig.textures, config.imaging, 1, 2);
+  FrameRenderer rolling_shutter(camera, 0, *rig.motion, rig.scene, rig.textures, rolling, 1, 2);
+  const cv::Mat g = global_shutter.render(2.0, 0).clone();
+  const cv::Mat r = rolling_shutter.render(2.0, 0).clone();
+  // Rows 48 and 432 (radtan bends the edge little near the image centre column; compare the
+  // slant with the global shutter's, which holds the distortion's bend alone).
+  const int top = 48, bottom = 432;
+  const double bend = edgeColumn(g, bottom) - edgeColumn(g, top);
+  const double slant = edgeColumn(r, bottom) - edgeColumn(r, top) - bend;
+  // The camera moves +x, so the scene moves -x in the image: later rows see the edge further left.
+  const double expected = -camera.intrinsics[0] * speed / rig.depth * readout * (bottom - top) / camera.height;
+  std::cout << fmt::format("rolling shutter: slant {:.2f} px between rows {} and {} (expected {:.2f}), bend {:.2f}\n",
+                           slant, top, bottom, expected, bend);
+  // Rows are timed per band of 16: +-0.5 band of the 480-row readout is +-0.3 px here.
+  EXPECT_NEAR(slant, expected, 0.1 * std::abs(expected) + 0.4);
+  // The stamp is mid-readout: the image centre row sees the edge where the global shutter does.
+  EXPECT_NEAR(edgeColumn(r, 240), edgeColumn(g, 240), 0.4);
+}
+
+}  // namespace
+}  // namespace supervins::sim

@@ -249,8 +249,8 @@ std::pair<double, int> depthAgreement(const camera::CameraModel& model_a, const 
 TEST(SimCommand, DepthAndCameraPosesAreTheGroundTruthOfEveryImage) {
   const fs::path dir = test::scratchDir("out");
   test::writeText(dir / "tiny.yaml", tinyConfig("normal"));
-  runSim(fmt::format("--config {} --out {} --duration 1.0 --depth", (dir / "tiny.yaml").string(),
-                     (dir / "seq").string()));
+  runSim(
+      fmt::format("--config {} --out {} --duration 1.0 --depth", (dir / "tiny.yaml").string(), (dir / "seq").string()));
   const EurocDataset dataset(dir / "seq");
   const auto& gt = *dataset.groundTruth();
   const std::vector<CameraCalibration> calibrations = {dataset.cam0(), *dataset.cam1()};
@@ -285,8 +285,8 @@ TEST(SimCommand, DepthAndCameraPosesAreTheGroundTruthOfEveryImage) {
   const auto model0 = camera::makeCameraModel(calibrations[0]);
   const auto model1 = camera::makeCameraModel(calibrations[1]);
   for (const std::size_t b : {1u, 4u, 10u}) {
-    const auto [fraction, compared] = depthAgreement(*model0, depths[0][0], lists[0][0].T_wc, *model0,
-                                                     depths[0][b], lists[0][b].T_wc);
+    const auto [fraction, compared] =
+        depthAgreement(*model0, depths[0][0], lists[0][0].T_wc, *model0, depths[0][b], lists[0][b].T_wc);
     EXPECT_GT(compared, 1000) << b;
     EXPECT_GT(fraction, 0.9) << "cam0 frame 0 -> " << b << " over " << compared << " pixels";
   }

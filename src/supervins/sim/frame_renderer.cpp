@@ -99,15 +99,29 @@ const cv::Mat& FrameRenderer::render(double t, std::uint64_t frame_index, const 
   CounterRng rng(seed_, kJitterStream, frame_index);
   const double phase_u = rng.uniform();
   const double phase_v = rng.uniform();
-  for (int k = 0; k < count; ++k) {
-    // Stratified in time: the centres of `count` equal slices of the exposure.
-    const double offset = exposure_s * ((k + 0.5) / count - 0.5);
-    RenderSample& s = samples_[static_cast<std::size_t>(k)];
-    s.T_world_camera = cameraPose(t + offset);
-    s.jitter_phase = Eigen::Vector2f(static_cast<float>(fraction(phase_u + k * kR2a)),
-                                     static_cast<float>(fraction(phase_v + k * kR2b)));
+  // Rolling shutter: each band of 16 rows is exposed around its own time, the rows read out
+  // top to bottom over readout_s, centred on the stamp.
+  const double readout = imaging_.rolling_shutter_readout_s;
+  const int height = model_->height();
+  const int bands = readout > 0.0 ? (height + CameraRays::kTileSize - 1) / CameraRays::kTileSize : 1;
+  samples_.resize(static_cast<std::size_t>(bands) * static_cast<std::size_t>(count));
+  for (int b = 0; b < bands; ++b) {
+    double row_offset = 0.0;
+    if (readout > 0.0) {
+      const double first = b * CameraRays::kTileSize;
+      const double rows = std::min(CameraRays::kTileSize, height - b * CameraRays::kTileSize);
+      row_offset = readout * ((first + 0.5 * rows) / height - 0.5);
+    }
+    for (int k = 0; k < count; ++k) {
+      // Stratified in time: the centres of `count` equal slices of the exposure.
+      const double offset = row_offset + exposure_s * ((k + 0.5) / count - 0.5);
+      RenderSample& s = samples_[static_cast<std::size_t>(b * count + k)];
+      s.T_world_camera = cameraPose(t + offset);
+      s.jitter_phase = Eigen::Vector2f(static_cast<float>(fraction(phase_u + k * kR2a)),
+                                       static_cast<float>(fraction(phase_v + k * kR2b)));
+    }
   }
-  renderer_.render(rays_, samples_, radiance_, imaging_.jitter);
+  renderer_.render(rays_, samples_, static_cast<std::size_t>(bands), radiance_, imaging_.jitter);
   formation_.develop(radiance_, seed_, 2 * frame_index + static_cast<std::uint64_t>(camera_index_), image_, scratch_);
   return image_;
 }

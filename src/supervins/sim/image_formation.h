@@ -47,6 +47,10 @@ struct ImagingConfig {
   double max_subframe_motion_px = 1.0;
   /// Jitter each sub-frame's rays within the pixel (anti-aliased edges).
   bool jitter = true;
+  /// Rolling shutter: rows are read out top to bottom over this time, each exposed around its
+  /// own instant (centred on the stamp), in bands of 16 rows. 0 (the default): a global
+  /// shutter, as EuRoC's MT9V034; phone cameras read out in 10-30 ms.
+  double rolling_shutter_readout_s = 0.0;
   SensorConfig sensor;
   /// Off by default: exposure_s and gain hold for the whole sequence. On, they are the
   /// starting point of the controller.

@@ -208,9 +208,21 @@ void Renderer::prepareViews(std::span<const RenderSample> samples, std::vector<B
 
 void Renderer::render(const CameraRays& rays, std::span<const RenderSample> samples, std::vector<float>& radiance,
                       bool jitter) {
-  if (samples.empty()) throw std::invalid_argument("Renderer::render: no samples");
+  render(rays, samples, 1, radiance, jitter);
+}
+
+void Renderer::render(const CameraRays& rays, std::span<const RenderSample> all_samples, std::size_t bands,
+                      std::vector<float>& radiance, bool jitter) {
+  if (all_samples.empty() || bands == 0 || all_samples.size() % bands != 0)
+    throw std::invalid_argument("Renderer::render: no samples, or not equally many per band");
+  const std::size_t per_band = all_samples.size() / bands;
+  const auto expected_bands =
+      static_cast<std::size_t>((rays.height() + CameraRays::kTileSize - 1) / CameraRays::kTileSize);
+  if (bands != 1 && bands != expected_bands)
+    throw std::invalid_argument(fmt::format("Renderer::render: {} bands for {} rows", bands, rays.height()));
+  const std::span<const RenderSample> samples = all_samples.first(per_band);
   radiance.resize(static_cast<std::size_t>(rays.width()) * static_cast<std::size_t>(rays.height()));
-  prepareViews(samples, views_);
+  prepareViews(all_samples, views_);
   // Jittered samples already integrate over the pixel area: each filters the texture over
   // its share of the pixel (at most 4 jitter samples are counted; beyond that the sub-frames
   // mostly sample motion).
@@ -219,9 +231,17 @@ void Renderer::render(const CameraRays& rays, std::span<const RenderSample> samp
   const auto& tiles = rays.tiles();
   const int tile_count = static_cast<int>(tiles.size());
   float* out = radiance.data();
+  const std::size_t box_count = scene_.boxes.size();
+  const auto width = static_cast<std::uint32_t>(rays.width());
 #pragma omp parallel for schedule(dynamic, 4) num_threads(options_.threads)
-  for (int t = 0; t < tile_count; ++t)
-    renderTile(rays, tiles[static_cast<std::size_t>(t)], samples, views_, jitter, footprint_scale, out);
+  for (int t = 0; t < tile_count; ++t) {
+    const RayTile& tile = tiles[static_cast<std::size_t>(t)];
+    // The band of the tile's rows (tiles are 16 x 16 image blocks).
+    const std::size_t band =
+        bands == 1 ? 0 : static_cast<std::size_t>(rays.image_index[tile.begin] / width / CameraRays::kTileSize);
+    renderTile(rays, tile, all_samples.subspan(band * per_band, per_band), views_.data() + band * per_band * box_count,
+               jitter, footprint_scale, out);
+  }
 }
 
 void Renderer::nearestHits(const RayTile& tile, const BoxView* view, int n, const float* rx, const float* ry,
@@ -268,8 +288,7 @@ void Renderer::depth(const CameraRays& rays, const Eigen::Isometry3d& T_world_ca
 }
 
 void Renderer::renderTile(const CameraRays& rays, const RayTile& tile, std::span<const RenderSample> samples,
-                          const std::vector<BoxView>& views, bool jitter, float footprint_scale,
-                          float* radiance) const {
+                          const BoxView* views, bool jitter, float footprint_scale, float* radiance) const {
   alignas(64) float rx[kMaxTilePixels];
   alignas(64) float ry[kMaxTilePixels];
   alignas(64) float best_t[kMaxTilePixels];
@@ -292,7 +311,7 @@ void Renderer::renderTile(const CameraRays& rays, const RayTile& tile, std::span
   std::fill(accumulated, accumulated + n, 0.0f);
 
   for (std::size_t s = 0; s < samples.size(); ++s) {
-    const BoxView* view = views.data() + s * box_count;
+    const BoxView* view = views + s * box_count;
     if (jitter) {
       const float su = samples[s].jitter_phase.x();
       const float sv = samples[s].jitter_phase.y();

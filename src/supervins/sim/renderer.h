@@ -57,6 +57,11 @@ class Renderer {
   /// ray goes through its pixel centre. Not reentrant: the renderer keeps per-call scratch.
   void render(const CameraRays& rays, std::span<const RenderSample> samples, std::vector<float>& radiance,
               bool jitter = false);
+  /// Rolling shutter: `samples` holds `bands` consecutive groups of equally many samples, one
+  /// group per band of CameraRays::kTileSize image rows (top to bottom), each at its rows' own
+  /// exposure times. bands = 1 is render().
+  void render(const CameraRays& rays, std::span<const RenderSample> samples, std::size_t bands,
+              std::vector<float>& radiance, bool jitter);
 
   /// Depth along the camera's z axis [m] of the nearest surface at every pixel centre (no
   /// jitter), seen from `T_world_camera`, row-major into `depth`; 0 where a ray meets nothing
@@ -96,7 +101,7 @@ class Renderer {
   float shadeLit(const MaterialView& m, const BoxView& v, int axis, int face, const float* p, const float* d,
                  float texture) const;
   void renderTile(const CameraRays& rays, const RayTile& tile, std::span<const RenderSample> samples,
-                  const std::vector<BoxView>& views, bool jitter, float footprint_scale, float* radiance) const;
+                  const BoxView* views, bool jitter, float footprint_scale, float* radiance) const;
 
   const Scene& scene_;
   RendererOptions options_;

@@ -278,6 +278,7 @@ void visitFields(SimConfig& c, Visitor&& v) {
   v("imaging.max_subframes", i.max_subframes);
   v("imaging.max_subframe_motion_px", i.max_subframe_motion_px);
   v("imaging.jitter", i.jitter);
+  v("imaging.rolling_shutter_readout_s", i.rolling_shutter_readout_s);
   v("imaging.sensor.electrons_per_radiance_second", i.sensor.electrons_per_radiance_second);
   v("imaging.sensor.electrons_per_dn", i.sensor.electrons_per_dn);
   v("imaging.sensor.full_well_electrons", i.sensor.full_well_electrons);
@@ -720,6 +721,8 @@ void validateSimConfig(const SimConfig& c, const std::string& source) {
   if (i.min_subframes < 1 || i.max_subframes < i.min_subframes || i.max_subframes > 256)
     throw ConfigError(source, "imaging.max_subframes", "need 1 <= min_subframes <= max_subframes <= 256");
   positive("imaging.max_subframe_motion_px", i.max_subframe_motion_px);
+  if (!(i.rolling_shutter_readout_s >= 0.0 && i.rolling_shutter_readout_s < 1.0 / c.rig.cam0.rate_hz))
+    throw ConfigError(source, "imaging.rolling_shutter_readout_s", "must be within 0 .. the frame period");
   positive("imaging.sensor.electrons_per_radiance_second", i.sensor.electrons_per_radiance_second);
   positive("imaging.sensor.electrons_per_dn", i.sensor.electrons_per_dn);
   positive("imaging.sensor.full_well_electrons", i.sensor.full_well_electrons);

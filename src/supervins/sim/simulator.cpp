@@ -271,8 +271,8 @@ SimSummary simulateSequence(const SimConfig& config, const std::string& source, 
     if (!world.lightmaps.empty()) world.lightmaps.combine(lamp_levels);
     renderers[0]->setLightLevels(config.lighting.ambient_level * schedule.ambientLevel(-0.5 * e0, 0.5 * e0),
                                  lamp_levels);
-    const int frames_taken = auto_exposure.settle(
-        [&](const ExposureSetting& s) { return cv::mean(renderers[0]->render(0.0, 0, s))[0]; });
+    const int frames_taken =
+        auto_exposure.settle([&](const ExposureSetting& s) { return cv::mean(renderers[0]->render(0.0, 0, s))[0]; });
     spdlog::info("sim: auto-exposure settled on the first view in {} frames: {:.2f} ms, gain {:.2f}", frames_taken,
                  1e3 * auto_exposure.next().exposure_s, auto_exposure.next().gain);
   }
