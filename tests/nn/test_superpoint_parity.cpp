@@ -108,6 +108,8 @@ TEST_F(SuperPointParity, Bf16ConvolutionsStayWithin1e2OfPyTorch) {
   // (0.1 / sqrt(D)), since bf16 rounding is relative to the operands, not to each tiny output.
   // Keypoints can move where two neighbouring scores are closer than the bf16 error, so the
   // sets are compared by overlap (positions in common) instead of identity.
+  if (!bf16ConvolutionsSupported())
+    GTEST_SKIP() << "this CPU has no bf16 convolution kernels: bf16 runs as fp32 (Bf16FallsBackToFp32...)";
   const auto dir = supervins::test::scratchDir("case");
   test::makeCase("superpoint", dir, "--height 120 --width 160 --seed 4");
   SuperPointConfig config;
@@ -133,6 +135,30 @@ TEST_F(SuperPointParity, Bf16ConvolutionsStayWithin1e2OfPyTorch) {
   EXPECT_LE(score_error, 1e-2);
   EXPECT_LE(desc_error, 1e-2);
   EXPECT_GE(overlap, 0.95);
+}
+
+TEST_F(SuperPointParity, Bf16FallsBackToFp32WhereTheCpuHasNoBf16Kernels) {
+  // Where the CPU has them, bf16 is what runs; where not, the same network runs in fp32 (the
+  // shipped configs ask for bf16, and must work on any x86-64) and gives fp32's exact output.
+  EXPECT_EQ(ConvGraph(Precision::kBf16).precision(), bf16ConvolutionsSupported() ? Precision::kBf16 : Precision::kFp32);
+  EXPECT_EQ(ConvGraph(Precision::kFp32).precision(), Precision::kFp32);
+  const auto dir = supervins::test::scratchDir("case");
+  test::makeCase("superpoint", dir, "--height 64 --width 80 --seed 5");
+  const cv::Mat image = cv::imread((dir / "image.png").string(), cv::IMREAD_GRAYSCALE);
+  SuperPointConfig fp32, bf16;
+  bf16.precision = Precision::kBf16;
+  SuperPoint a(dir / "weights.safetensors", fp32), b(dir / "weights.safetensors", bf16);
+  const Features fa = a.detectAndDescribe(image), fb = b.detectAndDescribe(image);
+  ASSERT_GT(fa.size(), 0u);
+  if (bf16ConvolutionsSupported()) {
+    EXPECT_NE(std::vector<float>(a.denseScores(), a.denseScores() + 64 * 80),
+              std::vector<float>(b.denseScores(), b.denseScores() + 64 * 80))
+        << "bf16 kernels exist but the bf16 graph gave fp32's exact scores";
+  } else {
+    EXPECT_EQ(std::vector<float>(a.denseScores(), a.denseScores() + 64 * 80),
+              std::vector<float>(b.denseScores(), b.denseScores() + 64 * 80));
+    EXPECT_EQ(fa.size(), fb.size());
+  }
 }
 
 TEST_F(SuperPointParity, WidthsAreReadFromTheWeights) {

@@ -1,6 +1,9 @@
 #include "supervins/nn/conv_graph.h"
 
+#include <mutex>
 #include <stdexcept>
+
+#include <spdlog/spdlog.h>
 
 namespace supervins::nn {
 
@@ -20,8 +23,44 @@ std::string toString(Precision precision) {
   return precision == Precision::kBf16 ? "bf16" : "fp32";
 }
 
+bool bf16ConvolutionsSupported() {
+  // Immutable once computed: whether the machine has the kernels does not change.
+  static const bool supported = [] {
+    try {
+      const dnnl::engine engine(dnnl::engine::kind::cpu, 0);
+      const memory::desc src({1, 16, 8, 8}, dt::bf16, tag::any);
+      const memory::desc weights({16, 16, 3, 3}, dt::bf16, tag::any);
+      const memory::desc bias({16}, dt::f32, tag::x);
+      const memory::desc dst({1, 16, 8, 8}, dt::bf16, tag::any);
+      const dnnl::convolution_forward::desc desc(dnnl::prop_kind::forward_inference,
+                                                 dnnl::algorithm::convolution_direct, src, weights, bias, dst, {1, 1},
+                                                 {1, 1}, {1, 1});
+      const dnnl::convolution_forward::primitive_desc pd(desc, engine);
+      return true;
+    } catch (const dnnl::error&) {
+      return false;
+    }
+  }();
+  return supported;
+}
+
+namespace {
+
+Precision runnablePrecision(Precision requested) {
+  if (requested != Precision::kBf16 || bf16ConvolutionsSupported()) return requested;
+  static std::once_flag warned;
+  std::call_once(warned, [] {
+    spdlog::warn(
+        "nn: this CPU has no bf16 convolution kernels (oneDNN needs AVX512-BF16, AMX or AVX512); "
+        "running the networks in fp32 instead of the configured bf16 (nn_precision)");
+  });
+  return Precision::kFp32;
+}
+
+}  // namespace
+
 ConvGraph::ConvGraph(Precision precision)
-    : precision_(precision), engine_(dnnl::engine::kind::cpu, 0), stream_(engine_) {}
+    : precision_(runnablePrecision(precision)), engine_(dnnl::engine::kind::cpu, 0), stream_(engine_) {}
 
 ConvGraph::~ConvGraph() = default;
 

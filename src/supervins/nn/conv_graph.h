@@ -21,6 +21,10 @@ enum class Precision { kFp32, kBf16 };
 Precision parsePrecision(const std::string& text);  ///< "fp32" or "bf16"; throws std::invalid_argument
 std::string toString(Precision precision);
 
+/// True when oneDNN has bf16 convolution kernels for this CPU (AVX512 with BF16 or AMX, or
+/// AVX512 cores it emulates them on). Found once by creating a small bf16 convolution.
+bool bf16ConvolutionsSupported();
+
 /// Weights of one 2-D convolution, OIHW, with bias (BatchNorm already folded in when present).
 struct ConvWeights {
   int out_channels = 0;
@@ -36,7 +40,11 @@ class ConvGraph {
  public:
   using Value = int;  ///< handle of an activation tensor in the graph
 
+  /// bf16 on a CPU without bf16 convolutions (bf16ConvolutionsSupported) runs fp32, with a
+  /// warning: the same network, slower, rather than a failure deep inside oneDNN.
   explicit ConvGraph(Precision precision = Precision::kFp32);
+  /// The precision it runs at (fp32 where bf16 was asked for and is unsupported).
+  Precision precision() const { return precision_; }
   ~ConvGraph();
   ConvGraph(const ConvGraph&) = delete;
   ConvGraph& operator=(const ConvGraph&) = delete;
