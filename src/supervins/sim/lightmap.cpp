@@ -33,15 +33,7 @@ bool blocked(const std::vector<Occluder>& occluders, const Eigen::Vector3d& orig
     if ((to_centre - along * direction).squaredNorm() > o.radius * o.radius) continue;
     const Eigen::Vector3d p = o.R_box_world * (origin - o.center);
     const Eigen::Vector3d d = o.R_box_world * direction;
-    double t_near = -std::numeric_limits<double>::infinity();
-    double t_far = std::numeric_limits<double>::infinity();
-    for (int k = 0; k < 3; ++k) {
-      const double inv = 1.0 / d[k];
-      const double t0 = (-o.half_extent[k] - p[k]) * inv;
-      const double t1 = (o.half_extent[k] - p[k]) * inv;
-      t_near = std::max(t_near, std::min(t0, t1));
-      t_far = std::min(t_far, std::max(t0, t1));
-    }
+    const auto [t_near, t_far] = slabInterval(p, d, o.half_extent);
     if (t_near <= t_far && t_far > 0.0 && t_near < length) return true;
   }
   return false;

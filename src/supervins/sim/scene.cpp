@@ -28,15 +28,7 @@ std::optional<RayHit> Scene::intersect(const Eigen::Vector3d& origin, const Eige
     const SceneBox& box = boxes[i];
     const Eigen::Vector3d o = box.R_world_box.transpose() * (origin - box.center);
     const Eigen::Vector3d d = box.R_world_box.transpose() * d_world;
-    double t_near = -std::numeric_limits<double>::infinity();
-    double t_far = std::numeric_limits<double>::infinity();
-    for (int k = 0; k < 3; ++k) {
-      const double inv = 1.0 / d[k];
-      const double t0 = (-box.half_extent[k] - o[k]) * inv;
-      const double t1 = (box.half_extent[k] - o[k]) * inv;
-      t_near = std::max(t_near, std::min(t0, t1));
-      t_far = std::min(t_far, std::max(t0, t1));
-    }
+    const auto [t_near, t_far] = slabInterval(o, d, box.half_extent);
     if (t_near > t_far) continue;
     const double t = box.interior ? t_far : t_near;
     if (!(t > 0.0)) continue;

@@ -4,10 +4,13 @@
 // indoor scenes of the EuRoC kind are made of, and a ray meets one in a few slab tests, which
 // is what makes rendering 752x480 stereo at many sub-frames per image affordable on two cores.
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
+#include <limits>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -76,6 +79,22 @@ class Scene {
   /// Nearest surface along a ray (any direction length). Scalar reference for tests.
   std::optional<RayHit> intersect(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction) const;
 };
+
+/// The ray o + t d (box frame) against the box [-h, h]: the parameters where it enters and
+/// leaves the slabs of all three axes (t_near > t_far: it misses).
+inline std::pair<double, double> slabInterval(const Eigen::Vector3d& o, const Eigen::Vector3d& d,
+                                              const Eigen::Vector3d& h) {
+  double t_near = -std::numeric_limits<double>::infinity();
+  double t_far = std::numeric_limits<double>::infinity();
+  for (int k = 0; k < 3; ++k) {
+    const double inv = 1.0 / d[k];
+    const double t0 = (-h[k] - o[k]) * inv;
+    const double t1 = (h[k] - o[k]) * inv;
+    t_near = std::max(t_near, std::min(t0, t1));
+    t_far = std::min(t_far, std::max(t0, t1));
+  }
+  return {t_near, t_far};
+}
 
 /// In-face coordinates of a point on face `face` of a box with half extents `h`, in the box
 /// frame: metres from the face's lower corner along the two other axes (k+1, k+2 mod 3).
