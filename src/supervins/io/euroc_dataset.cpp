@@ -131,8 +131,10 @@ EurocDataset::EurocDataset(const fs::path& root, const EurocDatasetOptions& opti
       spdlog::warn("{}: {} cam1 frames have no cam0 partner; skipped", mav0_.string(), right.size() - paired);
   }
 
-  imu_calibration_ = readImuSensorYaml(mav0_ / "imu0" / "sensor.yaml");
-  imu_ = readImu(mav0_ / "imu0");
+  if (options.require_imu || fs::exists(mav0_ / "imu0", ec)) {
+    imu_calibration_ = readImuSensorYaml(mav0_ / "imu0" / "sensor.yaml");
+    imu_ = readImu(mav0_ / "imu0");
+  }
 
   if (options.ground_truth_file) {
     const fs::path& gt = *options.ground_truth_file;

@@ -24,6 +24,10 @@ struct EurocDatasetOptions {
   std::optional<std::filesystem::path> ground_truth_file;
   /// Read cam1 when present (stereo). Off: monocular even if cam1 exists.
   bool use_cam1 = true;
+  /// Require imu0/. Off: a camera-only folder (real images with ground truth but no IMU, e.g.
+  /// ../shared/data/real/euroc_MH05_clip_10s) opens with no IMU samples and a default
+  /// ImuCalibration; imu0/ is still read when it is there.
+  bool require_imu = true;
 };
 
 class EurocDataset {

@@ -133,6 +133,16 @@ void writeEurocStates(const std::filesystem::path& path, const std::vector<Groun
   });
 }
 
+void writeEurocImu(const std::filesystem::path& path, const std::vector<ImuSample>& samples) {
+  writeFileAtomically(path, [&](std::ostream& out) {
+    out << "#timestamp [ns],w_RS_S_x [rad s^-1],w_RS_S_y [rad s^-1],w_RS_S_z [rad s^-1],"
+           "a_RS_S_x [m s^-2],a_RS_S_y [m s^-2],a_RS_S_z [m s^-2]\n";
+    for (const auto& s : samples)
+      out << fmt::format("{},{},{},{},{},{},{}\n", s.t, s.gyro.x(), s.gyro.y(), s.gyro.z(), s.accel.x(), s.accel.y(),
+                         s.accel.z());
+  });
+}
+
 Trajectory readKitti(const std::filesystem::path& path, const std::optional<std::filesystem::path>& times) {
   std::vector<TimestampNs> stamps;
   if (times) {

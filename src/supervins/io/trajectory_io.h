@@ -9,6 +9,7 @@
 #include <Eigen/Core>
 
 #include "supervins/common/pose.h"
+#include "supervins/io/sensor_data.h"
 
 namespace supervins {
 
@@ -31,6 +32,8 @@ void writeTum(const std::filesystem::path& path, const Trajectory& trajectory);
 std::vector<GroundTruthState> readEurocStates(const std::filesystem::path& path);
 Trajectory readEurocTrajectory(const std::filesystem::path& path);
 void writeEurocStates(const std::filesystem::path& path, const std::vector<GroundTruthState>& states);
+/// EuRoC imu0/data.csv (`t[ns], w_xyz [rad/s], a_xyz [m/s^2]`), what EurocDataset reads back.
+void writeEurocImu(const std::filesystem::path& path, const std::vector<ImuSample>& samples);
 
 /// KITTI: 12 numbers per line (row-major 3x4 [R|t]). Without a times file the poses get
 /// time stamps 0, 1, 2 ... seconds, so that index pairing and time pairing agree.

@@ -213,15 +213,7 @@ SimSummary simulateSequence(const SimConfig& config, const std::string& source, 
   timing.count =
       static_cast<std::size_t>(std::floor(config.duration_s * 1e9 / static_cast<double>(imu_period) + 1e-9)) + 1;
   const SyntheticImu imu = synthesizeImu(*world.motion, timing, config.imu, config.gravity, config.seed);
-  {
-    std::string text =
-        "#timestamp [ns],w_RS_S_x [rad s^-1],w_RS_S_y [rad s^-1],w_RS_S_z [rad s^-1],"
-        "a_RS_S_x [m s^-2],a_RS_S_y [m s^-2],a_RS_S_z [m s^-2]\n";
-    for (const auto& s : imu.samples)
-      fmt::format_to(std::back_inserter(text), "{},{},{},{},{},{},{}\n", s.t, s.gyro.x(), s.gyro.y(), s.gyro.z(),
-                     s.accel.x(), s.accel.y(), s.accel.z());
-    writeText(mav0 / "imu0" / "data.csv", text);
-  }
+  writeEurocImu(mav0 / "imu0" / "data.csv", imu.samples);
   ImuCalibration imu_calibration;
   imu_calibration.rate_hz = config.rig.imu_rate_hz;
   imu_calibration.gyroscope_noise_density = config.imu.gyroscope_noise_density;
