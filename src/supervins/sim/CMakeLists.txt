@@ -5,7 +5,7 @@ supervins_module(sim
   SOURCES
     body_motion.cpp camera_rays.cpp counter_rng.cpp frame_renderer.cpp image_formation.cpp
     imu_synthesizer.cpp mipmapped_texture.cpp position_spline.cpp procedural_path.cpp renderer.cpp
-    scene.cpp scene_builder.cpp sim_config.cpp simulator.cpp so3_spline.cpp texture_library.cpp
+    scene.cpp scene_builder.cpp semi_real.cpp sim_config.cpp simulator.cpp so3_spline.cpp texture_library.cpp
   DEPS supervins::common supervins::io supervins::camera Ceres::ceres OpenMP::OpenMP_CXX
     opencv_core opencv_imgproc opencv_imgcodecs)
 # Where `motion.trajectory: euroc:NAME` looks when $SUPERVINS_SHARED is not set.
