@@ -1,3 +1,4 @@
 supervins_test(test_eval
   SOURCES test_association.cpp test_alignment.cpp test_metrics.cpp test_reference_agreement.cpp test_report.cpp
+          test_two_view_ruler.cpp
   DEPS supervins::eval)
