@@ -32,6 +32,8 @@ int main(int argc, char** argv) {
   supervins::app::registerVocabCommand(app);
   supervins::app::registerSimCommand(app);
   supervins::app::registerSweepCommand(app);
+  supervins::app::registerAddImuCommand(app);
+  supervins::app::registerPairRulerCommand(app);
 
   spdlog::set_pattern("[%l] %v");
   try {

@@ -14,5 +14,7 @@ void registerDemoTrajectoryCommand(CLI::App& app);
 void registerVocabCommand(CLI::App& app);
 void registerSimCommand(CLI::App& app);
 void registerSweepCommand(CLI::App& app);
+void registerAddImuCommand(CLI::App& app);
+void registerPairRulerCommand(CLI::App& app);
 
 }  // namespace supervins::app
