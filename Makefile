@@ -82,3 +82,16 @@ KLT_ARGS ?=
 bench-klt: sim-suite
 	/usr/bin/python3 bench/run_klt_suite.py --supervins $(BUILD)/bin/supervins --sequences $(SIM_SUITE_OUT) \
 	    --out $(BUILD)/bench-klt --markdown $(BUILD)/bench-klt/table.md --check $(KLT_ARGS)
+
+# Real MH_05 images as the ruler (issue 15; docs/benchmarks.md, "Real MH_05 images (issue 15)"):
+# the frame-pair ruler of every front end at gaps 1-20 on ../shared/data/real/euroc_MH05_clip_10s,
+# then the semi-real sequence (those images + a SYNTHETIC IMU from the ground truth, `supervins
+# add-imu`) with `run --mono`, 3 runs per front end. Resumable: finished rulers and runs are kept
+# in $(BUILD)/bench-real. REAL_ARGS passes options, e.g. REAL_ARGS="--frontends klt --runs 1",
+# REAL_ARGS=--rerun, REAL_ARGS=--table-only.
+REAL_ARGS ?=
+.PHONY: bench-real
+bench-real: configure
+	cmake --build $(BUILD) --target supervins -j$(JOBS)
+	/usr/bin/python3 bench/run_real.py --supervins $(BUILD)/bin/supervins --out $(BUILD)/bench-real \
+	    --markdown $(BUILD)/bench-real/table.md $(REAL_ARGS)
