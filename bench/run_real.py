@@ -105,8 +105,8 @@ def f(v, spec=".3f"):
 
 def ruler_table(rulers, missing):
     lines = ["| gap | front end | pairs | rot. err. median [deg] | transl. dir. err. median [deg] | survival median "
-             "| precision median (1 px) | correspondences median | pose failures | ms/frame |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+             "| precision median (1 px) | features at i median | correspondences median | pose failures | ms/frame |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
     for gap in GAPS:
         for fe, r in rulers.items():
             row = next((g for g in r["gaps"] if g["gap"] == gap), None) if r else None
@@ -114,10 +114,11 @@ def ruler_table(rulers, missing):
                 continue
             lines.append(f"| {gap} | {fe} | {row['pairs']} | {f(row['median_rotation_error_deg'])} | "
                          f"{f(row['median_translation_error_deg'], '.2f')} | {f(row['median_survival'])} | "
-                         f"{f(row['median_precision'])} | {f(row['median_correspondences'], '.0f')} | "
+                         f"{f(row['median_precision'])} | {f(row['median_features_a'], '.0f')} | "
+                         f"{f(row['median_correspondences'], '.0f')} | "
                          f"{row['pose_failures']} | {f(r.get('tracker_ms_per_frame'), '.0f')} |")
     for fe, why in missing.items():
-        lines.append(f"| all | {fe} | — | {why} | | | | | | |")
+        lines.append(f"| all | {fe} | — | {why} | | | | | | | |")
     return "\n".join(lines)
 
 
@@ -134,6 +135,34 @@ def semi_table(cells, missing, runs):
                      f"{f(s['hz'], '.1f')} |")
     for fe, why in missing.items():
         lines.append(f"| {fe} | — | {why} | | | | | | |")
+    return "\n".join(lines)
+
+
+def verdicts(rulers, cells, runs):
+    """Issue 15's real-image targets for every learned front end, one line each."""
+    lines = []
+    klt_r = rulers.get("klt")
+    klt_s = cells.get("klt")
+    for fe in list(rulers) + [c for c in cells if c not in rulers]:
+        if fe == "klt":
+            continue
+        parts = []
+        r = rulers.get(fe)
+        if r and klt_r:
+            by_gap = {g["gap"]: g for g in r["gaps"]}
+            base = {g["gap"]: g for g in klt_r["gaps"]}
+            rot = [g for g in GAPS if g in by_gap and by_gap[g]["median_rotation_error_deg"] is not None and
+                   by_gap[g]["median_rotation_error_deg"] <= base[g]["median_rotation_error_deg"]]
+            surv = [g for g in GAPS if g in by_gap and by_gap[g]["median_survival"] >= base[g]["median_survival"]]
+            parts.append(f"rotation error <= KLT's at gaps {rot or 'none'} of {list(GAPS)}")
+            parts.append(f"survival >= KLT's at gaps {surv or 'none'}")
+        s = cells.get(fe)
+        if s and klt_s and s["ate_posyaw_m"] is not None and klt_s["ate_posyaw_m"]:
+            ratio = s["ate_posyaw_m"] / klt_s["ate_posyaw_m"]
+            lost = s["failures"] > 0 or not s["final_tracking"] or s["completed"] < runs
+            parts.append(f"semi-real ATE {ratio:.2f}x KLT's (target <= 0.8x), "
+                         f"{'lost tracking or failed in some run' if lost else 'never lost tracking'}")
+        lines.append(f"- {fe}: " + "; ".join(parts))
     return "\n".join(lines)
 
 
@@ -156,6 +185,7 @@ def main():
     args = p.parse_args()
     if not os.path.isdir(args.clip):
         sys.exit(f"{args.clip} is absent (../shared/data/real/euroc_MH05_clip_10s)")
+    args.out = os.path.abspath(args.out)  # the configs written there name files there
     os.makedirs(args.out, exist_ok=True)
     args.clip = os.path.abspath(args.clip)
     args.bf16 = cpu_has_bf16() if args.bf16 == "auto" else args.bf16 == "yes"
@@ -199,7 +229,8 @@ def main():
                             text=True).stdout.strip()
     command = " ".join(["/usr/bin/python3", "bench/run_real.py"] + sys.argv[1:])
     text = ("### Frame-pair ruler\n\n" + ruler_table(rulers, missing) + "\n\n### Semi-real mono + synthetic IMU\n\n" +
-            semi_table(cells, missing, args.runs) +
+            semi_table(cells, missing, args.runs) + "\n\n### Targets (issue 15)\n\n" +
+            verdicts(rulers, cells, args.runs) +
             f"\n\nCommand: `{command}`, commit {commit}, {platform.node()}, nn_precision "
             f"{'bf16' if args.bf16 else 'fp32'}, load average "
             f"{os.getloadavg()[0]:.1f} at the end\n")
