@@ -2,3 +2,5 @@ supervins_test(test_eval
   SOURCES test_association.cpp test_alignment.cpp test_metrics.cpp test_reference_agreement.cpp test_report.cpp
           test_two_view_ruler.cpp
   DEPS supervins::eval)
+# test_two_view_ruler runs `supervins pair-ruler`.
+add_dependencies(test_eval supervins)

@@ -4,11 +4,15 @@
 // wrong ground truth is caught, and too few correspondences count as a failed pose.
 
 #include <cmath>
+#include <fstream>
 #include <random>
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include "supervins/eval/two_view_ruler.h"
+#include "support/test_support.h"
 
 namespace supervins::eval {
 namespace {
@@ -115,6 +119,41 @@ TEST(TwoViewRuler, InterpolatesPosesBetweenStamps) {
   EXPECT_TRUE(interpolatePose(trajectory, 3'000)->translation().isApprox(trajectory[1].p));
   EXPECT_FALSE(interpolatePose(trajectory, 999));
   EXPECT_FALSE(interpolatePose(trajectory, 3'001));
+}
+
+// `supervins pair-ruler` end to end on a few pairs of the real MH_05 clip with the KLT front end:
+// at gap 1 the pose is within a tenth of a degree (0.02 deg measured over 40 pairs, docs/benchmarks.md)
+// and nearly every track is kept and correct; 20 frames later far fewer tracks survive.
+TEST(PairRulerCommand, KltOnTheRealClip) {
+  SUPERVINS_REQUIRE_SHARED(clip, "data/real/euroc_MH05_clip_10s");
+  const std::filesystem::path dir = test::scratchDir("pair_ruler_klt");
+  const std::string base =
+      fmt::format("{} pair-ruler --config {} --frontend klt --gaps 1,20 --stride 50", test::supervinsBinary().string(),
+                  (test::sourceDir() / "config" / "euroc_mono_imu.yaml").string());
+  const auto result =
+      test::runCommand(fmt::format("{} --dataset {} --json {}", base, clip.string(), (dir / "klt.json").string()));
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  std::ifstream in(dir / "klt.json");
+  const nlohmann::json j = nlohmann::json::parse(in);
+  ASSERT_EQ(j["gaps"].size(), 2u);
+  const auto& g1 = j["gaps"][0];
+  const auto& g20 = j["gaps"][1];
+  EXPECT_EQ(g1["gap"], 1);
+  EXPECT_EQ(g1["pairs"], 4);  // start frames 0, 50, 100, 150
+  EXPECT_EQ(g20["pairs"], 4);
+  EXPECT_LT(g1["median_rotation_error_deg"].get<double>(), 0.1);
+  EXPECT_GT(g1["median_survival"].get<double>(), 0.8);
+  EXPECT_GT(g1["median_precision"].get<double>(), 0.9);
+  EXPECT_LT(g20["median_survival"].get<double>(), 0.5 * g1["median_survival"].get<double>());
+  EXPECT_EQ(j["pairs"].size(), 8u);
+
+  // Without ground truth: exit 1, naming the file.
+  const std::filesystem::path bare = test::scratchDir("pair_ruler_bare");
+  std::filesystem::create_directories(bare / "mav0");
+  std::filesystem::create_directory_symlink(clip / "mav0" / "cam0", bare / "mav0" / "cam0");
+  const auto bad = test::runCommand(fmt::format("{} --dataset {}", base, bare.string()));
+  EXPECT_EQ(bad.exit_code, 1) << bad.output;
+  EXPECT_NE(bad.output.find("state_groundtruth_estimate0/data.csv"), std::string::npos) << bad.output;
 }
 
 }  // namespace
