@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <stdexcept>
 #include <variant>
 
 #include "io/euroc_fixture.h"
@@ -8,6 +9,27 @@
 
 namespace supervins {
 namespace {
+
+TEST(EurocDataset, CameraOnlyFolderOpensWhenTheImuIsNotRequired) {
+  // Like ../shared/data/real/euroc_MH05_clip_10s: cam0 and ground truth, no imu0/.
+  const auto root = test::writeTinyEuroc(test::scratchDir("camera_only"));
+  std::filesystem::remove_all(root / "mav0" / "imu0");
+  try {
+    const EurocDataset required(root);
+    ADD_FAILURE() << "a folder without imu0 opened by default";
+  } catch (const std::runtime_error& e) {  // ConfigError for the missing imu0/sensor.yaml
+    EXPECT_NE(std::string(e.what()).find("imu0"), std::string::npos) << e.what();
+  }
+  EurocDatasetOptions options;
+  options.require_imu = false;
+  const EurocDataset dataset(root, options);
+  EXPECT_EQ(dataset.frames().size(), 4u);
+  EXPECT_TRUE(dataset.imu().empty());
+  EXPECT_TRUE(dataset.groundTruth().has_value());
+  // imu0 is still read when it is there.
+  const auto with_imu = test::writeTinyEuroc(test::scratchDir("camera_only_with_imu"));
+  EXPECT_EQ(EurocDataset(with_imu, options).imu().size(), 40u);
+}
 
 TEST(EurocDataset, ReadsTinyFolderInTimeOrder) {
   const auto root = test::writeTinyEuroc(test::scratchDir("tiny"));
