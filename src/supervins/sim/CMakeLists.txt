@@ -4,8 +4,9 @@ find_package(OpenMP REQUIRED)
 supervins_module(sim
   SOURCES
     auto_exposure.cpp body_motion.cpp camera_rays.cpp counter_rng.cpp frame_renderer.cpp image_formation.cpp
-    imu_synthesizer.cpp lighting.cpp lightmap.cpp mipmapped_texture.cpp position_spline.cpp procedural_path.cpp renderer.cpp
-    scene.cpp scene_builder.cpp sim_config.cpp simulator.cpp so3_spline.cpp texture_library.cpp
+    imu_synthesizer.cpp lighting.cpp lightmap.cpp mipmapped_texture.cpp position_spline.cpp procedural_path.cpp
+    renderer.cpp scene.cpp scene_builder.cpp semi_real.cpp sim_config.cpp simulator.cpp so3_spline.cpp
+    texture_library.cpp
   DEPS supervins::common supervins::io supervins::camera Ceres::ceres OpenMP::OpenMP_CXX
     opencv_core opencv_imgproc opencv_imgcodecs)
 # Where `motion.trajectory: euroc:NAME` looks when $SUPERVINS_SHARED is not set.
