@@ -82,3 +82,29 @@ KLT_ARGS ?=
 bench-klt: sim-suite
 	/usr/bin/python3 bench/run_klt_suite.py --supervins $(BUILD)/bin/supervins --sequences $(SIM_SUITE_OUT) \
 	    --out $(BUILD)/bench-klt --markdown $(BUILD)/bench-klt/table.md --check $(KLT_ARGS)
+
+# Realism check (docs/simulator.md, "Realism check"; issue 14): the simulator flying the motions
+# of the two real clips (bench/suites/realism.yaml, generated into $(REALISM_OUT)/<name>/, skipped
+# when the saved configuration matches) against the real images, by bench/realism_check.py:
+# tables in $(REALISM_OUT)/{V101,MH05}.md, every number in .json. `realism-run` does the same
+# without building, with any binary: make realism-run SUPERVINS=/path/to/supervins.
+REALISM_OUT ?= $(BUILD)/realism
+REALISM_V101 ?= ../shared/data/real/kimera_micro_euroc_V1_01
+REALISM_MH05 ?= ../shared/data/real/euroc_MH05_clip_10s
+REALISM_SUITE ?= bench/suites/realism.yaml
+REALISM_ARGS ?=
+SUPERVINS ?= $(BUILD)/bin/supervins
+.PHONY: realism-check realism-run
+realism-check: configure
+	cmake --build $(BUILD) --target supervins -j$(JOBS)
+	$(MAKE) --no-print-directory realism-run BUILD=$(BUILD)
+
+realism-run:
+	$(SUPERVINS) sim --suite $(REALISM_SUITE) --out $(REALISM_OUT)
+	/usr/bin/python3 bench/realism_check.py --real $(REALISM_V101) \
+	    --sim $(REALISM_OUT)/V101_clip_normal --label sim_normal \
+	    --json $(REALISM_OUT)/V101.json --markdown $(REALISM_OUT)/V101.md $(REALISM_ARGS)
+	/usr/bin/python3 bench/realism_check.py --real $(REALISM_MH05) \
+	    --sim $(REALISM_OUT)/MH05_clip_normal --label sim_normal --sim $(REALISM_OUT)/MH05_clip_dark --label sim_dark \
+	    --sim $(REALISM_OUT)/MH05_clip_blur --label sim_blur --sim $(REALISM_OUT)/MH05_clip_dark_blur --label sim_dark_blur \
+	    --json $(REALISM_OUT)/MH05.json --markdown $(REALISM_OUT)/MH05.md $(REALISM_ARGS)

@@ -44,7 +44,7 @@ Statistics (per folder, over every --stride-th frame; grey levels in DN, 8-bit):
   every point tracked both ways at the first step (1-frame gap) of every start, of the distance
   between the start point and its backward track (before the 0.5 px cut).
 - other: share of saturated (>= 250 DN) and near-black (<= 10 DN) pixels; the median over
-  consecutive frames of |mean(i+1) - mean(i)| (exposure/lighting changes); spatial contrast: the
+  consecutive frames of |mean(i+1) - mean(i)| and its 90th percentile (exposure steps, lights); spatial contrast: the
   mean over frames of p95 / p5 of the 32x32 block means (bright lamps next to dark corners give a
   large ratio, an evenly lit room a small one); the within-image dynamic range p99 - p1 (DN).
 
@@ -283,6 +283,7 @@ def analyse(folder: str, cam: str, stride: int, klt_stride: int, low_grad: float
         "saturated_share": float(np.mean(sats)),
         "near_black_share": float(np.mean(blacks)),
         "brightness_delta_median": float(np.median(delta)),
+        "brightness_delta_p90": float(np.percentile(delta, 90)),
         "block_contrast_p95_p5": float(np.mean(contrasts)),
         "dynamic_range_p99_p1": float(np.mean(ranges)),
     }
@@ -324,6 +325,7 @@ ROWS = [
     ("saturated_share", "share of saturated pixels (>= 250)", "{:.4f}"),
     ("near_black_share", "share of near-black pixels (<= 10)", "{:.4f}"),
     ("brightness_delta_median", "median abs frame-to-frame change of the mean (DN)", "{:.3f}"),
+    ("brightness_delta_p90", "p90 abs frame-to-frame change of the mean (DN)", "{:.3f}"),
     ("block_contrast_p95_p5", "32x32 block means, p95 / p5", "{:.2f}"),
     ("dynamic_range_p99_p1", "pixel p99 - p1 (DN)", "{:.1f}"),
 ]
