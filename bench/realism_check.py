@@ -43,10 +43,11 @@ Statistics (per folder, over every --stride-th frame; grey levels in DN, 8-bit):
   not applied (it needs the motion, not the images). The forward-backward error: median, over
   every point tracked both ways at the first step (1-frame gap) of every start, of the distance
   between the start point and its backward track (before the 0.5 px cut).
-- other: share of saturated (>= 250 DN) and near-black (<= 10 DN) pixels; the median over
-  consecutive frames of |mean(i+1) - mean(i)| and its 90th percentile (exposure steps, lights); spatial contrast: the
-  mean over frames of p95 / p5 of the 32x32 block means (bright lamps next to dark corners give a
-  large ratio, an evenly lit room a small one); the within-image dynamic range p99 - p1 (DN).
+- other: share of saturated (>= 250 DN) and near-black (<= 10 DN) pixels; the median and the
+  90th percentile over consecutive frames of |mean(i+1) - mean(i)| (exposure steps, lights);
+  spatial contrast: the mean over frames of p95 / p5 of the 32x32 block means (bright lamps next
+  to dark corners give a large ratio, an evenly lit room a small one); the within-image dynamic
+  range p99 - p1 (DN).
 
 The ratio is sim / real; "within" is |ratio - 1| <= tolerance. A statistic that is 0 in both
 folders counts as within; 0 in the real folder only gives ratio inf.
