@@ -24,7 +24,11 @@ Statistics (per folder, over every --stride-th frame; grey levels in DN, 8-bit):
   gradient of the image after a Gaussian blur (sigma 2 px; the blur keeps the block choice from
   favouring blocks whose noise happens to be low). Blocks with a clipped pixel (<= 1 or >= 254 DN)
   are left out (clipping removes noise). Median over frames. Also the mean DN of those blocks
-  (noise depends on the signal). Single-frame: no temporal averaging is needed.
+  (noise depends on the signal), and the noise at a fixed level: the same estimate pooled over the
+  flat blocks of all frames whose mean is in 64-128 DN (n/a with fewer than 20 such blocks); the
+  JSON has the whole noise-vs-level curve (32 DN bins). Single frames: no temporal averaging is
+  needed. The estimate includes the 8-bit quantisation (0.29 DN: 1 DN of Gaussian noise reads
+  1.04).
 - gradient: Sobel 3x3 magnitude divided by 8 (so DN per pixel: a ramp of 1 DN/px gives 1),
   percentiles 50, 90, 99 of all pixels of all frames pooled (1-px border left out; histogram bins
   of 1/64 DN/px); the share of pixels below --low-grad (2 DN/px) and below 8 DN/px.
@@ -78,6 +82,9 @@ CONTRAST_BLOCK = 32
 GRAD_BIN = 1.0 / 64.0
 GRAD_MAX = 400.0  # Sobel/8 magnitude of 8-bit images is at most 255 sqrt(2)
 IMMERKAER = np.array([[1, -2, 1], [-2, 4, -2], [1, -2, 1]], np.float32)
+IMMERKAER_SCALE = math.sqrt(math.pi / 2.0) / 6.0  # sigma = this x E|response| for white Gaussian noise
+NOISE_LEVEL_BIN = 32  # DN: the noise-vs-level curve's bins
+NOISE_BAND = (64, 128)  # DN: the band of the "noise at a fixed level" row
 
 
 class CheckError(Exception):
@@ -133,7 +140,8 @@ def block_view(a: np.ndarray, b: int) -> np.ndarray:
 
 
 def flat_noise(img: np.ndarray):
-    """Immerkaer's estimate over the flattest 8x8 blocks: (sigma DN, mean DN of those blocks)."""
+    """Immerkaer's estimate over the flattest 8x8 blocks: (sigma DN, mean DN of those blocks,
+    per selected block: its mean DN and its mean |response|)."""
     f = img.astype(np.float32)
     resp = np.abs(cv2.filter2D(f, -1, IMMERKAER, borderType=cv2.BORDER_REFLECT))
     blurred = cv2.GaussianBlur(f, (0, 0), FLAT_BLUR_SIGMA, borderType=cv2.BORDER_REFLECT)
@@ -147,14 +155,14 @@ def flat_noise(img: np.ndarray):
     energy[clipped] = np.inf
     valid = np.isfinite(energy)
     if valid.sum() < 10:
-        return float("nan"), float("nan")
+        return float("nan"), float("nan"), np.zeros(0), np.zeros(0)
     n = max(1, int(round(FLAT_SHARE * energy.size)))
     n = min(n, int(valid.sum()))
     order = np.argsort(energy, axis=None)[:n]
     sel = np.unravel_index(order, energy.shape)
     r = block_view(resp, BLOCK)[sel]
-    sigma = math.sqrt(math.pi / 2.0) / 6.0 * float(r.mean())
-    return sigma, float(blocks[sel].mean())
+    sigma = IMMERKAER_SCALE * float(r.mean())
+    return sigma, float(blocks[sel].mean()), blocks[sel].mean(axis=(1, 2)), r.mean(axis=(1, 2))
 
 
 def gradient_magnitude(img: np.ndarray) -> np.ndarray:
@@ -199,6 +207,7 @@ def analyse(folder: str, cam: str, stride: int, klt_stride: int, low_grad: float
     used = list(range(0, len(frames), stride))
 
     means, stds, noises, flat_means, sats, blacks, contrasts, ranges = ([] for _ in range(8))
+    block_levels, block_resp = [], []
     corners, corners_free, coverage, scores = [], [], [], []
     nbins = int(GRAD_MAX / GRAD_BIN) + 1
     hist = np.zeros(nbins, np.int64)
@@ -206,9 +215,11 @@ def analyse(folder: str, cam: str, stride: int, klt_stride: int, low_grad: float
         img = frames[i]
         means.append(float(img.mean()))
         stds.append(float(img.std()))
-        s, m = flat_noise(img)
+        s, m, bl, br = flat_noise(img)
         noises.append(s)
         flat_means.append(m)
+        block_levels.append(bl)
+        block_resp.append(br)
         sats.append(float((img >= 250).mean()))
         blacks.append(float((img <= 10).mean()))
         bm = block_view(img.astype(np.float32), CONTRAST_BLOCK).mean(axis=(2, 3))
@@ -240,6 +251,19 @@ def analyse(folder: str, cam: str, stride: int, klt_stride: int, low_grad: float
     def share_below(thr):
         return float(cdf[max(0, int(round(thr / GRAD_BIN)) - 1)])
 
+    # Noise against the signal level (shot noise grows with it): the flat blocks of all frames,
+    # pooled per NOISE_LEVEL_BIN-DN bin of their mean.
+    block_levels = np.concatenate(block_levels)
+    block_resp = np.concatenate(block_resp)
+    noise_curve = []
+    for lo in range(0, 256, NOISE_LEVEL_BIN):
+        m = (block_levels >= lo) & (block_levels < lo + NOISE_LEVEL_BIN)
+        if m.sum():
+            noise_curve.append({"level_dn": [lo, lo + NOISE_LEVEL_BIN], "blocks": int(m.sum()),
+                                "noise_std": IMMERKAER_SCALE * float(block_resp[m].mean())})
+    band = (block_levels >= NOISE_BAND[0]) & (block_levels < NOISE_BAND[1])
+    noise_band = IMMERKAER_SCALE * float(block_resp[band].mean()) if band.sum() >= 20 else float("nan")
+
     all_means = np.array([float(f.mean()) for f in frames])
     delta = np.abs(np.diff(all_means))
 
@@ -268,6 +292,7 @@ def analyse(folder: str, cam: str, stride: int, klt_stride: int, low_grad: float
         "brightness_std_within_image": float(np.mean(stds)),
         "noise_flat_std": float(np.nanmedian(noises)) if np.isfinite(noises).any() else float("nan"),
         "noise_flat_blocks_mean_dn": float(np.nanmedian(flat_means)) if np.isfinite(flat_means).any() else float("nan"),
+        "noise_flat_std_64_128": noise_band,
         "grad_p50": grad_pct(50),
         "grad_p90": grad_pct(90),
         "grad_p99": grad_pct(99),
@@ -298,6 +323,8 @@ def analyse(folder: str, cam: str, stride: int, klt_stride: int, low_grad: float
         "last_stamp_ns": files[-1][0],
         "klt_starts": len(starts),
         "klt_points_detected": detected,
+        "noise_vs_level": noise_curve,
+        "noise_band_blocks": int(band.sum()),
         "seconds": round(time.time() - t0, 2),
         "stats": stats,
     }
@@ -310,6 +337,7 @@ ROWS = [
     ("brightness_std_within_image", "mean within-image std (DN)", "{:.1f}"),
     ("noise_flat_std", "noise std in flat blocks, Immerkaer (DN)", "{:.2f}"),
     ("noise_flat_blocks_mean_dn", "mean level of those flat blocks (DN)", "{:.1f}"),
+    ("noise_flat_std_64_128", "noise std in the flat blocks at 64-128 DN (DN)", "{:.2f}"),
     ("grad_p50", "Sobel magnitude p50 (DN/px)", "{:.2f}"),
     ("grad_p90", "Sobel magnitude p90 (DN/px)", "{:.2f}"),
     ("grad_p99", "Sobel magnitude p99 (DN/px)", "{:.2f}"),

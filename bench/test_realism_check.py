@@ -6,8 +6,8 @@
 Two 12-frame 320x240 folders of one known scene (a smooth shading ramp, with textured rectangles
 on the right half and a 255 DN patch of known area), shifted by (1.5, 0.5) px per frame
 (sub-pixel, by warpAffine of the noise-free scene), with Gaussian noise of std 3 DN ("A") and
-1 DN ("B") added, rounded and clipped. Checks: the flat-region noise estimate is within 12 % of
-the std that was added (in each folder, so it follows the noise and is not a constant), the
+1 DN ("B") added, rounded and clipped. Checks: the flat-region noise estimate (also the one at
+64-128 DN) is within 12 % of the std that was added (in each folder, so it follows the noise and is not a constant), the
 ratio B/A of it is ~1/3 and flagged out of +-25 %; the mean brightness equals the images' mean;
 the saturated share is the patch's share; KLT survival after 10 frames is high (>= 0.9) and the
 forward-backward error small on this pure shift; a third folder whose textured rectangles are
@@ -111,9 +111,11 @@ def main() -> int:
         print(stdout)
         check(abs(sa["noise_flat_std"] - 3.0) <= 0.12 * 3.0, f"noise estimate {sa['noise_flat_std']:.3f} ~ 3 DN")
         check(abs(sb["noise_flat_std"] - 1.0) <= 0.12 * 1.0, f"noise estimate {sb['noise_flat_std']:.3f} ~ 1 DN")
+        check(abs(sa["noise_flat_std_64_128"] - 3.0) <= 0.12 * 3.0,
+              f"noise estimate at 64-128 DN {sa['noise_flat_std_64_128']:.3f} ~ 3 DN")
         q = doc["ratios"]["B"]["noise_flat_std"]
         check(0.28 <= q <= 0.40, f"noise ratio B/A {q:.3f} ~ 1/3")
-        noise_row = [ln for ln in stdout.splitlines() if ln.startswith("| noise std")]
+        noise_row = [ln for ln in stdout.splitlines() if ln.startswith("| noise std in flat blocks, Immerkaer")]
         check(len(noise_row) == 1 and noise_row[0].split("|")[5].strip() == "**no**",
               "the table flags the noise ratio as outside +-25 %")
         check(abs(sa["brightness_mean"] - truth_a["mean"]) < 1e-6,
