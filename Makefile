@@ -106,5 +106,5 @@ realism-run:
 	    --json $(REALISM_OUT)/V101.json --markdown $(REALISM_OUT)/V101.md $(REALISM_ARGS)
 	/usr/bin/python3 bench/realism_check.py --real $(REALISM_MH05) \
 	    --sim $(REALISM_OUT)/MH05_clip_normal --label sim_normal --sim $(REALISM_OUT)/MH05_clip_dark --label sim_dark \
-	    --sim $(REALISM_OUT)/MH05_clip_blur --label sim_blur --sim $(REALISM_OUT)/MH05_clip_dark_blur --label sim_dark_blur \
+	    --sim $(REALISM_OUT)/MH05_clip_aec --label sim_aec --sim $(REALISM_OUT)/MH05_clip_shadows --label sim_shadows \
 	    --json $(REALISM_OUT)/MH05.json --markdown $(REALISM_OUT)/MH05.md $(REALISM_ARGS)

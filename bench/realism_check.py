@@ -36,8 +36,9 @@ Statistics (per folder, over every --stride-th frame; grey levels in DN, 8-bit):
   min_dist 30; quality 0.01 as VINS-Fusion's feature_tracker): cv2.goodFeaturesToTrack count per
   frame (mean); the same without the 150 cap (how many corners the 1 % relative quality lets
   through: one very strong corner, e.g. a lamp, raises the bar for all); the share of the 8x5
-  grid cells (94x96 px) holding a capped corner; the median Shi-Tomasi score (min eigenvalue,
-  cv2.cornerMinEigenVal, block 3) at the capped corners.
+  grid cells (94x96 px) holding a capped corner; the median Shi-Tomasi score at the capped
+  corners: the smaller eigenvalue of the 3x3 mean of the structure tensor of the Sobel/8
+  gradients, in (DN/px)^2 (how strong the corners are in absolute terms).
 - KLT: from every --klt-stride-th start frame i (with i + 10 frames left), detect as above, track
   frame to frame with cv2.calcOpticalFlowPyrLK (21x21, maxLevel 3) and back from the new frame
   (VINS-Fusion's flow_back: initial guess = the forward result's origin), keep a point when both
@@ -51,7 +52,7 @@ Statistics (per folder, over every --stride-th frame; grey levels in DN, 8-bit):
   90th percentile over consecutive frames of |mean(i+1) - mean(i)| (exposure steps, lights);
   spatial contrast: the mean over frames of p95 / p5 of the 32x32 block means (bright lamps next
   to dark corners give a large ratio, an evenly lit room a small one); the within-image dynamic
-  range p99 - p1 (DN).
+  range p99 - p1 (DN, of the grey-level histogram).
 
 The ratio is sim / real; "within" is |ratio - 1| <= tolerance. A statistic that is 0 in both
 folders counts as within; 0 in the real folder only gives ratio inf.
@@ -165,16 +166,31 @@ def flat_noise(img: np.ndarray):
     return sigma, float(blocks[sel].mean()), blocks[sel].mean(axis=(1, 2)), r.mean(axis=(1, 2))
 
 
-def gradient_magnitude(img: np.ndarray) -> np.ndarray:
+def sobel_dn(img: np.ndarray):
+    """Sobel 3x3 derivatives divided by 8: DN per pixel."""
     f = img.astype(np.float32)
-    gx = cv2.Sobel(f, cv2.CV_32F, 1, 0, ksize=3, borderType=cv2.BORDER_REFLECT) / 8.0
-    gy = cv2.Sobel(f, cv2.CV_32F, 0, 1, ksize=3, borderType=cv2.BORDER_REFLECT) / 8.0
-    return cv2.magnitude(gx, gy)[1:-1, 1:-1]
+    gx = cv2.Sobel(f, cv2.CV_32F, 1, 0, ksize=3, scale=0.125, borderType=cv2.BORDER_REFLECT)
+    gy = cv2.Sobel(f, cv2.CV_32F, 0, 1, ksize=3, scale=0.125, borderType=cv2.BORDER_REFLECT)
+    return gx, gy
 
 
-def detect(img: np.ndarray, max_corners: int = VINS_MAX_CNT) -> np.ndarray:
-    pts = cv2.goodFeaturesToTrack(img, max_corners, VINS_QUALITY, VINS_MIN_DIST)
+def detect_all(img: np.ndarray) -> np.ndarray:
+    """Every corner goodFeaturesToTrack accepts at VINS' quality and distance, strongest first:
+    its greedy selection makes the first max_cnt of them exactly what maxCorners=max_cnt returns."""
+    pts = cv2.goodFeaturesToTrack(img, 0, VINS_QUALITY, VINS_MIN_DIST)
     return np.zeros((0, 1, 2), np.float32) if pts is None else pts.astype(np.float32)
+
+
+def shi_tomasi_score(gx: np.ndarray, gy: np.ndarray, pts: np.ndarray) -> np.ndarray:
+    """Smaller eigenvalue of the 3x3-mean structure tensor at the points, (DN/px)^2."""
+    h, w = gx.shape
+    xi = np.clip(np.round(pts[:, 0, 0]).astype(int), 1, w - 2)
+    yi = np.clip(np.round(pts[:, 0, 1]).astype(int), 1, h - 2)
+    dy, dx = np.mgrid[-1:2, -1:2]
+    ys, xs = yi[:, None] + dy.ravel()[None, :], xi[:, None] + dx.ravel()[None, :]
+    a, b = gx[ys, xs], gy[ys, xs]
+    sxx, syy, sxy = (a * a).mean(axis=1), (b * b).mean(axis=1), (a * b).mean(axis=1)
+    return 0.5 * (sxx + syy) - np.sqrt(0.25 * (sxx - syy) ** 2 + sxy * sxy)
 
 
 def in_border(pts: np.ndarray, shape) -> np.ndarray:
@@ -211,35 +227,40 @@ def analyse(folder: str, cam: str, stride: int, klt_stride: int, low_grad: float
     corners, corners_free, coverage, scores = [], [], [], []
     nbins = int(GRAD_MAX / GRAD_BIN) + 1
     hist = np.zeros(nbins, np.int64)
+    detections = {}
+    npx = shape[0] * shape[1]
     for i in used:
         img = frames[i]
-        means.append(float(img.mean()))
-        stds.append(float(img.std()))
+        m, sd = cv2.meanStdDev(img)
+        means.append(float(m[0, 0]))
+        stds.append(float(sd[0, 0]))
         s, m, bl, br = flat_noise(img)
         noises.append(s)
         flat_means.append(m)
         block_levels.append(bl)
         block_resp.append(br)
-        sats.append(float((img >= 250).mean()))
-        blacks.append(float((img <= 10).mean()))
-        bm = block_view(img.astype(np.float32), CONTRAST_BLOCK).mean(axis=(2, 3))
+        grey = np.bincount(img.ravel(), minlength=256)
+        sats.append(float(grey[250:].sum()) / npx)
+        blacks.append(float(grey[:11].sum()) / npx)
+        grey_cdf = np.cumsum(grey) / npx
+        ranges.append(float(np.searchsorted(grey_cdf, 0.99) - np.searchsorted(grey_cdf, 0.01)))
+        bm = block_view(img, CONTRAST_BLOCK).mean(axis=(2, 3))
         p5, p95 = np.percentile(bm, [5, 95])
         contrasts.append(float(p95 / max(p5, 1.0)))
-        p1, p99 = np.percentile(img, [1, 99])
-        ranges.append(float(p99 - p1))
-        mag = gradient_magnitude(img)
-        hist += np.bincount(np.minimum((mag / GRAD_BIN).astype(np.int64), nbins - 1).ravel(), minlength=nbins)
-        pts = detect(img)
+        gx, gy = sobel_dn(img)
+        mag = cv2.magnitude(gx, gy)[1:-1, 1:-1]
+        hist += np.bincount(np.minimum((mag * (1.0 / GRAD_BIN)).astype(np.int32), nbins - 1).ravel(),
+                            minlength=nbins)
+        every = detect_all(img)
+        pts = every[:VINS_MAX_CNT]
+        detections[i] = pts
         corners.append(len(pts))
-        corners_free.append(len(detect(img, 0)))
+        corners_free.append(len(every))
         if len(pts):
             cx = np.minimum((pts[:, 0, 0] * 8 / shape[1]).astype(int), 7)
             cy = np.minimum((pts[:, 0, 1] * 5 / shape[0]).astype(int), 4)
             coverage.append(len(set(zip(cx.tolist(), cy.tolist()))) / 40.0)
-            eig = cv2.cornerMinEigenVal(img, 3, 3)
-            xi = np.clip(np.round(pts[:, 0, 0]).astype(int), 0, shape[1] - 1)
-            yi = np.clip(np.round(pts[:, 0, 1]).astype(int), 0, shape[0] - 1)
-            scores.append(float(np.median(eig[yi, xi])))
+            scores.append(float(np.median(shi_tomasi_score(gx, gy, pts))))
         else:
             coverage.append(0.0)
     cdf = np.cumsum(hist) / hist.sum()
@@ -264,28 +285,45 @@ def analyse(folder: str, cam: str, stride: int, klt_stride: int, low_grad: float
     band = (block_levels >= NOISE_BAND[0]) & (block_levels < NOISE_BAND[1])
     noise_band = IMMERKAER_SCALE * float(block_resp[band].mean()) if band.sum() >= 20 else float("nan")
 
-    all_means = np.array([float(f.mean()) for f in frames])
+    all_means = np.array([cv2.mean(f)[0] for f in frames])
     delta = np.abs(np.diff(all_means))
 
-    # KLT survival.
+    # KLT survival. The points of every start still running are tracked together, one LK call
+    # per frame pair and direction (LK tracks each point on its own: the same result as one call
+    # per start).
     steps = max(KLT_STEPS)
     starts = list(range(0, len(frames) - steps, klt_stride))
+    start_set = set(starts)
     detected, alive_at = 0, {k: 0 for k in KLT_STEPS}
     fb = []
-    for i in starts:
-        pts = detect(frames[i])
-        if not len(pts):
+    active = {}  # start frame -> points in the current frame
+    for j in range(len(frames) - 1):
+        if j in start_set:
+            pts = detections.get(j)
+            if pts is None:
+                pts = detect_all(frames[j])[:VINS_MAX_CNT]
+            if len(pts):
+                detected += len(pts)
+                active[j] = pts
+        if not active:
             continue
-        detected += len(pts)
-        for k in range(1, steps + 1):
-            pts, kept, dist, both = klt_step(frames[i + k - 1], frames[i + k], pts)
-            if k == 1:
-                fb.extend(dist[both].tolist())
-            pts = pts[kept]
-            if k in alive_at:
-                alive_at[k] += len(pts)
-            if not len(pts):
-                break
+        keys = sorted(active)
+        sizes = [len(active[k]) for k in keys]
+        moved, kept, dist, both = klt_step(frames[j], frames[j + 1], np.concatenate([active[k] for k in keys]))
+        offset = 0
+        for k, n in zip(keys, sizes):
+            sl = slice(offset, offset + n)
+            offset += n
+            age = j + 1 - k
+            if age == 1:
+                fb.extend(dist[sl][both[sl]].tolist())
+            left = moved[sl][kept[sl]]
+            if age in alive_at:
+                alive_at[age] += len(left)
+            if age >= steps or not len(left):
+                del active[k]
+            else:
+                active[k] = left
     stats = {
         "brightness_mean": float(np.mean(means)),
         "brightness_std_over_frames": float(np.std(means)),
@@ -346,7 +384,7 @@ ROWS = [
     ("corners_vins", "Shi-Tomasi corners per frame (150, 0.01, 30)", "{:.1f}"),
     ("corners_uncapped", "Shi-Tomasi corners per frame, no cap", "{:.1f}"),
     ("corner_grid_coverage", "share of 8x5 grid cells with a corner", "{:.3f}"),
-    ("corner_score_median", "median min-eigenvalue at the corners", "{:.4g}"),
+    ("corner_score_median", "median Shi-Tomasi score at the corners ((DN/px)^2)", "{:.1f}"),
     ("klt_survival_1", "KLT survival after 1 frame", "{:.3f}"),
     ("klt_survival_5", "KLT survival after 5 frames", "{:.3f}"),
     ("klt_survival_10", "KLT survival after 10 frames", "{:.3f}"),

@@ -19,7 +19,7 @@ sequences:
      motion: {trajectory: "../../../shared/data/real/euroc_MH05_clip_10s/mav0/state_groundtruth_estimate0/data.csv", start_offset_s: 2}}
   - {name: MH05_clip_dark, preset: dark, seed: 1, duration_s: 9.95, rig: {stereo: false}, scene: {kind: machine_hall},
      motion: {trajectory: "../../../shared/data/real/euroc_MH05_clip_10s/mav0/state_groundtruth_estimate0/data.csv", start_offset_s: 2}}
-  - {name: MH05_clip_blur, preset: blur, seed: 1, duration_s: 9.95, rig: {stereo: false}, scene: {kind: machine_hall},
+  - {name: MH05_clip_aec, preset: aec, seed: 1, duration_s: 9.95, rig: {stereo: false}, scene: {kind: machine_hall},
      motion: {trajectory: "../../../shared/data/real/euroc_MH05_clip_10s/mav0/state_groundtruth_estimate0/data.csv", start_offset_s: 2}}
-  - {name: MH05_clip_dark_blur, preset: dark_blur, seed: 1, duration_s: 9.95, rig: {stereo: false}, scene: {kind: machine_hall},
+  - {name: MH05_clip_shadows, preset: shadows, seed: 1, duration_s: 9.95, rig: {stereo: false}, scene: {kind: machine_hall},
      motion: {trajectory: "../../../shared/data/real/euroc_MH05_clip_10s/mav0/state_groundtruth_estimate0/data.csv", start_offset_s: 2}}
