@@ -135,9 +135,11 @@ def read_grey(path: str) -> np.ndarray:
 
 
 # -- per-frame statistics -----------------------------------------------------------------------
-def block_view(a: np.ndarray, b: int) -> np.ndarray:
+def block_means(a: np.ndarray, b: int) -> np.ndarray:
+    """Means of the b x b blocks (the image cropped to whole blocks): INTER_AREA at an integer
+    factor averages exactly the blocks."""
     h, w = (a.shape[0] // b) * b, (a.shape[1] // b) * b
-    return a[:h, :w].reshape(h // b, b, w // b, b).swapaxes(1, 2)
+    return cv2.resize(np.ascontiguousarray(a[:h, :w], np.float32), (w // b, h // b), interpolation=cv2.INTER_AREA)
 
 
 def flat_noise(img: np.ndarray):
@@ -146,13 +148,12 @@ def flat_noise(img: np.ndarray):
     f = img.astype(np.float32)
     resp = np.abs(cv2.filter2D(f, -1, IMMERKAER, borderType=cv2.BORDER_REFLECT))
     blurred = cv2.GaussianBlur(f, (0, 0), FLAT_BLUR_SIGMA, borderType=cv2.BORDER_REFLECT)
-    gx = cv2.Sobel(blurred, cv2.CV_32F, 1, 0, ksize=3) / 8.0
-    gy = cv2.Sobel(blurred, cv2.CV_32F, 0, 1, ksize=3) / 8.0
-    energy = block_view(gx * gx + gy * gy, BLOCK).mean(axis=(2, 3))
+    gx = cv2.Sobel(blurred, cv2.CV_32F, 1, 0, ksize=3, scale=0.125)
+    gy = cv2.Sobel(blurred, cv2.CV_32F, 0, 1, ksize=3, scale=0.125)
+    energy = block_means(cv2.magnitude(gx, gy) ** 2, BLOCK).astype(np.float64)
     # Interior blocks only (the filters reflect at the border).
     energy[0, :] = energy[-1, :] = energy[:, 0] = energy[:, -1] = np.inf
-    blocks = block_view(img, BLOCK)
-    clipped = (blocks.min(axis=(2, 3)) <= 1) | (blocks.max(axis=(2, 3)) >= 254)
+    clipped = block_means(((img <= 1) | (img >= 254)).astype(np.float32), BLOCK) > 0
     energy[clipped] = np.inf
     valid = np.isfinite(energy)
     if valid.sum() < 10:
@@ -161,9 +162,10 @@ def flat_noise(img: np.ndarray):
     n = min(n, int(valid.sum()))
     order = np.argsort(energy, axis=None)[:n]
     sel = np.unravel_index(order, energy.shape)
-    r = block_view(resp, BLOCK)[sel]
+    level = block_means(f, BLOCK)[sel]
+    r = block_means(resp, BLOCK)[sel]
     sigma = IMMERKAER_SCALE * float(r.mean())
-    return sigma, float(blocks[sel].mean()), blocks[sel].mean(axis=(1, 2)), r.mean(axis=(1, 2))
+    return sigma, float(level.mean()), level, r
 
 
 def sobel_dn(img: np.ndarray):
@@ -244,7 +246,7 @@ def analyse(folder: str, cam: str, stride: int, klt_stride: int, low_grad: float
         blacks.append(float(grey[:11].sum()) / npx)
         grey_cdf = np.cumsum(grey) / npx
         ranges.append(float(np.searchsorted(grey_cdf, 0.99) - np.searchsorted(grey_cdf, 0.01)))
-        bm = block_view(img, CONTRAST_BLOCK).mean(axis=(2, 3))
+        bm = block_means(img, CONTRAST_BLOCK)
         p5, p95 = np.percentile(bm, [5, 95])
         contrasts.append(float(p95 / max(p5, 1.0)))
         gx, gy = sobel_dn(img)
