@@ -102,9 +102,10 @@ realism-check: configure
 realism-run:
 	$(SUPERVINS) sim --suite $(REALISM_SUITE) --out $(REALISM_OUT)
 	/usr/bin/python3 bench/realism_check.py --real $(REALISM_V101) \
-	    --sim $(REALISM_OUT)/V101_clip_normal --label sim_normal \
+	    --sim $(REALISM_OUT)/V101_clip_normal --label sim_normal --sim $(REALISM_OUT)/V101_clip_low_texture --label sim_low_texture \
 	    --json $(REALISM_OUT)/V101.json --markdown $(REALISM_OUT)/V101.md $(REALISM_ARGS)
 	/usr/bin/python3 bench/realism_check.py --real $(REALISM_MH05) \
 	    --sim $(REALISM_OUT)/MH05_clip_normal --label sim_normal --sim $(REALISM_OUT)/MH05_clip_dark --label sim_dark \
 	    --sim $(REALISM_OUT)/MH05_clip_aec --label sim_aec --sim $(REALISM_OUT)/MH05_clip_shadows --label sim_shadows \
+	    --sim $(REALISM_OUT)/MH05_clip_low_texture --label sim_low_texture \
 	    --json $(REALISM_OUT)/MH05.json --markdown $(REALISM_OUT)/MH05.md $(REALISM_ARGS)

@@ -15,6 +15,8 @@ description: SuperVINS realism check (the simulator on the real clips' motions)
 sequences:
   - {name: V101_clip_normal, preset: normal, seed: 1, duration_s: 4.7, rig: {stereo: false},
      motion: {trajectory: "euroc:V1_01_easy.csv", start_offset_s: 0}}
+  - {name: V101_clip_low_texture, preset: low_texture, seed: 1, duration_s: 4.7, rig: {stereo: false},
+     motion: {trajectory: "euroc:V1_01_easy.csv", start_offset_s: 0}}
   - {name: MH05_clip_normal, preset: normal, seed: 1, duration_s: 9.95, rig: {stereo: false}, scene: {kind: machine_hall},
      motion: {trajectory: "../../../shared/data/real/euroc_MH05_clip_10s/mav0/state_groundtruth_estimate0/data.csv", start_offset_s: 2}}
   - {name: MH05_clip_dark, preset: dark, seed: 1, duration_s: 9.95, rig: {stereo: false}, scene: {kind: machine_hall},
@@ -22,4 +24,6 @@ sequences:
   - {name: MH05_clip_aec, preset: aec, seed: 1, duration_s: 9.95, rig: {stereo: false}, scene: {kind: machine_hall},
      motion: {trajectory: "../../../shared/data/real/euroc_MH05_clip_10s/mav0/state_groundtruth_estimate0/data.csv", start_offset_s: 2}}
   - {name: MH05_clip_shadows, preset: shadows, seed: 1, duration_s: 9.95, rig: {stereo: false}, scene: {kind: machine_hall},
+     motion: {trajectory: "../../../shared/data/real/euroc_MH05_clip_10s/mav0/state_groundtruth_estimate0/data.csv", start_offset_s: 2}}
+  - {name: MH05_clip_low_texture, preset: low_texture, seed: 1, duration_s: 9.95, rig: {stereo: false}, scene: {kind: machine_hall},
      motion: {trajectory: "../../../shared/data/real/euroc_MH05_clip_10s/mav0/state_groundtruth_estimate0/data.csv", start_offset_s: 2}}
