@@ -483,6 +483,8 @@ def main(argv=None) -> int:
     labels = [args.real_label] + (args.label or [os.path.basename(os.path.normpath(s)) for s in args.sim])
     folders = [args.real] + args.sim
     try:
+        for folder in folders:  # every folder and list first: a typo fails before minutes of work
+            image_list(folder, args.cam)
         results = []
         for lab, folder in zip(labels, folders):
             print(f"realism_check: {lab}: {folder}", file=sys.stderr)

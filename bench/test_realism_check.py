@@ -12,10 +12,13 @@ ratio B/A of it is ~1/3 and flagged out of +-25 %; the mean brightness equals th
 the saturated share is the patch's share; KLT survival after 10 frames is high (>= 0.9) and the
 forward-backward error small on this pure shift; a third folder whose textured rectangles are
 new in every frame (nothing to track) drops the survival below 0.5; a missing folder, a missing data.csv and an unreadable image each exit 1
-with a message naming the path. Exits non-zero on a failure.
+with a message naming the path (the first as a command, the others in this process through
+main()). Exits non-zero on a failure.
 """
 
 import argparse
+import contextlib
+import io
 import json
 import os
 import shutil
@@ -27,6 +30,8 @@ import cv2
 import numpy as np
 
 HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, HERE)
+import realism_check  # noqa: E402
 SCRIPT = os.path.join(HERE, "realism_check.py")
 W, H, FRAMES = 320, 240, 12
 SHIFT = (1.5, 0.5)
@@ -82,6 +87,15 @@ def write_folder(root: str, noise_std: float, seed: int, new_scene_per_frame=Fal
 
 
 def run(*args):
+    """The script in this process (one import of cv2 for all the cases): (status, stdout, stderr)."""
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        rc = realism_check.main(list(args))
+    return rc, out.getvalue(), err.getvalue()
+
+
+def run_process(*args):
+    """The script as a command, for its exit status."""
     p = subprocess.run([sys.executable, SCRIPT, *args], capture_output=True, text=True, timeout=120)
     return p.returncode, p.stdout, p.stderr
 
@@ -130,7 +144,7 @@ def main() -> int:
         check(sa["corners_vins"] > 10, f"corners per frame {sa['corners_vins']:.1f}")
 
         missing = os.path.join(tmp, "does_not_exist")
-        rc, _, err = run("--real", a, "--sim", missing)
+        rc, _, err = run_process("--real", a, "--sim", missing)
         check(rc == 1 and missing in err, f"missing folder: rc {rc}, message names it: {err.strip()[-200:]}")
         broken = os.path.join(tmp, "broken")
         shutil.rmtree(broken, ignore_errors=True)
