@@ -1,6 +1,7 @@
 supervins_test(test_nn
   SOURCES nn_test_support.cpp test_superpoint_parity.cpp test_lightglue_parity.cpp test_onnx_parity.cpp
     test_weight_errors.cpp test_features_command.cpp test_compute_threads.cpp
+    test_subpixel_keypoints.cpp
   DEPS supervins::nn opencv_imgcodecs opencv_imgproc)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 target_link_libraries(test_nn PRIVATE OpenMP::OpenMP_CXX)  # omp_get_max_threads in test_compute_threads

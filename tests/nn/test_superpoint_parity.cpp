@@ -101,6 +101,41 @@ TEST_F(SuperPointParity, LightVariantWithTopKMatchesPyTorch) {
   EXPECT_LE(r.descriptors, 1e-4);
 }
 
+// Sub-pixel refinement (issue 15): the same keypoint set, now at real-valued positions, and the
+// descriptors sampled there. Positions are held to the same 1e-4 relative error (with a floor of
+// 1 px): the quadratic fit is a closed form in double precision on both sides; cornerSubPix is the
+// same OpenCV function on the same float image. The detector logits are spread less than in the
+// other cases (gain 8, not 20): with random weights at gain 20 nearly every peak is a single
+// pixel, whose quadratic fit is centred on it, and the case would not exercise the fit.
+void expectSubpixelParity(const std::string& method, int window, const std::string& seed) {
+  const auto dir = supervins::test::scratchDir("case");
+  test::makeCase("superpoint", dir,
+                 "--height 97 --width 131 --logit-gain 8 --subpixel " + method + " --subpixel-window " +
+                     std::to_string(window) + " --seed " + seed);
+  SuperPointConfig config;
+  config.subpixel = parseSubpixelRefinement(method);
+  config.subpixel_window = window;
+  const auto r = runCase(dir, config);
+  ASSERT_GT(r.expected_count, 50u);
+  ASSERT_EQ(r.actual_count, r.expected_count);
+  EXPECT_LE(r.keypoints, 1e-4);
+  EXPECT_LE(r.scores, 1e-4);
+  EXPECT_LE(r.descriptors, 1e-4);
+  // The case must exercise the refinement: positions off the integer grid.
+  const auto kp = SafetensorsFile::open(dir / "expected.safetensors").floats("keypoints");
+  const auto fractional =
+      std::count_if(kp.begin(), kp.end(), [](float v) { return std::abs(v - std::round(v)) > 0.01f; });
+  EXPECT_GT(fractional, static_cast<std::ptrdiff_t>(kp.size() / 4)) << "few refined coordinates";
+}
+
+TEST_F(SuperPointParity, QuadraticSubpixelRefinementMatchesPyTorch) {
+  expectSubpixelParity("quadratic", 5, "5");
+}
+
+TEST_F(SuperPointParity, CornerSubpixelRefinementMatchesPyTorch) {
+  expectSubpixelParity("corner", 7, "6");
+}
+
 TEST_F(SuperPointParity, Bf16ConvolutionsStayWithin1e2OfPyTorch) {
   // bf16 keeps 8 mantissa bits (relative rounding 2^-9 = 2e-3 per operand); the issue's bound
   // for the bf16 path is 1e-2. Dense probabilities use the fp32 test's floor (1e-3 of the

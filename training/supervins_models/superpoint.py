@@ -12,6 +12,12 @@ sampling with L2 normalisation), with two documented choices of ours:
 * Keypoints are returned sorted by descending score (ties: raster order), with or without top-k,
   so that outputs are comparable element by element. The official code returns raster order
   without top-k; it is the same set.
+* Optional sub-pixel refinement after NMS (`subpixel`: "none", the default, keeps the official
+  integer pixels): "quadratic" fits a least-squares quadratic to the dense (pre-NMS)
+  probabilities in the `subpixel_window` x `subpixel_window` window around each peak and takes its
+  maximum, clamped to the window (`refine_subpixel`); "corner" runs cv2.cornerSubPix on the input
+  image in that window (`corner_subpixel`). The descriptor is sampled at the refined position; the
+  score stays the peak's. The C++ engine does the same (SuperPointConfig::subpixel).
 """
 
 from dataclasses import dataclass
@@ -31,6 +37,8 @@ class SuperPointConfig:
     keypoint_threshold: float = 0.0005  # minimum detector probability
     remove_borders: int = 4  # discard keypoints this close (pixels) to the image border
     max_keypoints: int = -1  # top-k by score; -1 keeps all
+    subpixel: str = "none"  # "none", "quadratic" (score map) or "corner" (cv2.cornerSubPix on the image)
+    subpixel_window: int = 5  # odd window side in [3, 15]
 
 
 def simple_nms(scores: torch.Tensor, radius: int) -> torch.Tensor:
@@ -49,6 +57,69 @@ def simple_nms(scores: torch.Tensor, radius: int) -> torch.Tensor:
     return torch.where(max_mask, scores, zeros)
 
 
+SUBPIXEL_METHODS = ("none", "quadratic", "corner")
+# cv2.cornerSubPix's stopping rule; the C++ engine uses the same (kCornerCriteria).
+CORNER_CRITERIA = (3, 30, 1e-3)  # cv2.TERM_CRITERIA_COUNT + cv2.TERM_CRITERIA_EPS
+
+
+def corner_subpixel(image, keypoints: torch.Tensor, window: int) -> torch.Tensor:
+    """cv2.cornerSubPix of `keypoints` [N,2] on `image` (float32 numpy [H,W] in [0,1], the network's
+    input) with a window x window search window; a point that leaves the window is reset by
+    OpenCV to where it started."""
+    import cv2
+    if keypoints.shape[0] == 0:
+        return keypoints.clone()
+    r = window // 2
+    pts = keypoints.numpy().astype("float32").reshape(-1, 1, 2).copy()
+    cv2.cornerSubPix(image, pts, (r, r), (-1, -1), CORNER_CRITERIA)
+    return torch.from_numpy(pts.reshape(-1, 2))
+
+
+def refine_subpixel(scores: torch.Tensor, keypoints: torch.Tensor, window: int) -> torch.Tensor:
+    """Sub-pixel keypoints [N,2] (x, y) from integer NMS peaks `keypoints` [N,2] on the dense
+    probabilities `scores` [H,W]: the least-squares quadratic f = a + b x + c y + d x^2 + e xy + g y^2
+    over the window x window neighbourhood (pixels outside the image repeat the edge), whose
+    maximum -H^-1 (b, c) is the offset when the fit is a maximum (H negative definite); otherwise the
+    peak stays. The offset is clamped to the window (|dx|, |dy| <= window // 2).
+
+    On a symmetric grid the monomials separate, so every coefficient is one weighted sum (the same
+    closed form as the C++ engine, src/supervins/nn/superpoint.cpp): b = sum(x f) / sum(x^2),
+    e = sum(xy f) / sum(x^2 y^2), d = sum((x^2 - m) f) / sum((x^2 - m)^2) with m the mean of x^2.
+    """
+    if window < 3 or window > 15 or window % 2 == 0:
+        raise ValueError("subpixel window must be odd and in [3, 15]")
+    r = window // 2
+    n = keypoints.shape[0]
+    if n == 0:
+        return keypoints.clone()
+    h, w = scores.shape
+    off = torch.arange(-r, r + 1)
+    xi = keypoints[:, 0].long()
+    yi = keypoints[:, 1].long()
+    xs = (xi[:, None] + off[None]).clamp(0, w - 1)  # [N, window]
+    ys = (yi[:, None] + off[None]).clamp(0, h - 1)
+    patch = scores[ys[:, :, None], xs[:, None, :]].double()  # [N, window(y), window(x)]
+    gy, gx = torch.meshgrid(off.double(), off.double(), indexing="ij")
+    m = (off.double() ** 2).mean()
+    sx2 = (gx * gx).sum()
+    sx2y2 = (gx * gx * gy * gy).sum()
+    sq = ((gx * gx - m) ** 2).sum()
+    b = (patch * gx).sum((1, 2)) / sx2
+    c = (patch * gy).sum((1, 2)) / sx2
+    e = (patch * gx * gy).sum((1, 2)) / sx2y2
+    d = (patch * (gx * gx - m)).sum((1, 2)) / sq
+    g = (patch * (gy * gy - m)).sum((1, 2)) / sq
+    # Hessian [[2d, e], [e, 2g]]; a maximum needs 2d < 0 and det > 0.
+    det = 4 * d * g - e * e
+    ok = (d < 0) & (det > 0)
+    safe = torch.where(ok, det, torch.ones_like(det))
+    dx = -(2 * g * b - e * c) / safe
+    dy = -(2 * d * c - e * b) / safe
+    dx = torch.where(ok, dx, torch.zeros_like(dx)).clamp(-r, r)
+    dy = torch.where(ok, dy, torch.zeros_like(dy)).clamp(-r, r)
+    return torch.stack([xi.double() + dx, yi.double() + dy], -1).float()
+
+
 def sample_descriptors(keypoints: torch.Tensor, descriptors: torch.Tensor, s: int = 8) -> torch.Tensor:
     """Bilinear descriptor interpolation at pixel keypoints [N,2] from a dense map [C,h,w] -> [N,C]."""
     c, h, w = descriptors.shape
@@ -64,17 +135,22 @@ class SuperPoint(nn.Module):
     """SuperPoint with configurable widths.
 
     SuperPoint(widths=(64, 64, 128, 128, 256), descriptor_dim=256, nms_radius=4,
-               keypoint_threshold=0.0005, remove_borders=4, max_keypoints=-1)
+               keypoint_threshold=0.0005, remove_borders=4, max_keypoints=-1, subpixel="none",
+               subpixel_window=5)
     """
 
     def __init__(self, widths: Sequence[int] = (64, 64, 128, 128, 256), descriptor_dim: int = 256,
                  nms_radius: int = 4, keypoint_threshold: float = 0.0005, remove_borders: int = 4,
-                 max_keypoints: int = -1):
+                 max_keypoints: int = -1, subpixel: str = "none", subpixel_window: int = 5):
         super().__init__()
         if len(widths) != 5:
             raise ValueError("widths must be (c1, c2, c3, c4, c5)")
         self.config = SuperPointConfig(tuple(widths), descriptor_dim, nms_radius, keypoint_threshold,
-                                       remove_borders, max_keypoints)
+                                       remove_borders, max_keypoints, subpixel, subpixel_window)
+        if subpixel not in SUBPIXEL_METHODS:
+            raise ValueError(f"subpixel must be one of {SUBPIXEL_METHODS}, found {subpixel!r}")
+        if subpixel != "none" and (subpixel_window < 3 or subpixel_window > 15 or subpixel_window % 2 == 0):
+            raise ValueError(f"subpixel_window must be odd and in [3, 15], found {subpixel_window}")
         c1, c2, c3, c4, c5 = widths
         self.relu = nn.ReLU(inplace=True)
         self.pool = nn.MaxPool2d(kernel_size=2, stride=2)
@@ -155,6 +231,10 @@ class SuperPoint(nn.Module):
             if cfg.max_keypoints >= 0:
                 order = order[:cfg.max_keypoints]
             kpts = torch.stack([xs[order], ys[order]], -1).float()
+            if cfg.subpixel == "quadratic":
+                kpts = refine_subpixel(dense[b][:height, :width], kpts, cfg.subpixel_window)
+            elif cfg.subpixel == "corner":
+                kpts = corner_subpixel(image[b, 0].contiguous().numpy(), kpts, cfg.subpixel_window)
             out["keypoints"].append(kpts)
             out["scores"].append(s[order])
             out["descriptors"].append(sample_descriptors(kpts, descriptors[b], 8))

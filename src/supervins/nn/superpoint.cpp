@@ -2,10 +2,13 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <numeric>
+#include <stdexcept>
 
 #include <fmt/format.h>
 #include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "supervins/common/error.h"
 #include "supervins/nn/compute_threads.h"
@@ -18,6 +21,63 @@ namespace supervins::nn {
 namespace {
 constexpr const char* kLayerNames[12] = {"conv1a", "conv1b", "conv2a", "conv2b", "conv3a", "conv3b",
                                          "conv4a", "conv4b", "convPa", "convPb", "convDa", "convDb"};
+
+// cv::cornerSubPix's stopping rule; training/supervins_models/superpoint.py uses the same.
+const cv::TermCriteria kCornerCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 30, 1e-3);
+
+}  // namespace
+
+Eigen::Vector2d quadraticPeakOffset(const float* scores, int h, int w, int x, int y, int r) {
+  double m = 0;
+  for (int k = -r; k <= r; ++k) m += static_cast<double>(k) * k;
+  m /= 2 * r + 1;
+  double sx2 = 0, sx2y2 = 0, sq = 0;
+  double b = 0, c = 0, d = 0, e = 0, g = 0;
+  for (int dy = -r; dy <= r; ++dy) {
+    const int yy = std::clamp(y + dy, 0, h - 1);
+    for (int dx = -r; dx <= r; ++dx) {
+      const int xx = std::clamp(x + dx, 0, w - 1);
+      const double f = scores[static_cast<std::ptrdiff_t>(yy) * w + xx];
+      const double X = dx, Y = dy, qx = X * X - m, qy = Y * Y - m;
+      sx2 += X * X;
+      sx2y2 += X * X * Y * Y;
+      sq += qx * qx;
+      b += X * f;
+      c += Y * f;
+      e += X * Y * f;
+      d += qx * f;
+      g += qy * f;
+    }
+  }
+  b /= sx2;
+  c /= sx2;  // sum(y^2) = sum(x^2) on a square grid
+  e /= sx2y2;
+  d /= sq;
+  g /= sq;
+  const double det = 4 * d * g - e * e;
+  if (!(d < 0 && det > 0)) return Eigen::Vector2d::Zero();
+  const double ox = -(2 * g * b - e * c) / det, oy = -(2 * d * c - e * b) / det;
+  return {std::clamp(ox, -static_cast<double>(r), static_cast<double>(r)),
+          std::clamp(oy, -static_cast<double>(r), static_cast<double>(r))};
+}
+
+SubpixelRefinement parseSubpixelRefinement(const std::string& text) {
+  if (text == "none") return SubpixelRefinement::kNone;
+  if (text == "quadratic") return SubpixelRefinement::kQuadratic;
+  if (text == "corner") return SubpixelRefinement::kCorner;
+  throw std::invalid_argument("sub-pixel refinement must be none, quadratic or corner, found '" + text + "'");
+}
+
+const char* subpixelRefinementName(SubpixelRefinement method) {
+  switch (method) {
+    case SubpixelRefinement::kQuadratic:
+      return "quadratic";
+    case SubpixelRefinement::kCorner:
+      return "corner";
+    case SubpixelRefinement::kNone:
+      break;
+  }
+  return "none";
 }
 
 SuperPointConfig SuperPointConfig::fromWeights(const std::filesystem::path& weights) {
@@ -33,6 +93,15 @@ SuperPointConfig SuperPointConfig::fromWeights(const std::filesystem::path& weig
   const auto& db = file.entry("convDb.weight");
   if (db.shape.size() != 4) throw InputError(weights.string(), 0, "tensor 'convDb.weight' is not a 4-d conv weight");
   config.descriptor_dim = static_cast<int>(db.shape[0]);
+  // The detector settings the weights were trained and evaluated with, where the file says.
+  const auto& meta = file.metadata();
+  try {
+    if (const auto it = meta.find("keypoint_threshold"); it != meta.end())
+      config.keypoint_threshold = std::stof(it->second);
+    if (const auto it = meta.find("nms_radius"); it != meta.end()) config.nms_radius = std::stoi(it->second);
+  } catch (const std::exception&) {
+    throw InputError(weights.string(), 0, "metadata keypoint_threshold / nms_radius is not a number");
+  }
   return config;
 }
 
@@ -47,6 +116,10 @@ SuperPoint::SuperPoint(const std::filesystem::path& weights, const SuperPointCon
     layers_[static_cast<std::size_t>(i)] = loadConv(file, kLayerNames[i], out[i], in[i], kernel);
   }
   if (config.nms_radius < 0) throw std::invalid_argument("SuperPoint: nms_radius must be >= 0");
+  if (config.subpixel != SubpixelRefinement::kNone &&
+      (config.subpixel_window < 3 || config.subpixel_window > 15 || config.subpixel_window % 2 == 0))
+    throw std::invalid_argument(
+        fmt::format("SuperPoint: subpixel_window must be odd and in [3, 15], found {}", config.subpixel_window));
 }
 
 std::size_t SuperPoint::bufferAllocations() const {
@@ -116,6 +189,10 @@ void SuperPoint::detectAndDescribe(const cv::Mat& gray, Features& out) {
     }
     std::fill(dst + w, dst + wp, dst[w - 1]);
   }
+  if (config_.subpixel == SubpixelRefinement::kCorner) {
+    input_image_.create(h, w, CV_32FC1);  // reallocates only when the size changes
+    for (int y = 0; y < h; ++y) std::copy_n(in + static_cast<std::ptrdiff_t>(y) * wp, w, input_image_.ptr<float>(y));
+  }
   const auto t0 = std::chrono::steady_clock::now();
   graph_.run();
   const auto t1 = std::chrono::steady_clock::now();
@@ -161,13 +238,40 @@ void SuperPoint::detectAndDescribe(const cv::Mat& gray, Features& out) {
     const int y = static_cast<int>(candidates_[i] / wp), x = static_cast<int>(candidates_[i] % wp);
     out.keypoints[i] = Eigen::Vector2f(static_cast<float>(x), static_cast<float>(y));
     out.scores[i] = s[candidates_[i]];
-    const float gx = ((static_cast<float>(x) - kCell / 2 + 0.5f) / sx) * 2.f - 1.f;
-    const float gy = ((static_cast<float>(y) - kCell / 2 + 0.5f) / sy) * 2.f - 1.f;
+  }
+  refineSubpixel(out);
+  for (std::size_t i = 0; i < n; ++i) {
+    const float gx = ((out.keypoints[i].x() - kCell / 2 + 0.5f) / sx) * 2.f - 1.f;
+    const float gy = ((out.keypoints[i].y() - kCell / 2 + 0.5f) / sy) * 2.f - 1.f;
     float* d = out.descriptors.data() + i * static_cast<std::size_t>(dim);
     gridSampleBilinear(desc_map, hc, wc, dim, gx, gy, true, d);
   }
   l2NormalizeRows(out.descriptors.data(), static_cast<std::int64_t>(n), dim);
   postprocess_ms_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t1).count();
+}
+
+void SuperPoint::refineSubpixel(Features& out) {
+  const int r = config_.subpixel_window / 2;
+  switch (config_.subpixel) {
+    case SubpixelRefinement::kNone:
+      return;
+    case SubpixelRefinement::kQuadratic:
+      for (auto& k : out.keypoints) {
+        const int x = static_cast<int>(k.x()), y = static_cast<int>(k.y());
+        const Eigen::Vector2d o = quadraticPeakOffset(dense_scores_.data(), out.image_height, out.image_width, x, y, r);
+        k = Eigen::Vector2f(static_cast<float>(x + o.x()), static_cast<float>(y + o.y()));
+      }
+      return;
+    case SubpixelRefinement::kCorner:
+      if (out.keypoints.empty()) return;
+      corner_work_.resize(out.keypoints.size());
+      for (std::size_t i = 0; i < out.keypoints.size(); ++i)
+        corner_work_[i] = cv::Point2f(out.keypoints[i].x(), out.keypoints[i].y());
+      cv::cornerSubPix(input_image_, corner_work_, cv::Size(r, r), cv::Size(-1, -1), kCornerCriteria);
+      for (std::size_t i = 0; i < out.keypoints.size(); ++i)
+        out.keypoints[i] = Eigen::Vector2f(corner_work_[i].x, corner_work_[i].y);
+      return;
+  }
 }
 
 }  // namespace supervins::nn

@@ -10,11 +10,15 @@
 // dropped, pixel shuffle to full resolution, max-pool NMS, border removal, threshold, top-k, and
 // bilinear descriptor sampling with L2 normalisation. Images whose sides are not multiples of 8
 // are padded on the bottom/right by edge replication (keypoints stay inside the real image).
+// Optionally (SuperPointConfig::subpixel, off by default as in the official code) each keypoint
+// is refined to sub-pixel after NMS and its descriptor sampled at the refined position.
 // Reference: training/supervins_models/superpoint.py; parity: tests/nn/test_superpoint_parity.cpp.
 
 #include <array>
 #include <filesystem>
 #include <memory>
+#include <string>
+#include <vector>
 
 #include <opencv2/core/mat.hpp>
 
@@ -23,6 +27,26 @@
 #include "supervins/nn/tensor.h"
 
 namespace supervins::nn {
+
+/// How keypoints get sub-pixel positions after NMS (issue 15; measured in docs/benchmarks.md,
+/// "Sub-pixel keypoints and the features tool").
+enum class SubpixelRefinement {
+  kNone,       ///< integer pixels of the score map (official SuperPoint)
+  kQuadratic,  ///< maximum of a least-squares quadratic fitted to the dense probabilities in the window
+  kCorner,     ///< cv::cornerSubPix on the network's input image in the window (gradients orthogonal to the offset)
+};
+/// "none", "quadratic" or "corner"; parseSubpixelRefinement throws std::invalid_argument otherwise.
+SubpixelRefinement parseSubpixelRefinement(const std::string& text);
+const char* subpixelRefinementName(SubpixelRefinement method);
+
+/// Offset (dx, dy) from the integer peak (x, y) to the maximum of the least-squares quadratic
+/// a + b x + c y + d x^2 + e xy + g y^2 fitted to `scores` (height x width, row-major) in the
+/// (2 radius + 1)^2 window around it; pixels outside the image repeat the edge. On a symmetric grid
+/// the monomials separate, so each coefficient is one weighted sum (b = sum(x f) / sum(x^2),
+/// e = sum(xy f) / sum(x^2 y^2), d = sum((x^2 - m) f) / sum((x^2 - m)^2), m the mean of x^2);
+/// training/supervins_models/superpoint.py refine_subpixel is the same closed form. Zero when the
+/// fit has no maximum (Hessian not negative definite); otherwise clamped to +-radius.
+Eigen::Vector2d quadraticPeakOffset(const float* scores, int height, int width, int x, int y, int radius);
 
 struct SuperPointConfig {
   /// Widths (c1, c2, c3, c4, c5): encoder stages 1-4 and both heads' 3x3 conv. Official
@@ -33,10 +57,18 @@ struct SuperPointConfig {
   float keypoint_threshold = 0.0005f;  ///< minimum detector probability
   int remove_borders = 4;              ///< drop keypoints closer than this (px) to the border
   int max_keypoints = -1;              ///< keep the best k by score; -1 keeps all
+  /// Sub-pixel refinement of each NMS peak in a subpixel_window x subpixel_window neighbourhood
+  /// (odd, 3..15): the offset never leaves the window (quadratic: clamped; corner: OpenCV
+  /// resets a point that leaves it). Scores stay the peak's; descriptors are sampled at the
+  /// refined position. Reference: refine_subpixel / corner_subpixel in training/supervins_models.
+  SubpixelRefinement subpixel = SubpixelRefinement::kNone;
+  int subpixel_window = 5;
   Precision precision = Precision::kFp32;
   int threads = 1;  ///< compute threads of one call (compute_threads.h: 1 is fastest on a shared 2-core machine)
 
-  /// The official configuration with widths and descriptor size read from a weights file.
+  /// The official configuration with widths and descriptor size read from a weights file, and the
+  /// detector settings the weights were evaluated with (metadata `keypoint_threshold`,
+  /// `nms_radius`) where the file records them.
   static SuperPointConfig fromWeights(const std::filesystem::path& weights);
 };
 
@@ -68,6 +100,7 @@ class SuperPoint {
 
  private:
   void prepare(int height, int width);
+  void refineSubpixel(Features& out);
 
   SuperPointConfig config_;
   std::array<ConvWeights, 12> layers_;
@@ -79,6 +112,8 @@ class SuperPoint {
   Tensor nms_;
   Tensor nms_work_;
   Tensor sampled_;
+  cv::Mat input_image_;                   ///< the network's input (h x w, [0, 1]) for corner refinement
+  std::vector<cv::Point2f> corner_work_;  ///< keypoints handed to cv::cornerSubPix
   std::vector<std::int64_t> candidates_;
   std::size_t graph_builds_ = 0;
   double network_ms_ = 0, postprocess_ms_ = 0;

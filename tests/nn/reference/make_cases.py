@@ -3,7 +3,8 @@
 converted by training/convert_official.py (so the converter is exercised too), inputs, and the
 outputs of the PyTorch reference models in training/supervins_models.
 
-    /usr/bin/python3 make_cases.py superpoint OUTDIR [--height H --width W --widths a,b,c,d,e --dim D --max-keypoints K]
+    /usr/bin/python3 make_cases.py superpoint OUTDIR [--height H --width W --widths a,b,c,d,e --dim D --max-keypoints K
+                                                      --subpixel none|quadratic|corner --subpixel-window N]
     /usr/bin/python3 make_cases.py lightglue OUTDIR [--dim D --input-dim I --heads H --layers L --points M,N ...]
 
 OUTDIR receives weights.pth, weights.safetensors, image.png / inputs.safetensors, expected.safetensors.
@@ -48,7 +49,8 @@ def superpoint_case(args):
     widths = [int(v) for v in args.widths.split(",")]
     model = sm.SuperPoint(widths=widths, descriptor_dim=args.dim, max_keypoints=args.max_keypoints,
                           keypoint_threshold=args.threshold, nms_radius=args.nms_radius,
-                          remove_borders=args.remove_borders).eval()
+                          remove_borders=args.remove_borders, subpixel=args.subpixel,
+                          subpixel_window=args.subpixel_window).eval()
     # Default init gives nearly flat detector logits; spread them so that NMS and top-k see
     # well-separated scores, as trained weights do.
     with torch.no_grad():
@@ -128,6 +130,8 @@ def main():
     parser.add_argument("--threshold", type=float, default=0.0005)
     parser.add_argument("--nms-radius", type=int, default=4)
     parser.add_argument("--remove-borders", type=int, default=4)
+    parser.add_argument("--subpixel", default="none", choices=["none", "quadratic", "corner"])
+    parser.add_argument("--subpixel-window", type=int, default=5)
     parser.add_argument("--logit-gain", type=float, default=20.0)
     parser.add_argument("--input-dim", type=int, default=256)
     parser.add_argument("--heads", type=int, default=4)
