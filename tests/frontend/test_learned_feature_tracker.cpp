@@ -514,7 +514,7 @@ TEST(LearnedFeatureTracker, HybridCarriesTracksByKltAtTheTrueMotion) {
   EXPECT_GT(lightglue->lastLearnedStats().matches, 0);
 }
 
-TEST(HomographyRansac, RemovesInjectedOutliers) {
+void expectOutliersRemoved(int method) {
   // 200 points on the normalised plane moved by a known homography, 40 of them replaced by
   // points 5-40 virtual px away from where the model puts them.
   cv::RNG rng(7);
@@ -534,7 +534,7 @@ TEST(HomographyRansac, RemovesInjectedOutliers) {
     b.push_back(q);
     outlier.push_back(bad);
   }
-  features::HomographyRansac ransac({1.0, kFocal, 0.995});
+  features::HomographyRansac ransac({1.0, kFocal, 0.995, method});
   std::vector<std::uint8_t> inliers;
   ransac.reject(a, b, inliers);
   int kept_outliers = 0, lost_inliers = 0;
@@ -546,6 +546,15 @@ TEST(HomographyRansac, RemovesInjectedOutliers) {
   // 0.2 px noise against a 1 px threshold: the noise alone loses almost none, but the model is
   // fitted from noisy minimal samples, so inliers near the threshold may fall out: at most 5 %.
   EXPECT_LE(lost_inliers, 8);
+}
+
+TEST(HomographyRansac, RemovesInjectedOutliers) {
+  expectOutliersRemoved(cv::RANSAC);
+}
+
+// learned_ransac_method: magsac, OpenCV's USAC MAGSAC++ with the same threshold as its largest.
+TEST(HomographyRansac, MagsacRemovesInjectedOutliers) {
+  expectOutliersRemoved(cv::USAC_MAGSAC);
 }
 
 TEST(LearnedFeatureTracker, MissingWeightsNameTheKey) {
@@ -581,11 +590,15 @@ TEST(LearnedTrackerConfig, ChoiceKeysReadTheirValuesAndNameTheChoicesOnError) {
   const auto dir = test::scratchDir("learned_config");
   test::writeText(dir / "ok.yaml",
                   "learned_ransac_model: fundamental\nlearned_stereo_matcher: lightglue\n"
-                  "learned_temporal_matcher: klt\n");
+                  "learned_temporal_matcher: klt\nlearned_ransac_method: magsac\nsuperpoint_subpixel: corner\n"
+                  "superpoint_subpixel_window: 7\n");
   const LearnedTrackerConfig ok = readLearnedTrackerConfig(YamlFile(dir / "ok.yaml"), dir);
   EXPECT_EQ(ok.ransac_model, LearnedRansacModel::kFundamental);
   EXPECT_EQ(ok.stereo_matcher, LearnedStereoMatcher::kLightGlue);
   EXPECT_EQ(ok.temporal_matcher, LearnedTemporalMatcher::kKlt);
+  EXPECT_EQ(ok.ransac_method, LearnedRansacMethod::kMagsac);
+  EXPECT_EQ(ok.subpixel, "corner");
+  EXPECT_EQ(ok.subpixel_window, 7);
 
   const auto expectRefused = [&](const std::string& text, const std::string& key, const std::string& choices) {
     test::writeText(dir / "bad.yaml", text);
@@ -603,6 +616,11 @@ TEST(LearnedTrackerConfig, ChoiceKeysReadTheirValuesAndNameTheChoicesOnError) {
   expectRefused("learned_stereo_matcher: sgbm\n", "learned_stereo_matcher", "must be lightglue or klt, found 'sgbm'");
   expectRefused("learned_temporal_matcher: flow\n", "learned_temporal_matcher",
                 "must be lightglue or klt, found 'flow'");
+  expectRefused("learned_ransac_method: lmeds\n", "learned_ransac_method", "must be ransac or magsac, found 'lmeds'");
+  expectRefused("superpoint_subpixel: softargmax\n", "superpoint_subpixel",
+                "must be none, quadratic or corner, found 'softargmax'");
+  expectRefused("superpoint_subpixel_window: 4\n", "superpoint_subpixel_window", "must be odd and in [3, 15], found 4");
+  expectRefused("superpoint_subpixel_window: 17\n", "superpoint_subpixel_window", "found 17");
 }
 
 }  // namespace

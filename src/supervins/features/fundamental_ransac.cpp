@@ -21,8 +21,8 @@ void FundamentalRansac::reject(const std::vector<Eigen::Vector2d>& xy_a, const s
     a_[i] = cv::Point2f(static_cast<float>(f * xy_a[i].x() + cx), static_cast<float>(f * xy_a[i].y() + cy));
     b_[i] = cv::Point2f(static_cast<float>(f * xy_b[i].x() + cx), static_cast<float>(f * xy_b[i].y() + cy));
   }
-  // FM_RANSAC draws its samples from a fixed-seed generator, so the result is reproducible.
-  const cv::Mat F = cv::findFundamentalMat(a_, b_, cv::FM_RANSAC, options_.threshold_px, options_.confidence, mask_);
+  // RANSAC and USAC draw their samples from fixed-seed generators, so the result is reproducible.
+  const cv::Mat F = cv::findFundamentalMat(a_, b_, options_.method, options_.threshold_px, options_.confidence, mask_);
   // Degenerate input (all points on a line, no motion): no model, nothing can be rejected.
   if (F.empty() || mask_.size() != n) return;
   for (std::size_t i = 0; i < n; ++i) inliers[i] = mask_[i] ? 1 : 0;

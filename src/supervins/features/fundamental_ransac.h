@@ -11,6 +11,7 @@
 #include <vector>
 
 #include <Eigen/Core>
+#include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
 
 namespace supervins::features {
@@ -22,6 +23,9 @@ struct FundamentalRansacOptions {
   double virtual_focal_px = 460.0;
   /// RANSAC confidence (VINS: 0.99).
   double confidence = 0.99;
+  /// OpenCV's robust method: cv::RANSAC, or a USAC one such as cv::USAC_MAGSAC (MAGSAC++, which
+  /// takes threshold_px as its largest threshold).
+  int method = cv::RANSAC;
 };
 
 class FundamentalRansac {

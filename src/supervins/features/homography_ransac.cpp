@@ -20,8 +20,9 @@ void HomographyRansac::reject(const std::vector<Eigen::Vector2d>& xy_a, const st
     a_[i] = cv::Point2f(static_cast<float>(f * xy_a[i].x()), static_cast<float>(f * xy_a[i].y()));
     b_[i] = cv::Point2f(static_cast<float>(f * xy_b[i].x()), static_cast<float>(f * xy_b[i].y()));
   }
-  // OpenCV's RANSAC draws from a fixed-seed generator, so the result is reproducible.
-  const cv::Mat H = cv::findHomography(a_, b_, cv::RANSAC, options_.threshold_px, mask_, 2000, options_.confidence);
+  // OpenCV's RANSAC and USAC draw from fixed-seed generators, so the result is reproducible.
+  const cv::Mat H =
+      cv::findHomography(a_, b_, options_.method, options_.threshold_px, mask_, 2000, options_.confidence);
   // Degenerate input (collinear points): no model, nothing can be rejected.
   if (H.empty() || mask_.size() != n) return;
   for (std::size_t i = 0; i < n; ++i) inliers[i] = mask_[i] ? 1 : 0;

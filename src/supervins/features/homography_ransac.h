@@ -12,6 +12,7 @@
 #include <vector>
 
 #include <Eigen/Core>
+#include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
 
 namespace supervins::features {
@@ -23,6 +24,9 @@ struct HomographyRansacOptions {
   double virtual_focal_px = 460.0;
   /// RANSAC confidence.
   double confidence = 0.995;
+  /// OpenCV's robust method: cv::RANSAC, or a USAC one such as cv::USAC_MAGSAC (MAGSAC++, which
+  /// takes threshold_px as its largest threshold).
+  int method = cv::RANSAC;
 };
 
 class HomographyRansac {

@@ -6,12 +6,29 @@
 
 namespace supervins {
 
+LearnedExtractorOptions learnedExtractorOptions(const LearnedTrackerConfig& c, LearnedExtractorKind kind,
+                                                const std::filesystem::path& weights) {
+  LearnedExtractorOptions o;
+  o.kind = kind;
+  o.weights = weights;
+  o.long_side = c.long_side;
+  o.max_keypoints = c.max_keypoints;
+  o.keypoint_threshold = static_cast<float>(c.keypoint_threshold);
+  o.nms_radius = c.nms_radius;
+  o.subpixel = nn::parseSubpixelRefinement(c.subpixel);
+  o.subpixel_window = c.subpixel_window;
+  o.precision = nn::parsePrecision(c.precision);
+  return o;
+}
+
 LearnedExtractor::LearnedExtractor(const LearnedExtractorOptions& options) : options_(options) {
   if (options_.kind == LearnedExtractorKind::kSuperPoint) {
     auto config = nn::SuperPointConfig::fromWeights(options_.weights);
     config.max_keypoints = options_.max_keypoints;
     config.keypoint_threshold = options_.keypoint_threshold;
     config.nms_radius = options_.nms_radius;
+    config.subpixel = options_.subpixel;
+    config.subpixel_window = options_.subpixel_window;
     config.precision = options_.precision;
     superpoint_ = std::make_unique<nn::SuperPoint>(options_.weights, config);
   } else {

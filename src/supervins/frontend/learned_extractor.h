@@ -13,6 +13,7 @@
 #include <Eigen/Core>
 #include <opencv2/core.hpp>
 
+#include "supervins/frontend/learned_tracker_config.h"
 #include "supervins/nn/features.h"
 #include "supervins/nn/superpoint.h"
 #include "supervins/nn/xfeat.h"
@@ -26,10 +27,16 @@ struct LearnedExtractorOptions {
   std::filesystem::path weights;
   int long_side = 0;  ///< 0 = full size
   int max_keypoints = 400;
-  float keypoint_threshold = 0.005f;  ///< SuperPoint only (XFeat keeps its official 0.05)
-  int nms_radius = 4;                 ///< SuperPoint only
+  float keypoint_threshold = 0.005f;                                ///< SuperPoint only (XFeat keeps its official 0.05)
+  int nms_radius = 4;                                               ///< SuperPoint only
+  nn::SubpixelRefinement subpixel = nn::SubpixelRefinement::kNone;  ///< SuperPoint only
+  int subpixel_window = 5;                                          ///< SuperPoint only
   nn::Precision precision = nn::Precision::kFp32;
 };
+
+/// The extractor settings of the learned tracker's config (the `learned_*` / `superpoint_*` keys).
+LearnedExtractorOptions learnedExtractorOptions(const LearnedTrackerConfig& config, LearnedExtractorKind kind,
+                                                const std::filesystem::path& weights);
 
 /// One image's keypoints: `net` in network pixels (sorted by descending score, as the networks
 /// return them), `uv` the same points in original pixels.

@@ -28,27 +28,8 @@ double msSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
 
-LearnedExtractorOptions extractorOptions(const LearnedTrackerConfig& c, const LearnedNetworks& n) {
-  LearnedExtractorOptions o;
-  o.kind = n.extractor;
-  o.weights = n.extractor_weights;
-  o.long_side = c.long_side;
-  o.max_keypoints = c.max_keypoints;
-  o.keypoint_threshold = static_cast<float>(c.keypoint_threshold);
-  o.nms_radius = c.nms_radius;
-  o.precision = nn::parsePrecision(c.precision);
-  return o;
-}
-
-nn::LightGlueConfig matcherConfig(const FrontendConfig& c, const std::filesystem::path& weights) {
-  nn::LightGlueConfig g = nn::LightGlueConfig::fromWeights(weights);
-  // The score threshold of the matching enhancement is LightGlue's own filter: both keep mutual
-  // best matches whose probability reaches it.
-  g.filter_threshold = static_cast<float>(c.match_score_threshold);
-  // fromWeights switched adaptive depth / width off when the file lacks their heads; keep that.
-  if (g.depth_confidence > 0.0f) g.depth_confidence = static_cast<float>(c.learned.depth_confidence);
-  if (g.width_confidence > 0.0f) g.width_confidence = static_cast<float>(c.learned.width_confidence);
-  return g;
+int ransacMethod(const LearnedTrackerConfig& c) {
+  return c.ransac_method == LearnedRansacMethod::kMagsac ? cv::USAC_MAGSAC : cv::RANSAC;
 }
 
 // The refinement starts at the matched keypoint, a good guess: one pyramid level above the base
@@ -65,6 +46,17 @@ features::KltOptions refineKltOptions(const FrontendConfig& c) {
 }
 
 }  // namespace
+
+nn::LightGlueConfig learnedMatcherConfig(const FrontendConfig& c, const std::filesystem::path& weights) {
+  nn::LightGlueConfig g = nn::LightGlueConfig::fromWeights(weights);
+  // The score threshold of the matching enhancement is LightGlue's own filter: both keep mutual
+  // best matches whose probability reaches it.
+  g.filter_threshold = static_cast<float>(c.match_score_threshold);
+  // fromWeights switched adaptive depth / width off when the file lacks their heads; keep that.
+  if (g.depth_confidence > 0.0f) g.depth_confidence = static_cast<float>(c.learned.depth_confidence);
+  if (g.width_confidence > 0.0f) g.width_confidence = static_cast<float>(c.learned.width_confidence);
+  return g;
+}
 
 void LearnedFeatureTracker::LostTracks::clear() {
   ids.clear();
@@ -83,12 +75,13 @@ LearnedFeatureTracker::LearnedFeatureTracker(const FrontendConfig& config, Track
       learned_(config.learned),
       cameras_(std::move(cameras)),
       name_(networks.name),
-      extractor_((config.validate(), config.learned.validate(), extractorOptions(config.learned, networks))),
-      matcher_(networks.matcher_weights, matcherConfig(config, networks.matcher_weights)),
-      homography_ransac_(
-          features::HomographyRansacOptions{config.ransac_reproj_threshold, config.virtual_focal_px, 0.995}),
-      fundamental_ransac_(
-          features::FundamentalRansacOptions{config.ransac_reproj_threshold, config.virtual_focal_px, 0.99}),
+      extractor_((config.validate(), config.learned.validate(),
+                  learnedExtractorOptions(config.learned, networks.extractor, networks.extractor_weights))),
+      matcher_(networks.matcher_weights, learnedMatcherConfig(config, networks.matcher_weights)),
+      homography_ransac_(features::HomographyRansacOptions{config.ransac_reproj_threshold, config.virtual_focal_px,
+                                                           0.995, ransacMethod(config.learned)}),
+      fundamental_ransac_(features::FundamentalRansacOptions{config.ransac_reproj_threshold, config.virtual_focal_px,
+                                                             0.99, ransacMethod(config.learned)}),
       refine_klt_(refineKltOptions(config)),
       temporal_klt_(temporalKltOptions(config)),
       stereo_klt_(stereoKltOptions(config)) {

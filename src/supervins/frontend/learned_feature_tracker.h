@@ -56,6 +56,10 @@ struct LearnedNetworks {
   std::filesystem::path matcher_weights;
 };
 
+/// LightGlue's settings in the learned tracker: the weights' architecture, the filter threshold
+/// `matche_score_threshold`, and the adaptive depth / width of the config (`lightglue_*`).
+nn::LightGlueConfig learnedMatcherConfig(const FrontendConfig& config, const std::filesystem::path& weights);
+
 /// What the learned parts of the last track() call did, beyond TrackingStats.
 struct LearnedTrackingStats {
   int keypoints = 0;          ///< extracted in the left image

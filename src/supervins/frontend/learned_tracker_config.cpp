@@ -51,6 +51,10 @@ void LearnedTrackerConfig::validate(const std::string& source) const {
     fail("superpoint_keypoint_threshold", fmt::format("must be in [0, 1), found {}", keypoint_threshold));
   if (nms_radius < 0 || nms_radius > 32)
     fail("superpoint_nms_radius", fmt::format("must be in [0, 32], found {}", nms_radius));
+  if (subpixel != "none" && subpixel != "quadratic" && subpixel != "corner")
+    fail("superpoint_subpixel", fmt::format("must be none, quadratic or corner, found '{}'", subpixel));
+  if (subpixel_window < 3 || subpixel_window > 15 || subpixel_window % 2 == 0)
+    fail("superpoint_subpixel_window", fmt::format("must be odd and in [3, 15], found {}", subpixel_window));
   if (!(depth_confidence <= 1.0))
     fail("lightglue_depth_confidence", fmt::format("must be at most 1, found {}", depth_confidence));
   if (!(width_confidence <= 1.0))
@@ -67,6 +71,9 @@ const std::set<std::string>& learnedTrackerConfigKeys() {
                                              "learned_max_keypoints",
                                              "superpoint_keypoint_threshold",
                                              "superpoint_nms_radius",
+                                             "superpoint_subpixel",
+                                             "superpoint_subpixel_window",
+                                             "learned_ransac_method",
                                              "lightglue_depth_confidence",
                                              "lightglue_width_confidence",
                                              "learned_ransac_model",
@@ -90,6 +97,8 @@ LearnedTrackerConfig readLearnedTrackerConfig(const YamlFile& yaml, const std::f
   c.max_keypoints = yaml.getInt("learned_max_keypoints", c.max_keypoints);
   c.keypoint_threshold = yaml.getDouble("superpoint_keypoint_threshold", c.keypoint_threshold);
   c.nms_radius = yaml.getInt("superpoint_nms_radius", c.nms_radius);
+  c.subpixel = yaml.getString("superpoint_subpixel", c.subpixel);
+  c.subpixel_window = yaml.getInt("superpoint_subpixel_window", c.subpixel_window);
   c.depth_confidence = yaml.getDouble("lightglue_depth_confidence", c.depth_confidence);
   c.width_confidence = yaml.getDouble("lightglue_width_confidence", c.width_confidence);
   constexpr std::pair<const char*, LearnedRansacModel> kRansacModels[] = {
@@ -97,6 +106,9 @@ LearnedTrackerConfig readLearnedTrackerConfig(const YamlFile& yaml, const std::f
       {"fundamental", LearnedRansacModel::kFundamental},
       {"none", LearnedRansacModel::kNone}};
   c.ransac_model = readChoice(yaml, "learned_ransac_model", kRansacModels, c.ransac_model);
+  constexpr std::pair<const char*, LearnedRansacMethod> kRansacMethods[] = {{"ransac", LearnedRansacMethod::kRansac},
+                                                                            {"magsac", LearnedRansacMethod::kMagsac}};
+  c.ransac_method = readChoice(yaml, "learned_ransac_method", kRansacMethods, c.ransac_method);
   c.recovery_frames = yaml.getInt("recovery_frames", c.recovery_frames);
   c.stereo = readSwitch(yaml, "learned_stereo", c.stereo);
   constexpr std::pair<const char*, LearnedStereoMatcher> kStereoMatchers[] = {

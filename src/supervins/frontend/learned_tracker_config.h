@@ -20,6 +20,13 @@ enum class LearnedRansacModel {
   kNone,         ///< no RANSAC (for tests and ablations)
 };
 
+/// The robust estimator of the matching enhancement's RANSAC (OpenCV's findHomography /
+/// findFundamentalMat method).
+enum class LearnedRansacMethod {
+  kRansac,  ///< cv::RANSAC, a fixed inlier threshold (SuperVINS)
+  kMagsac,  ///< cv::USAC_MAGSAC (MAGSAC++): marginalises over thresholds up to ransacReprojThreshold
+};
+
 /// How the learned tracker finds its tracks in the right image.
 enum class LearnedStereoMatcher {
   kLightGlue,  ///< SuperPoint on the right image + left-right LightGlue (the paper's stereo)
@@ -44,6 +51,13 @@ struct LearnedTrackerConfig {
   /// detector settings the shipped weights were evaluated with (config/models.yaml).
   double keypoint_threshold = 0.005;
   int nms_radius = 4;
+  /// `superpoint_subpixel`: "none", "quadratic" (maximum of a quadratic fitted to the score map)
+  /// or "corner" (cv::cornerSubPix on the network image); `superpoint_subpixel_window` [px of
+  /// the network image, odd, 3..15]: the window of either (nn::SuperPointConfig::subpixel).
+  /// SuperPoint only. The default is what docs/benchmarks.md measured ("Sub-pixel keypoints and
+  /// the features tool").
+  std::string subpixel = "none";
+  int subpixel_window = 5;
   /// `lightglue_depth_confidence`, `lightglue_width_confidence`: LightGlue's adaptive depth and
   /// width (<= 0 disables either), as the official defaults.
   double depth_confidence = 0.95;
@@ -51,6 +65,9 @@ struct LearnedTrackerConfig {
   /// `learned_ransac_model`: "homography" (paper), "fundamental" or "none". The threshold is
   /// ransacReprojThreshold, in pixels of the virtual focal length (as F_threshold).
   LearnedRansacModel ransac_model = LearnedRansacModel::kHomography;
+  /// `learned_ransac_method`: "ransac" (SuperVINS) or "magsac" (OpenCV's USAC_MAGSAC, MAGSAC++,
+  /// with ransacReprojThreshold as its largest threshold).
+  LearnedRansacMethod ransac_method = LearnedRansacMethod::kRansac;
   /// `recovery_frames`: a track that LightGlue missed is offered again, with its last descriptor
   /// and position, for this many following frames, so that a point lost for one frame keeps its
   /// id (SuperVINS loses it). 0 disables recovery.
