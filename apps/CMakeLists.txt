@@ -5,3 +5,5 @@ target_include_directories(supervins PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 get_property(SUPERVINS_MODULE_TARGETS GLOBAL PROPERTY SUPERVINS_MODULE_TARGETS)
 target_link_libraries(supervins PRIVATE supervins_warnings CLI11::CLI11 ${SUPERVINS_MODULE_TARGETS})
 set_target_properties(supervins PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+# `supervins features` reads the front end's settings from the shipped superpoint config by default.
+target_compile_definitions(supervins PRIVATE SUPERVINS_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")

@@ -187,6 +187,29 @@ void readImuNoise(const YamlFile& yaml, const VinsConfigOptions& options, VinsCo
 
 }  // namespace
 
+FrontendConfig readFrontendConfig(const YamlFile& yaml) {
+  FrontendConfig f;
+  f.max_cnt = yaml.getInt("max_cnt");
+  f.min_dist = yaml.getDouble("min_dist");
+  f.f_threshold = yaml.getDouble("F_threshold");
+  f.flow_back = readFlag(yaml, "flow_back");
+  f.equalize = readFlag(yaml, "equalize", f.equalize);
+  f.klt_window = yaml.getInt("klt_window", f.klt_window);
+  f.klt_levels = yaml.getInt("klt_levels", f.klt_levels);
+  f.flow_back_max_error_px = yaml.getDouble("flow_back_max_error", f.flow_back_max_error_px);
+  f.shi_tomasi_quality = yaml.getDouble("shi_tomasi_quality", f.shi_tomasi_quality);
+  f.stereo_epipolar_threshold_px = yaml.getDouble("stereo_epipolar_threshold", f.stereo_epipolar_threshold_px);
+  f.match_score_threshold = yaml.getDouble("matche_score_threshold", f.match_score_threshold);
+  f.ransac_reproj_threshold = yaml.getDouble("ransacReprojThreshold", f.ransac_reproj_threshold);
+  const std::filesystem::path dir = std::filesystem::path(yaml.path()).parent_path();
+  if (yaml.has("extractor_weight_path"))
+    f.extractor_weight_path = resolve(dir, yaml.getString("extractor_weight_path")).string();
+  if (yaml.has("matcher_weight_path"))
+    f.matcher_weight_path = resolve(dir, yaml.getString("matcher_weight_path")).string();
+  f.learned = readLearnedTrackerConfig(yaml, dir, f.learned);
+  return f;
+}
+
 VinsConfig readVinsConfig(const std::filesystem::path& path, const VinsConfigOptions& options) {
   const YamlFile yaml(path);
   VinsConfig out;
@@ -210,24 +233,7 @@ VinsConfig readVinsConfig(const std::filesystem::path& path, const VinsConfigOpt
     e.g_norm = yaml.getDouble("g_norm", e.g_norm);
   }
 
-  f.max_cnt = yaml.getInt("max_cnt");
-  f.min_dist = yaml.getDouble("min_dist");
-  f.f_threshold = yaml.getDouble("F_threshold");
-  f.flow_back = readFlag(yaml, "flow_back");
-  f.equalize = readFlag(yaml, "equalize", f.equalize);
-  f.klt_window = yaml.getInt("klt_window", f.klt_window);
-  f.klt_levels = yaml.getInt("klt_levels", f.klt_levels);
-  f.flow_back_max_error_px = yaml.getDouble("flow_back_max_error", f.flow_back_max_error_px);
-  f.shi_tomasi_quality = yaml.getDouble("shi_tomasi_quality", f.shi_tomasi_quality);
-  f.stereo_epipolar_threshold_px = yaml.getDouble("stereo_epipolar_threshold", f.stereo_epipolar_threshold_px);
-  f.match_score_threshold = yaml.getDouble("matche_score_threshold", f.match_score_threshold);
-  f.ransac_reproj_threshold = yaml.getDouble("ransacReprojThreshold", f.ransac_reproj_threshold);
-  const std::filesystem::path dir = path.parent_path();
-  if (yaml.has("extractor_weight_path"))
-    f.extractor_weight_path = resolve(dir, yaml.getString("extractor_weight_path")).string();
-  if (yaml.has("matcher_weight_path"))
-    f.matcher_weight_path = resolve(dir, yaml.getString("matcher_weight_path")).string();
-  f.learned = readLearnedTrackerConfig(yaml, dir, f.learned);
+  f = readFrontendConfig(yaml);
 
   e.keyframe_parallax = yaml.getDouble("keyframe_parallax");
   e.max_solver_time = yaml.getDouble("max_solver_time");

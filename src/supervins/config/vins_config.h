@@ -35,6 +35,8 @@
 
 namespace supervins {
 
+class YamlFile;
+
 /// Calibration a dataset ships (EuRoC: mav0/{cam0,cam1,imu0}/sensor.yaml).
 struct DatasetCalibration {
   std::optional<CameraCalibration> cam0;
@@ -69,6 +71,11 @@ struct VinsConfig {
   /// Keys in the file that nothing reads (possibly typos), for a warning.
   std::vector<std::string> unknown_keys;
 };
+
+/// The front-end keys of a config file alone (max_cnt, min_dist, F_threshold, flow_back required;
+/// the rest optional, weight paths resolved against the file's folder), for tools that run the
+/// front end without the estimator (`supervins features`). Not validated: call validate().
+FrontendConfig readFrontendConfig(const YamlFile& yaml);
 
 /// Throws ConfigError (file + key) for a missing required key, a wrong matrix size, an unknown
 /// camera model, an out-of-range value, or a calibration file that cannot be read.

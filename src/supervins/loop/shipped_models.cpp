@@ -10,4 +10,8 @@ std::filesystem::path shippedSuperPointWeightsPath() {
   return std::filesystem::path(SUPERVINS_MODELS_DIR) / "superpoint_supervins.safetensors";
 }
 
+std::filesystem::path shippedLightGlueWeightsPath() {
+  return std::filesystem::path(SUPERVINS_MODELS_DIR) / "lightglue_supervins.safetensors";
+}
+
 }  // namespace supervins::loop

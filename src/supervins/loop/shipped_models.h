@@ -11,5 +11,7 @@ namespace supervins::loop {
 std::filesystem::path shippedVocabularyPath();
 /// models/superpoint_supervins.safetensors
 std::filesystem::path shippedSuperPointWeightsPath();
+/// models/lightglue_supervins.safetensors (the matcher trained with those SuperPoint weights)
+std::filesystem::path shippedLightGlueWeightsPath();
 
 }  // namespace supervins::loop
