@@ -82,3 +82,13 @@ KLT_ARGS ?=
 bench-klt: sim-suite
 	/usr/bin/python3 bench/run_klt_suite.py --supervins $(BUILD)/bin/supervins --sequences $(SIM_SUITE_OUT) \
 	    --out $(BUILD)/bench-klt --markdown $(BUILD)/bench-klt/table.md --check $(KLT_ARGS)
+
+# Sub-pixel keypoints (issue 15; docs/benchmarks.md, "Sub-pixel keypoints and the features
+# tool"): localisation error of the shipped SuperPoint to exact synthetic corners, with and
+# without refinement, at 752x480 and at the run resolution; and plain RANSAC against MAGSAC++ on
+# real EuRoC frames warped by known homographies. Python reference models, a few minutes each.
+.PHONY: bench-corners bench-ransac
+bench-corners:
+	/usr/bin/python3 training/eval_corner_localisation.py --json $(BUILD)/bench-corners.json
+bench-ransac:
+	/usr/bin/python3 training/eval_ransac_methods.py --json $(BUILD)/bench-ransac.json
