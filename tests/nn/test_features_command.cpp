@@ -63,8 +63,8 @@ TEST(FeaturesCommand, DrawsXFeatLighterGlueMatchesOfTwoRealFrames) {
   const auto r = supervins::test::runCommand(
       bin + " features --image " + files.at(20).string() + " --image " + files.at(24).string() +
       " --extractor xfeat --weights " + (dir / "xfeat.safetensors").string() + " --matcher-weights " +
-      (dir / "lg.safetensors").string() + " --long-side 0 --max-keypoints 1024 --out " + (dir / "vis.png").string() +
-      " --json " + (dir / "vis.json").string());
+      (dir / "lg.safetensors").string() + " --long-side 0 --max-keypoints 1024" + kFp32 + " --out " +
+      (dir / "vis.png").string() + " --json " + (dir / "vis.json").string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const cv::Mat picture = cv::imread((dir / "vis.png").string());
   ASSERT_FALSE(picture.empty());
@@ -75,9 +75,10 @@ TEST(FeaturesCommand, DrawsXFeatLighterGlueMatchesOfTwoRealFrames) {
   EXPECT_EQ(doc.at("settings").at("extractor"), "xfeat");
   EXPECT_GT(doc.at("pairs").at(0).at("matches").size(), 400u) << r.output;
 
-  const auto bad = supervins::test::runCommand(
-      bin + " features --image " + files.at(20).string() + " --image " + (dir / "absent.png").string() +
-      " --extractor xfeat --weights " + (dir / "xfeat.safetensors").string() + " --out " + (dir / "bad.png").string());
+  const auto bad = supervins::test::runCommand(bin + " features --image " + files.at(20).string() + " --image " +
+                                               (dir / "absent.png").string() + " --extractor xfeat --weights " +
+                                               (dir / "xfeat.safetensors").string() + " --no-matcher --out " +
+                                               (dir / "bad.png").string());
   EXPECT_EQ(bad.exit_code, 1) << bad.output;
   EXPECT_NE(bad.output.find("absent.png"), std::string::npos) << bad.output;
   EXPECT_FALSE(fs::exists(dir / "bad.png"));
