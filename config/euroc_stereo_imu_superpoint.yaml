@@ -52,7 +52,10 @@ learned_long_side: 376        # the networks see 376x240 (half of 752x480)
 learned_max_keypoints: 300    # LightGlue is most of the frame: 300 keypoints cost 0.72x of 400 (docs/benchmarks.md), still 2x max_cnt
 superpoint_keypoint_threshold: 0.005
 superpoint_nms_radius: 4
+superpoint_subpixel: none      # none|quadratic|corner: corner (cv::cornerSubPix in superpoint_subpixel_window px of the network image) puts keypoints ~0.3 px from exact corners (1.9 px without), but one VIO run each was mixed: docs/benchmarks.md (issue 15)
+superpoint_subpixel_window: 7
 learned_ransac_model: homography
+learned_ransac_method: ransac  # or magsac (OpenCV's USAC MAGSAC++): better inlier precision and faster on warped real pairs (docs/benchmarks.md, issue 15)
 recovery_frames: 2
 learned_stereo: 1
 learned_klt_refine: 1          # KLT refines each matched position from the previous frame
