@@ -135,3 +135,13 @@ realism-run:
 	    --sim $(REALISM_OUT)/MH05_clip_aec --label sim_aec --sim $(REALISM_OUT)/MH05_clip_shadows --label sim_shadows \
 	    --sim $(REALISM_OUT)/MH05_clip_low_texture --label sim_low_texture \
 	    --json $(REALISM_OUT)/MH05.json --markdown $(REALISM_OUT)/MH05.md $(REALISM_ARGS)
+
+# Sub-pixel keypoints (issue 15; docs/benchmarks.md, "Sub-pixel keypoints and the features
+# tool"): localisation error of the shipped SuperPoint to exact synthetic corners, with and
+# without refinement, at 752x480 and at the run resolution; and plain RANSAC against MAGSAC++ on
+# real EuRoC frames warped by known homographies. Python reference models, a few minutes each.
+.PHONY: bench-corners bench-ransac
+bench-corners:
+	/usr/bin/python3 training/eval_corner_localisation.py --json $(BUILD)/bench-corners.json
+bench-ransac:
+	/usr/bin/python3 training/eval_ransac_methods.py --json $(BUILD)/bench-ransac.json
