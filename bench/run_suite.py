@@ -206,14 +206,14 @@ def separation(summaries):
         return None
     lines = []
     for s in summaries:
-        if s["frontend"] != "klt" or s["preset"] in ("normal", "real", "?"):
+        if s["frontend"] != "klt" or s["preset"] in ("normal", "real", "?") or s["runs"] == 0:
             continue
         normal = cell(s["sequence"].split("_")[0] + "_normal", "klt", s["mode"])
         if normal is None or not normal["ate_posyaw_m"]:
             continue
         lost = s["failures"] > 0 or s["ate_posyaw_m"] is None
         r = None if s["ate_posyaw_m"] is None else s["ate_posyaw_m"] / normal["ate_posyaw_m"]
-        others = [o for o in summaries if o["sequence"] == s["sequence"] and o["mode"] == s["mode"]]
+        others = [o for o in summaries if o["sequence"] == s["sequence"] and o["mode"] == s["mode"] and o["runs"] > 0]
         all_fail = bool(others) and all(o["failures"] > 0 or o["ate_posyaw_m"] is None for o in others)
         verdict = "separates" if (lost or (r is not None and r >= 2.0)) else "does not separate"
         if all_fail:
