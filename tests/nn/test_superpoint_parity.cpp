@@ -48,11 +48,38 @@ CaseResult runCase(const std::filesystem::path& dir, SuperPointConfig config) {
   r.expected_count = sc.size();
   r.actual_count = f.size();
   if (r.expected_count != r.actual_count) return r;
-  std::vector<float> kp_actual;
-  for (const auto& k : f.keypoints) kp_actual.insert(kp_actual.end(), {k.x(), k.y()});
-  r.keypoints = test::maxRelativeError(kp_actual, kp, 1.0);
-  r.scores = test::maxRelativeError(f.scores, sc, 1e-3 * (sc.empty() ? 1.f : sc.front()));
-  r.descriptors = test::maxRelativeError(f.descriptors, de, 1e-3);
+  // Both lists in position order (row, then column): two keypoints whose scores agree to float
+  // rounding may come out in either order of score, which is no disagreement about the keypoints.
+  const std::size_t n = r.actual_count;
+  const std::size_t dim = static_cast<std::size_t>(f.descriptor_dim);
+  auto position_order = [n](auto x_of, auto y_of) {
+    std::vector<std::size_t> order(n);
+    for (std::size_t i = 0; i < n; ++i) order[i] = i;
+    std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+      const long ya = std::lround(100.0 * y_of(a)), yb = std::lround(100.0 * y_of(b));
+      return ya != yb ? ya < yb : std::lround(100.0 * x_of(a)) < std::lround(100.0 * x_of(b));
+    });
+    return order;
+  };
+  const auto actual_order = position_order([&](std::size_t i) { return f.keypoints[i].x(); },
+                                           [&](std::size_t i) { return f.keypoints[i].y(); });
+  const auto expected_order =
+      position_order([&](std::size_t i) { return kp[2 * i]; }, [&](std::size_t i) { return kp[2 * i + 1]; });
+  std::vector<float> kp_actual, kp_expected, sc_actual, sc_expected, de_actual, de_expected;
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::size_t a = actual_order[k], e = expected_order[k];
+    kp_actual.insert(kp_actual.end(), {f.keypoints[a].x(), f.keypoints[a].y()});
+    kp_expected.insert(kp_expected.end(), {kp[2 * e], kp[2 * e + 1]});
+    sc_actual.push_back(f.scores[a]);
+    sc_expected.push_back(sc[e]);
+    de_actual.insert(de_actual.end(), f.descriptors.begin() + static_cast<std::ptrdiff_t>(a * dim),
+                     f.descriptors.begin() + static_cast<std::ptrdiff_t>((a + 1) * dim));
+    de_expected.insert(de_expected.end(), de.begin() + static_cast<std::ptrdiff_t>(e * dim),
+                       de.begin() + static_cast<std::ptrdiff_t>((e + 1) * dim));
+  }
+  r.keypoints = test::maxRelativeError(kp_actual, kp_expected, 1.0);
+  r.scores = test::maxRelativeError(sc_actual, sc_expected, 1e-3 * (sc.empty() ? 1.f : sc.front()));
+  r.descriptors = test::maxRelativeError(de_actual, de_expected, 1e-3);
   std::printf(
       "max relative error: dense scores %.2e, dense descriptors %.2e, keypoints %.2e, scores %.2e, "
       "descriptors %.2e (%zu keypoints)\n",
