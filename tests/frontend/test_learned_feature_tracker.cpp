@@ -514,7 +514,7 @@ TEST(LearnedFeatureTracker, HybridCarriesTracksByKltAtTheTrueMotion) {
   EXPECT_GT(lightglue->lastLearnedStats().matches, 0);
 }
 
-void expectOutliersRemoved(int method) {
+::testing::AssertionResult outliersRemoved(int method) {
   // 200 points on the normalised plane moved by a known homography, 40 of them replaced by
   // points 5-40 virtual px away from where the model puts them.
   cv::RNG rng(7);
@@ -542,19 +542,21 @@ void expectOutliersRemoved(int method) {
     kept_outliers += outlier[i] && inliers[i] ? 1 : 0;
     lost_inliers += !outlier[i] && !inliers[i] ? 1 : 0;
   }
-  EXPECT_EQ(kept_outliers, 0);
+  test::CheckList checks;
+  checks.expect(kept_outliers == 0, "no outlier kept (kept " + std::to_string(kept_outliers) + ")");
   // 0.2 px noise against a 1 px threshold: the noise alone loses almost none, but the model is
   // fitted from noisy minimal samples, so inliers near the threshold may fall out: at most 5 %.
-  EXPECT_LE(lost_inliers, 8);
+  checks.expect(lost_inliers <= 8, "at most 8 inliers lost (lost " + std::to_string(lost_inliers) + ")");
+  return checks.result();
 }
 
 TEST(HomographyRansac, RemovesInjectedOutliers) {
-  expectOutliersRemoved(cv::RANSAC);
+  EXPECT_TRUE(outliersRemoved(cv::RANSAC));
 }
 
 // learned_ransac_method: magsac, OpenCV's USAC MAGSAC++ with the same threshold as its largest.
 TEST(HomographyRansac, MagsacRemovesInjectedOutliers) {
-  expectOutliersRemoved(cv::USAC_MAGSAC);
+  EXPECT_TRUE(outliersRemoved(cv::USAC_MAGSAC));
 }
 
 TEST(LearnedFeatureTracker, MissingWeightsNameTheKey) {

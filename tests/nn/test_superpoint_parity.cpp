@@ -18,6 +18,7 @@
 #include "nn_test_support.h"
 #include "supervins/nn/safetensors.h"
 #include "supervins/nn/superpoint.h"
+#include "support/check_list.h"
 #include "support/test_support.h"
 
 namespace supervins::nn {
@@ -134,7 +135,7 @@ TEST_F(SuperPointParity, LightVariantWithTopKMatchesPyTorch) {
 // same OpenCV function on the same float image. The detector logits are spread less than in the
 // other cases (gain 8, not 20): with random weights at gain 20 nearly every peak is a single
 // pixel, whose quadratic fit is centred on it, and the case would not exercise the fit.
-void expectSubpixelParity(const std::string& method, int window, const std::string& seed) {
+::testing::AssertionResult subpixelParity(const std::string& method, int window, const std::string& seed) {
   const auto dir = supervins::test::scratchDir("case");
   test::makeCase("superpoint", dir,
                  "--height 97 --width 131 --logit-gain 8 --subpixel " + method + " --subpixel-window " +
@@ -143,24 +144,27 @@ void expectSubpixelParity(const std::string& method, int window, const std::stri
   config.subpixel = parseSubpixelRefinement(method);
   config.subpixel_window = window;
   const auto r = runCase(dir, config);
-  ASSERT_GT(r.expected_count, 50u);
-  ASSERT_EQ(r.actual_count, r.expected_count);
-  EXPECT_LE(r.keypoints, 1e-4);
-  EXPECT_LE(r.scores, 1e-4);
-  EXPECT_LE(r.descriptors, 1e-4);
+  supervins::test::CheckList checks;
+  checks.expect(r.expected_count > 50u, "the case has more than 50 keypoints");
+  checks.expect(r.actual_count == r.expected_count, "the engine finds as many keypoints as PyTorch");
+  if (r.actual_count != r.expected_count) return checks.result();
+  checks.expect(r.keypoints <= 1e-4, "keypoints within 1e-4");
+  checks.expect(r.scores <= 1e-4, "scores within 1e-4");
+  checks.expect(r.descriptors <= 1e-4, "descriptors within 1e-4");
   // The case must exercise the refinement: positions off the integer grid.
   const auto kp = SafetensorsFile::open(dir / "expected.safetensors").floats("keypoints");
   const auto fractional =
       std::count_if(kp.begin(), kp.end(), [](float v) { return std::abs(v - std::round(v)) > 0.01f; });
-  EXPECT_GT(fractional, static_cast<std::ptrdiff_t>(kp.size() / 4)) << "few refined coordinates";
+  checks.expect(fractional > static_cast<std::ptrdiff_t>(kp.size() / 4), "more than a quarter refined coordinates");
+  return checks.result();
 }
 
 TEST_F(SuperPointParity, QuadraticSubpixelRefinementMatchesPyTorch) {
-  expectSubpixelParity("quadratic", 5, "5");
+  EXPECT_TRUE(subpixelParity("quadratic", 5, "5"));
 }
 
 TEST_F(SuperPointParity, CornerSubpixelRefinementMatchesPyTorch) {
-  expectSubpixelParity("corner", 7, "6");
+  EXPECT_TRUE(subpixelParity("corner", 7, "6"));
 }
 
 TEST_F(SuperPointParity, Bf16ConvolutionsStayWithin1e2OfPyTorch) {

@@ -442,7 +442,8 @@ TEST(SimOutput, ExposureFileErrorsNameTheFileAndLine) {
   }
 }
 
-void expectConfigError(const std::string& yaml, const std::string& key) {
+/// The config in `yaml` is rejected with a ConfigError whose message names `key`.
+::testing::AssertionResult rejectedNaming(const std::string& yaml, const std::string& key) {
   const fs::path file = test::scratchDir("sim_bad_config") / "bad.yaml";
   {
     std::ofstream out(file);
@@ -450,40 +451,46 @@ void expectConfigError(const std::string& yaml, const std::string& key) {
   }
   try {
     loadSimConfig(file);
-    ADD_FAILURE() << "accepted: " << yaml;
+    return ::testing::AssertionFailure() << "accepted: " << yaml;
   } catch (const ConfigError& e) {
-    EXPECT_NE(std::string(e.what()).find(key), std::string::npos) << "message '" << e.what() << "' names " << key;
+    if (std::string(e.what()).find(key) == std::string::npos)
+      return ::testing::AssertionFailure() << "message '" << e.what() << "' does not name " << key;
+    return ::testing::AssertionSuccess();
   } catch (const InputError& e) {
-    ADD_FAILURE() << "InputError instead of ConfigError for " << key << ": " << e.what();
+    return ::testing::AssertionFailure() << "InputError instead of ConfigError for " << key << ": " << e.what();
   }
 }
 
 TEST(SimConfigV2, EveryNewKeyIsValidatedWithTheKeyNamed) {
-  expectConfigError("lighting: {lamps: 2, lamp_floor_level: -1}\n", "lighting.lamp_floor_level");
-  expectConfigError("lighting: {lamps: 70}\n", "lighting.lamps");
-  expectConfigError("duration_s: 10\nlighting: {lamps: 2, events: [{time_s: 12, light: all, level: 0}]}\n",
-                    "lighting.events[0].time_s");
-  expectConfigError("lighting: {lamps: 2, events: [{time_s: 1, light: 5, level: 0}]}\n", "lighting.events[0].light");
-  expectConfigError("lighting: {lamps: 2, events: [{time_s: 1, light: sun, level: 0}]}\n", "lighting.events[0].light");
-  expectConfigError("lighting: {events: [{time_s: 1, level: -2}]}\n", "lighting.events[0].level");
-  expectConfigError("lighting: {events: [{time_s: 1}]}\n", "lighting.events[0].level");
-  expectConfigError("lighting: {events: [{time_s: 1, level: 0, colour: red}]}\n", "lighting.events[0].colour");
-  expectConfigError("lighting: {flicker: {depth: 1.5}}\n", "lighting.flicker.depth");
-  expectConfigError("lighting: {flicker: {frequency_hz: 0}}\n", "lighting.flicker.frequency_hz");
-  expectConfigError("lighting: {lamp_kind: laser}\n", "lighting.lamp_kind");
-  expectConfigError("lighting: {spot_half_angle_deg: 120}\n", "lighting.spot_half_angle_deg");
-  expectConfigError("lighting: {lightmap_texel_m: 0}\n", "lighting.lightmap_texel_m");
-  expectConfigError("lighting: {ambient_level: -0.1}\n", "lighting.ambient_level");
-  expectConfigError("imaging: {auto_exposure: {enabled: true, target_mean_dn: 300}}\n",
-                    "imaging.auto_exposure.target_mean_dn");
-  expectConfigError("imaging: {auto_exposure: {max_exposure_s: 0.06}}\n", "imaging.auto_exposure.max_exposure_s");
-  expectConfigError("imaging: {auto_exposure: {max_gain: 0.5}}\n", "imaging.auto_exposure.max_gain");
-  expectConfigError("imaging: {auto_exposure: {lag_frames: 0}}\n", "imaging.auto_exposure.lag_frames");
-  expectConfigError("imaging: {auto_exposure: {max_step: 1}}\n", "imaging.auto_exposure.max_step");
-  expectConfigError("scene: {materials: {plain_share: 1.2}}\n", "scene.materials.plain_share");
-  expectConfigError("scene: {materials: {specular_share: -0.2}}\n", "scene.materials.specular_share");
-  expectConfigError("scene: {materials: {shininess: 0}}\n", "scene.materials.shininess");
-  expectConfigError("scene: {materials: {glossiness: 3}}\n", "scene.materials.glossiness");
+  EXPECT_TRUE(rejectedNaming("lighting: {lamps: 2, lamp_floor_level: -1}\n", "lighting.lamp_floor_level"));
+  EXPECT_TRUE(rejectedNaming("lighting: {lamps: 70}\n", "lighting.lamps"));
+  EXPECT_TRUE(rejectedNaming("duration_s: 10\nlighting: {lamps: 2, events: [{time_s: 12, light: all, level: 0}]}\n",
+                             "lighting.events[0].time_s"));
+  EXPECT_TRUE(
+      rejectedNaming("lighting: {lamps: 2, events: [{time_s: 1, light: 5, level: 0}]}\n", "lighting.events[0].light"));
+  EXPECT_TRUE(rejectedNaming("lighting: {lamps: 2, events: [{time_s: 1, light: sun, level: 0}]}\n",
+                             "lighting.events[0].light"));
+  EXPECT_TRUE(rejectedNaming("lighting: {events: [{time_s: 1, level: -2}]}\n", "lighting.events[0].level"));
+  EXPECT_TRUE(rejectedNaming("lighting: {events: [{time_s: 1}]}\n", "lighting.events[0].level"));
+  EXPECT_TRUE(
+      rejectedNaming("lighting: {events: [{time_s: 1, level: 0, colour: red}]}\n", "lighting.events[0].colour"));
+  EXPECT_TRUE(rejectedNaming("lighting: {flicker: {depth: 1.5}}\n", "lighting.flicker.depth"));
+  EXPECT_TRUE(rejectedNaming("lighting: {flicker: {frequency_hz: 0}}\n", "lighting.flicker.frequency_hz"));
+  EXPECT_TRUE(rejectedNaming("lighting: {lamp_kind: laser}\n", "lighting.lamp_kind"));
+  EXPECT_TRUE(rejectedNaming("lighting: {spot_half_angle_deg: 120}\n", "lighting.spot_half_angle_deg"));
+  EXPECT_TRUE(rejectedNaming("lighting: {lightmap_texel_m: 0}\n", "lighting.lightmap_texel_m"));
+  EXPECT_TRUE(rejectedNaming("lighting: {ambient_level: -0.1}\n", "lighting.ambient_level"));
+  EXPECT_TRUE(rejectedNaming("imaging: {auto_exposure: {enabled: true, target_mean_dn: 300}}\n",
+                             "imaging.auto_exposure.target_mean_dn"));
+  EXPECT_TRUE(
+      rejectedNaming("imaging: {auto_exposure: {max_exposure_s: 0.06}}\n", "imaging.auto_exposure.max_exposure_s"));
+  EXPECT_TRUE(rejectedNaming("imaging: {auto_exposure: {max_gain: 0.5}}\n", "imaging.auto_exposure.max_gain"));
+  EXPECT_TRUE(rejectedNaming("imaging: {auto_exposure: {lag_frames: 0}}\n", "imaging.auto_exposure.lag_frames"));
+  EXPECT_TRUE(rejectedNaming("imaging: {auto_exposure: {max_step: 1}}\n", "imaging.auto_exposure.max_step"));
+  EXPECT_TRUE(rejectedNaming("scene: {materials: {plain_share: 1.2}}\n", "scene.materials.plain_share"));
+  EXPECT_TRUE(rejectedNaming("scene: {materials: {specular_share: -0.2}}\n", "scene.materials.specular_share"));
+  EXPECT_TRUE(rejectedNaming("scene: {materials: {shininess: 0}}\n", "scene.materials.shininess"));
+  EXPECT_TRUE(rejectedNaming("scene: {materials: {glossiness: 3}}\n", "scene.materials.glossiness"));
 }
 
 TEST(SimConfigV2, EveryHardPresetRoundTripsThroughItsYaml) {
