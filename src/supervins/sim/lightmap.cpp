@@ -114,14 +114,12 @@ SceneLightmaps SceneLightmaps::bake(const Scene& scene, double texel_m, bool sha
 
 void SceneLightmaps::combine(std::span<const double> levels) {
   if (levels.size() != lamps_) throw std::invalid_argument("SceneLightmaps::combine: one level per lamp");
-  float w[64];
-  std::vector<float> many;
-  float* weights = w;
-  if (lamps_ > 64) {
-    many.resize(lamps_);
-    weights = many.data();
-  }
-  for (std::size_t l = 0; l < lamps_; ++l) weights[l] = static_cast<float>(levels[l]);
+  // Lamps whose level does not change (most frames of most sequences) leave the map as it is.
+  if (levels_.size() == lamps_ && std::equal(levels.begin(), levels.end(), levels_.begin())) return;
+  levels_.assign(levels.begin(), levels.end());
+  weights_.resize(lamps_);
+  for (std::size_t l = 0; l < lamps_; ++l) weights_[l] = static_cast<float>(levels[l]);
+  const float* weights = weights_.data();
   const std::size_t n = combined_.size();
   const float* in = per_lamp_.data();
   for (std::size_t i = 0; i < n; ++i) {

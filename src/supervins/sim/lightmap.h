@@ -71,6 +71,8 @@ class SceneLightmaps {
   std::vector<Face> faces_;      ///< 6 per box
   std::vector<float> per_lamp_;  ///< texel-major, lamp-minor
   std::vector<float> combined_;
+  std::vector<double> levels_;  ///< the levels combined_ holds (empty before the first combine)
+  std::vector<float> weights_;  // scratch
   std::size_t lamps_ = 0;
 };
 
