@@ -145,3 +145,13 @@ bench-corners:
 	/usr/bin/python3 training/eval_corner_localisation.py --json $(BUILD)/bench-corners.json
 bench-ransac:
 	/usr/bin/python3 training/eval_ransac_methods.py --json $(BUILD)/bench-ransac.json
+
+# Fault injection (docs/robustness.md; issue 17): every fault of bench/fault_injection.py
+# injected into one simulated 20 s sequence, run in mono and stereo; FAULT_ARGS adds options
+# (e.g. --frontends klt,superpoint, --faults NAME,NAME).
+.PHONY: bench-faults
+FAULT_ARGS ?=
+bench-faults: configure
+	cmake --build $(BUILD) --target supervins -j$(JOBS)
+	/usr/bin/python3 bench/fault_injection.py --supervins $(BUILD)/bin/supervins --out $(BUILD)/bench-faults \
+	    --json $(BUILD)/bench-faults/results.json --markdown $(BUILD)/bench-faults/table.md $(FAULT_ARGS)

@@ -1,5 +1,7 @@
 // `supervins`: the project's single command. Exit codes: 0 success, 1 bad input or a failed
-// run (the message names the file/line/key), 2 a wrong command line.
+// run (the message names the file/line/key), 2 a wrong command line, 3 a run that finished and
+// wrote its outputs but whose result must not be trusted (ended lost, lost too long, never
+// initialised; `run --max-lost-share`).
 
 #include <cstdio>
 #include <exception>
@@ -47,6 +49,9 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     fmt::print(stderr, "supervins: {} (see supervins --help)\n", e.what());
     return 2;
+  } catch (const supervins::app::UnreliableRun& e) {
+    fmt::print(stderr, "supervins: unreliable result: {}\n", e.what());
+    return supervins::app::kExitUnreliableRun;
   } catch (const std::exception& e) {
     fmt::print(stderr, "supervins: error: {}\n", e.what());
     return 1;

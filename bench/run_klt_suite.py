@@ -82,8 +82,15 @@ def run(cmd, log):
     return p.returncode
 
 
+# `supervins run` exits 3 when it finished but its result must not be trusted (ended lost, lost
+# too long, never initialised; docs/robustness.md). Such a run is scored on all its poses, the
+# dead-reckoned ones too (--include-lost), as the suite scored lost runs before exit 3 existed,
+# and counted as not completed.
+RUN_USABLE = (0, 3)
+
+
 def evaluate(supervins, gt, est, align, json_out, log):
-    rc = run([supervins, "eval", "--gt", gt, "--est", est, "--align", align, "--json", json_out], log)
+    rc = run([supervins, "eval", "--gt", gt, "--est", est, "--align", align, "--json", json_out, "--include-lost"], log)
     if rc != 0:
         return None
     with open(json_out) as f:
@@ -113,7 +120,7 @@ def one_run(args, dataset, gt, mode, config, out_dir, tag):
     if os.path.exists(stats):
         with open(stats) as f:
             result["stats"] = json.load(f)
-    if rc == 0 and gt:
+    if rc in RUN_USABLE and gt:
         for align in ("posyaw", "se3"):
             result[f"ate_{align}"] = evaluate(args.supervins, gt, traj, align,
                                               os.path.join(out_dir, f"{tag}.{align}.json"),

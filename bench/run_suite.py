@@ -107,7 +107,7 @@ def one_run(args, dataset, gt, frontend, mode, config, out_dir, tag):
     if os.path.exists(stats):
         with open(stats) as f:
             result["stats"] = json.load(f)
-    if rc == 0 and gt:
+    if rc in klt.RUN_USABLE and gt:
         for align in ("posyaw", "se3"):
             result[f"ate_{align}"] = klt.evaluate(args.supervins, gt, traj, align,
                                                   os.path.join(out_dir, f"{tag}.{align}.json"),
@@ -157,7 +157,7 @@ def rpe_of(run):
 def summarise(seq, preset, duration, frontend, mode, runs, onset):
     s = klt.summarise(seq, preset, duration, mode, runs, onset)
     s["frontend"] = frontend
-    s["rpe_m"] = klt.median_or_none([rpe_of(r) for r in runs if r["exit_code"] == 0])
+    s["rpe_m"] = klt.median_or_none([rpe_of(r) for r in runs if r["exit_code"] in klt.RUN_USABLE])
     lat = [r["stats"]["timings"]["latency"]["median_ms"] for r in runs if "stats" in r]
     s["latency_ms"] = klt.median_or_none(lat)
     loads = [max(r["load_avg_1min"]) for r in runs]

@@ -7,6 +7,8 @@
 #include "commands/commands.h"
 #include "supervins/eval/evaluation_json.h"
 #include "supervins/eval/html_report.h"
+#include "supervins/common/error.h"
+#include "supervins/io/pose_status.h"
 #include "supervins/io/trajectory_io.h"
 
 namespace supervins::app {
@@ -25,11 +27,29 @@ struct EvalArguments {
   bool pair_by_index = false;
   std::string json;
   std::string report;
+  bool include_lost = false;
 };
+
+/// The estimate, with the lost (dead-reckoned) poses of its status file when asked for.
+Trajectory readEstimate(const EvalArguments& args) {
+  if (!args.include_lost) return readTrajectory(args.estimate);
+  const std::filesystem::path status = poseStatusPath(args.estimate);
+  if (!std::filesystem::exists(status))
+    throw InputError(status.string(), 0, "--include-lost needs the status file `supervins run` writes beside --est");
+  Trajectory all;
+  std::size_t lost = 0;
+  for (const PoseWithStatus& s : readPoseStatus(status)) {
+    all.push_back(s.pose);
+    lost += s.tracking ? 0 : 1;
+  }
+  fmt::print("{}: {} poses, {} of them lost (dead reckoning while re-initialising)\n", status.string(), all.size(),
+             lost);
+  return all;
+}
 
 void runEval(const EvalArguments& args) {
   const Trajectory ground_truth = readTrajectory(args.ground_truth);
-  const Trajectory estimate = readTrajectory(args.estimate);
+  const Trajectory estimate = readEstimate(args);
   eval::EvaluationOptions options;
   options.alignment = eval::parseAlignmentKind(args.alignment);
   options.association.max_dt = fromSeconds(args.max_dt_s);
@@ -84,6 +104,9 @@ void registerEvalCommand(CLI::App& app) {
                   "Choose RPE pairs on the estimate's path (evo's default) or the ground truth's")
       ->check(CLI::IsMember({"estimate", "gt"}))
       ->capture_default_str();
+  cmd->add_flag("--include-lost", args->include_lost,
+                "Evaluate every pose of the run, the lost (dead-reckoned) ones too, from the status file "
+                "`supervins run` writes beside the trajectory (<est>.status.csv)");
   cmd->add_option("--json", args->json, "Write the results as JSON");
   cmd->add_option("--report", args->report, "Write a self-contained HTML report with plots");
   cmd->callback([args] { runEval(*args); });

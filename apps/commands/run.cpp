@@ -11,6 +11,7 @@
 #include "supervins/config/vins_config.h"
 #include "supervins/io/atomic_file.h"
 #include "supervins/io/euroc_dataset.h"
+#include "supervins/io/pose_status.h"
 #include "supervins/io/trajectory_io.h"
 #include "supervins/pipeline/run_report.h"
 #include "supervins/pipeline/tracker_factory.h"
@@ -31,8 +32,34 @@ struct RunArguments {
   std::string stats;
   std::size_t max_frames = 0;
   double progress_s = 2.0;
+  double max_lost_share = 0.1;
   LoopArguments loop;
 };
+
+/// The poses the estimator stands behind (tracking); the dead-reckoned ones of a lost spell
+/// are in the status file only.
+Trajectory trackedPoses(const RunResult& result) {
+  Trajectory out;
+  out.reserve(result.trajectory.size());
+  for (std::size_t i = 0; i < result.trajectory.size(); ++i) {
+    if (result.trajectory_status[i] == EstimatorStatus::kTracking) out.push_back(result.trajectory[i]);
+  }
+  return out;
+}
+
+/// Why the run's result must not be trusted; empty when it can be.
+std::string unreliability(const RunResult& result, double max_lost_share) {
+  if (!result.initialised_t) return fmt::format("the estimator never initialised in {} frames", result.frames_tracked);
+  if (result.final_status != EstimatorStatus::kTracking)
+    return fmt::format("the run ended lost ({}): its last {:.2f} s are dead reckoning", toString(result.final_status),
+                       result.lost_seconds);
+  if (lostShare(result) > max_lost_share)
+    return fmt::format("lost for {:.2f} s, {:.0f} % of the {:.2f} s since the first initialisation (more than "
+                       "--max-lost-share {:.0f} %)",
+                       result.lost_seconds, 100.0 * lostShare(result), result.seconds_since_initialised,
+                       100.0 * max_lost_share);
+  return {};
+}
 
 void runOdometry(const RunArguments& args) {
   const EurocDataset dataset(args.dataset);
@@ -65,12 +92,19 @@ void runOdometry(const RunArguments& args) {
     writeFileAtomically(args.stats, [&](std::ostream& os) { os << runResultToJson(result).dump(2) << "\n"; });
     fmt::print("wrote {}\n", args.stats);
   }
-  if (result.trajectory.empty())
-    throw std::runtime_error(
-        fmt::format("the estimator never initialised in {} frames; no trajectory written", result.frames_tracked));
-  writeTum(args.out, result.trajectory);
-  fmt::print("wrote {} ({} poses)\n", args.out, result.trajectory.size());
-  if (loop_stage) writeLoopOutputs(*loop_stage, result, args.loop);
+  const std::string verdict = unreliability(result, args.max_lost_share);
+  if (result.trajectory.empty()) throw UnreliableRun(verdict + "; no trajectory written");
+  const Trajectory tracked = trackedPoses(result);
+  writeTum(args.out, tracked);
+  const std::filesystem::path status_path = poseStatusPath(args.out);
+  std::vector<PoseWithStatus> statuses(result.trajectory.size());
+  for (std::size_t i = 0; i < statuses.size(); ++i)
+    statuses[i] = {result.trajectory[i], result.trajectory_status[i] == EstimatorStatus::kTracking};
+  writePoseStatus(status_path, statuses);
+  fmt::print("wrote {} ({} tracked poses; {} with every pose's status)\n", args.out, tracked.size(),
+             status_path.string());
+  if (loop_stage) writeLoopOutputs(*loop_stage, result, tracked, args.loop);
+  if (!verdict.empty()) throw UnreliableRun(verdict);
 }
 
 }  // namespace
@@ -96,6 +130,11 @@ void registerRunCommand(CLI::App& app) {
       ->check(CLI::NonNegativeNumber);
   cmd->add_option("--progress", args->progress_s, "Seconds between progress lines (0 = none)")
       ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  cmd->add_option("--max-lost-share", args->max_lost_share,
+                  "Exit with code 3 when the run was lost (re-initialising) for more than this share of the time "
+                  "since it first initialised; also when it ends lost or never initialises")
+      ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
   addLoopOptions(*cmd, args->loop);
   cmd->callback([args] { runOdometry(*args); });

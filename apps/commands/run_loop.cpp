@@ -49,7 +49,7 @@ std::unique_ptr<LoopStage> makeLoopStage(const EurocDataset& dataset, const Vins
   return stage;
 }
 
-void writeLoopOutputs(LoopStage& stage, const RunResult& result, const LoopArguments& args) {
+void writeLoopOutputs(LoopStage& stage, const RunResult& result, const Trajectory& tracked, const LoopArguments& args) {
   const auto list = stage.events();
   const TimestampNs t0 = result.first_frame_t.value_or(0);
   for (const loop::LoopEvent& e : list) {
@@ -63,7 +63,7 @@ void writeLoopOutputs(LoopStage& stage, const RunResult& result, const LoopArgum
   }
   fmt::print("{}\n", stage.summary());
   if (!args.out_loop.empty()) {
-    const Trajectory corrected = stage.correctedTrajectory(result.trajectory);
+    const Trajectory corrected = stage.correctedTrajectory(tracked);
     writeTum(args.out_loop, corrected);
     fmt::print("wrote {} ({} poses, loop-corrected)\n", args.out_loop, corrected.size());
   }

@@ -30,6 +30,8 @@ void addLoopOptions(CLI::App& cmd, LoopArguments& args);
 std::unique_ptr<LoopStage> makeLoopStage(const EurocDataset& dataset, const VinsConfig& config,
                                          const LoopArguments& args, bool deterministic);
 /// Prints the summary line and writes --out-loop, the events CSV and --save-map.
-void writeLoopOutputs(LoopStage& stage, const RunResult& result, const LoopArguments& args);
+/// `tracked`: the run's tracked poses (the ones written to --out), which the loop-corrected
+/// trajectory corrects.
+void writeLoopOutputs(LoopStage& stage, const RunResult& result, const Trajectory& tracked, const LoopArguments& args);
 
 }  // namespace supervins::app

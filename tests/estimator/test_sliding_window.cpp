@@ -178,12 +178,15 @@ TEST(SlidingWindowEstimator, RejectsBadInput) {
   const test::SyntheticVio vio(test::SyntheticVioOptions{.duration = 1.0});
   SlidingWindowEstimator estimator(configFor(vio, false, ImuNoise{}));
   estimator.addImu(vio.imu[0]);
-  EXPECT_THROW(estimator.addImu(vio.imu[0]), InputError);  // repeated time stamp
+  // Samples no working IMU produces are dropped and counted, not fatal (test_imu_faults.cpp).
+  estimator.addImu(vio.imu[0]);  // repeated time stamp
   ImuSample nan_sample = vio.imu[1];
   nan_sample.accel.x() = std::nan("");
-  EXPECT_THROW(estimator.addImu(nan_sample), InputError);
+  estimator.addImu(nan_sample);
   estimator.addImu(vio.imu[1]);
-  estimator.addFeatureFrame(vio.frames[0]);
+  const EstimatorUpdate first = estimator.addFeatureFrame(vio.frames[0]);
+  EXPECT_EQ(first.faults.imu_out_of_order, 1);
+  EXPECT_EQ(first.faults.imu_non_finite, 1);
   EXPECT_THROW(estimator.addFeatureFrame(vio.frames[0]), InputError);  // time does not increase
   FeatureFrame bad = vio.frames[1];
   bad.observations.at(0).xy.x() = std::numeric_limits<double>::infinity();

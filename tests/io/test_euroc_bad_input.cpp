@@ -1,6 +1,7 @@
 // Bad input must give a clear error naming the file (and line), never a crash or a silently
 // wrong answer. Each case starts from a valid tiny dataset and breaks one thing.
 
+#include <cmath>
 #include <gtest/gtest.h>
 
 #include <random>
@@ -77,12 +78,21 @@ TEST_F(EurocBadInput, ImuWithTooFewColumns) {
   expectError(root_, {"imu0/data.csv:3:", "expected 7 fields"});
 }
 
-TEST_F(EurocBadInput, NanAndInfImu) {
+// A NaN or inf reading is a sensor fault the estimator drops and counts (test_imu_faults.cpp):
+// the reader passes it on instead of refusing the whole dataset; text that is no number is
+// still an error (MalformedImuLine).
+TEST_F(EurocBadInput, NanAndInfImuReadingsArePassedOn) {
+  auto sampleAt = [](const EurocDataset& d, TimestampNs t) {
+    for (const ImuSample& s : d.imu())
+      if (s.t == t) return s;
+    ADD_FAILURE() << "no IMU sample at " << t;
+    return ImuSample{};
+  };
   replaceLine(mav0() / "imu0" / "data.csv", 4, "999960000000,nan,0.2,0.3,0.1,0.2,9.8");
-  expectError(root_, {"imu0/data.csv:4:", "not finite"});
+  EXPECT_TRUE(std::isnan(sampleAt(EurocDataset(root_), 999960000000).gyro.x()));
   SetUp();
   replaceLine(mav0() / "imu0" / "data.csv", 4, "999960000000,0.1,0.2,0.3,inf,0.2,9.8");
-  expectError(root_, {"imu0/data.csv:4:", "not finite"});
+  EXPECT_TRUE(std::isinf(sampleAt(EurocDataset(root_), 999960000000).accel.x()));
 }
 
 TEST_F(EurocBadInput, NonMonotonicAndDuplicateImuStamps) {

@@ -6,6 +6,10 @@
 #include <fstream>
 #include <regex>
 
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+
 #include "supervins/eval/trajectory_evaluation.h"
 #include "supervins/io/trajectory_io.h"
 #include "support/test_support.h"
@@ -116,6 +120,136 @@ TEST(RunCommand, ThreadedModeProcessesEveryFrame) {
   EXPECT_NE(stats.find("\"frames_tracked\": 95"), std::string::npos) << stats;
   EXPECT_NE(stats.find("\"frames_estimated\": 95"), std::string::npos) << stats;
   EXPECT_GE(readTum(dir / "t.tum").size(), 85U);
+}
+
+
+// ---- faults in the input (issue 17) ---------------------------------------------------------
+
+/// A copy of the clip whose files are symbolic links into it, so that a test can replace the
+/// files it breaks without touching the shared data.
+std::filesystem::path linkedCopy(const std::filesystem::path& clip, const std::filesystem::path& dir) {
+  namespace fs = std::filesystem;
+  const fs::path root = dir / "clip";
+  fs::remove_all(root);
+  for (const auto& entry : fs::recursive_directory_iterator(clip)) {
+    const fs::path target = root / fs::relative(entry.path(), clip);
+    if (entry.is_directory()) {
+      fs::create_directories(target);
+    } else if (entry.path().extension() == ".csv" || entry.path().extension() == ".yaml") {
+      fs::copy_file(entry.path(), target);
+    } else {
+      fs::create_symlink(fs::absolute(entry.path()), target);
+    }
+  }
+  return root;
+}
+
+/// The image file of cam `cam`'s frame number `index` (data.csv order).
+std::filesystem::path imageOfFrame(const std::filesystem::path& root, const char* cam, std::size_t index) {
+  std::ifstream csv(root / "mav0" / cam / "data.csv");
+  std::string line;
+  std::size_t n = 0;
+  while (std::getline(csv, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    if (n++ == index) {
+      std::string name = line.substr(line.find(',') + 1);
+      while (!name.empty() && (name.back() == '\r' || name.back() == ' ')) name.pop_back();
+      return root / "mav0" / cam / "data" / name;
+    }
+  }
+  return {};
+}
+
+void replaceFile(const std::filesystem::path& path, const std::string& content) {
+  std::filesystem::remove(path);
+  test::writeText(path, content);
+}
+
+// An undecodable image and one of the wrong size are skipped and counted like a missing one;
+// the run goes on and keeps everything (before: the whole run aborted, nothing written).
+TEST(RunCommand, BadImagesAreSkippedAndCounted) {
+  SUPERVINS_REQUIRE_SHARED(clip, kClip);
+  const auto dir = test::scratchDir("bad_images");
+  const auto root = linkedCopy(clip, dir);
+  const auto corrupt = imageOfFrame(root, "cam0", 40);
+  replaceFile(corrupt, "\x89PNG\r\n\x1a\n not an image any more");
+  const auto small = imageOfFrame(root, "cam1", 60);
+  std::filesystem::remove(small);
+  ASSERT_TRUE(cv::imwrite(small.string(), cv::Mat(240, 376, CV_8UC1, cv::Scalar(128))));
+  const auto r = test::runCommand(supervins() + " run --dataset " + root.string() + " --config " +
+                                  shippedConfig("euroc_stereo_imu.yaml") + " --progress 0 --deterministic --out " +
+                                  (dir / "t.tum").string() + " --stats " + (dir / "s.json").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find(corrupt.filename().string()), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("cannot decode image"), std::string::npos) << r.output;
+  const auto stats = nlohmann::json::parse(test::readText(dir / "s.json"));
+  EXPECT_EQ(stats["skipped"]["images"]["undecodable"], 1) << stats.dump(1);
+  EXPECT_EQ(stats["skipped"]["images"]["wrong_size"], 1) << stats.dump(1);
+  EXPECT_EQ(stats["frames_tracked"], 93) << stats.dump(1);
+  EXPECT_GE(readTum(dir / "t.tum").size(), 80U);
+}
+
+// Too short to initialise: exit 3 (not 0, not a crash), the reason printed, the stats kept.
+TEST(RunCommand, ARunThatNeverInitialisesExitsWithThree) {
+  SUPERVINS_REQUIRE_SHARED(clip, kClip);
+  const auto dir = test::scratchDir("never");
+  const auto r = test::runCommand(supervins() + " run --dataset " + clip.string() + " --config " +
+                                  shippedConfig("euroc_stereo_imu.yaml") + " --progress 0 --max-frames 5 --out " +
+                                  (dir / "t.tum").string() + " --stats " + (dir / "s.json").string());
+  EXPECT_EQ(r.exit_code, 3) << r.output;
+  EXPECT_NE(r.output.find("never initialised"), std::string::npos) << r.output;
+  EXPECT_TRUE(std::filesystem::exists(dir / "s.json"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "t.tum"));
+}
+
+// Black frames to the end: the estimator loses track and never recovers. The run exits 3 and
+// says why; the dead-reckoned poses are in the status file as lost, not in the trajectory
+// (before: exit 0 with a full, plausible-looking trajectory).
+TEST(RunCommand, ARunThatEndsLostExitsWithThreeAndFlagsTheLostPoses) {
+  SUPERVINS_REQUIRE_SHARED(clip, kClip);
+  const auto dir = test::scratchDir("ends_lost");
+  const auto root = linkedCopy(clip, dir);
+  const std::filesystem::path black = dir / "black.png";
+  const cv::Mat first = cv::imread(imageOfFrame(root, "cam0", 0).string(), cv::IMREAD_GRAYSCALE);
+  ASSERT_FALSE(first.empty());
+  ASSERT_TRUE(cv::imwrite(black.string(), cv::Mat(first.size(), CV_8UC1, cv::Scalar(0))));
+  for (const char* cam : {"cam0", "cam1"}) {
+    for (std::size_t i = 50; i < 95; ++i) {
+      const auto path = imageOfFrame(root, cam, i);
+      std::filesystem::remove(path);
+      std::filesystem::copy_file(black, path);
+    }
+  }
+  const std::string out = (dir / "t.tum").string();
+  const auto r = test::runCommand(supervins() + " run --dataset " + root.string() + " --config " +
+                                  shippedConfig("euroc_stereo_imu.yaml") + " --progress 0 --deterministic --out " +
+                                  out + " --stats " + (dir / "s.json").string());
+  EXPECT_EQ(r.exit_code, 3) << r.output;
+  EXPECT_NE(r.output.find("ended lost"), std::string::npos) << r.output;
+  const Trajectory tracked = readTum(out);
+  const std::string status = test::readText(out + ".status.csv");
+  std::size_t lost = 0, tracking = 0;
+  for (std::size_t at = status.find(",lost,"); at != std::string::npos; at = status.find(",lost,", at + 1)) ++lost;
+  for (std::size_t at = status.find(",tracking,"); at != std::string::npos; at = status.find(",tracking,", at + 1))
+    ++tracking;
+  EXPECT_GT(lost, 20U) << status;
+  EXPECT_EQ(tracking, tracked.size());
+  // Every pose in the trajectory was taken while tracking: none after the blackout began (+ the
+  // frames the estimator carries on with its IMU before it declares the failure).
+  ASSERT_FALSE(tracked.empty());
+  const auto stats = nlohmann::json::parse(test::readText(dir / "s.json"));
+  EXPECT_EQ(stats["final_status"], "reinitialising") << stats.dump(1);
+  EXPECT_EQ(stats["poses_lost"], lost);
+  // eval scores the tracked poses, or with --include-lost every pose of the status file.
+  SUPERVINS_REQUIRE_SHARED(gt_file, kClipGroundTruth);
+  const auto all = test::runCommand(supervins() + " eval --gt " + gt_file.string() + " --est " + out +
+                                    " --include-lost --json " + (dir / "all.json").string());
+  ASSERT_EQ(all.exit_code, 0) << all.output;
+  EXPECT_NE(all.output.find(std::to_string(lost + tracking) + " poses, " + std::to_string(lost) + " of them lost"),
+            std::string::npos)
+      << all.output;
+  const auto scored = nlohmann::json::parse(test::readText(dir / "all.json"));
+  EXPECT_EQ(scored["ate"]["translation_m"]["count"], lost + tracking) << scored["ate"].dump(1);
 }
 
 }  // namespace

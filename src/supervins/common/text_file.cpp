@@ -62,13 +62,14 @@ void TextRowReader::expectFields(std::size_t n, bool at_least) const {
   fail(fmt::format("expected {}{} fields, found {}", at_least ? "at least " : "", n, fields_.size()));
 }
 
-double TextRowReader::number(std::size_t i) const {
+double TextRowReader::number(std::size_t i, NonFinite non_finite) const {
   const std::string_view text = field(i);
   double value = 0.0;
   const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
   if (ec != std::errc() || end != text.data() + text.size())
     fail(fmt::format("column {}: '{}' is not a number", i + 1, text));
-  if (!std::isfinite(value)) fail(fmt::format("column {}: value '{}' is not finite", i + 1, text));
+  if (non_finite == NonFinite::kReject && !std::isfinite(value))
+    fail(fmt::format("column {}: value '{}' is not finite", i + 1, text));
   return value;
 }
 

@@ -31,8 +31,11 @@ class TextRowReader {
   /// Throws unless the row has exactly `n` fields (or at least `n` when `at_least`).
   void expectFields(std::size_t n, bool at_least = false) const;
 
-  /// Finite floating-point number in column i.
-  double number(std::size_t i) const;
+  enum class NonFinite { kReject, kAccept };
+  /// Floating-point number in column i; finite unless kAccept (a sensor reading that a
+  /// consumer screens itself, e.g. the estimator's IMU fault handling; text that is no number
+  /// is rejected either way).
+  double number(std::size_t i, NonFinite non_finite = NonFinite::kReject) const;
   /// Integer in column i (e.g. an EuRoC nanosecond time stamp).
   std::int64_t integer(std::size_t i) const;
   /// Decimal seconds in column i, converted exactly to nanoseconds.

@@ -80,7 +80,11 @@ const std::set<std::string>& readKeys() {
                                              "flow_back_max_error",
                                              "shi_tomasi_quality",
                                              "stereo_epipolar_threshold",
-                                             "equalize"};
+                                             "equalize",
+                                             "acc_max",
+                                             "gyr_max",
+                                             "imu_max_gap_periods",
+                                             "imu_max_bridged_gap"};
   return keys;
 }
 
@@ -246,6 +250,11 @@ VinsConfig readVinsConfig(const std::filesystem::path& path, const VinsConfigOpt
   e.td = yaml.getDouble("td");
   e.window_size = yaml.getInt("window_size", e.window_size);
   e.solver_threads = yaml.getInt("solver_threads", e.solver_threads);
+  // IMU fault handling (EstimatorImuFaultConfig): sensor range [m/s^2, rad/s] and gap policy [s].
+  e.imu_faults.accel_range = yaml.getDouble("acc_max", e.imu_faults.accel_range);
+  e.imu_faults.gyro_range = yaml.getDouble("gyr_max", e.imu_faults.gyro_range);
+  e.imu_faults.max_gap_periods = yaml.getDouble("imu_max_gap_periods", e.imu_faults.max_gap_periods);
+  e.imu_faults.max_bridged_gap_s = yaml.getDouble("imu_max_bridged_gap", e.imu_faults.max_bridged_gap_s);
   // One virtual focal length for the front end's thresholds and the estimator's pixel units.
   f.virtual_focal_px = e.focal_length;
 

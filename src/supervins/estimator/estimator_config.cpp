@@ -111,6 +111,14 @@ void EstimatorConfig::validate(const std::string& source) const {
   requirePositive(source, "failure.max_translation_jump", failure.max_translation_jump);
   requirePositive(source, "failure.max_vertical_jump", failure.max_vertical_jump);
   requirePositive(source, "failure.max_rotation_jump_deg", failure.max_rotation_jump_deg);
+  requirePositive(source, "failure.max_dead_reckoning_s", failure.max_dead_reckoning_s);
+  requirePositive(source, "failure.max_speed", failure.max_speed);
+  requirePositive(source, "acc_max", imu_faults.accel_range);
+  requirePositive(source, "gyr_max", imu_faults.gyro_range);
+  if (!(imu_faults.max_gap_periods >= 2.0 && imu_faults.max_gap_periods <= 1000.0))
+    throw ConfigError(source, "imu_max_gap_periods",
+                      fmt::format("must be between 2 and 1000 sample periods, got {}", imu_faults.max_gap_periods));
+  requireNonNegative(source, "imu_max_bridged_gap", imu_faults.max_bridged_gap_s);
 }
 
 }  // namespace supervins

@@ -4,6 +4,7 @@
 // it directly. `validate()` rejects values the estimator cannot work with, naming the key.
 
 #include <array>
+#include <cmath>
 #include <string>
 
 #include <Eigen/Core>
@@ -81,6 +82,34 @@ struct EstimatorFailureConfig {
   double max_vertical_jump = 1.0;
   /// Largest plausible change of the newest orientation between two solves [deg] (VINS: 50).
   double max_rotation_jump_deg = 50.0;
+  /// While re-initialising, the output is the last good state carried by the IMU alone for at
+  /// most this long [s] (a MEMS IMU's position error grows with t^2: ~0.2 m after 2 s at a
+  /// 0.1 m/s^2 bias); after that the position is held. Either way those poses are flagged lost.
+  double max_dead_reckoning_s = 2.0;
+  /// A state faster than this [m/s] is not plausible (a diverged solve or broken IMU data): it
+  /// is a failure, and a dead-reckoned state this fast is not used to anchor the next window.
+  double max_speed = 50.0;
+};
+
+/// What the estimator does with IMU data that a working sensor cannot produce: holes in the
+/// stream (dropped samples, a driver hiccup), readings beyond the sensor's range and samples
+/// out of time order. Rejected samples are dropped and counted (EstimatorFaultCounts); the hole
+/// they leave is treated like any other.
+struct EstimatorImuFaultConfig {
+  /// A reading beyond these magnitudes is not physical for the sensor and is dropped. Defaults
+  /// cover the common MEMS full scales (EuRoC's ADIS16448: 18 g / 1000 deg/s; most drone and
+  /// phone IMUs: 16 g / 2000 deg/s), so that only broken data is dropped.
+  double accel_range = 20.0 * 9.81;      ///< `acc_max` [m/s^2]
+  double gyro_range = 2000.0 * M_PI / 180.0;  ///< `gyr_max` [rad/s]
+  /// Two consecutive samples farther apart than this many nominal sample periods (the median of
+  /// the first intervals of the stream) leave a gap: the pre-integration across it is not used.
+  /// At 200 Hz, 5 periods are 25 ms; a single dropped sample (2 periods) is interpolated over.
+  double max_gap_periods = 5.0;
+  /// Gaps up to this long [s] are bridged while tracking: the frames across the gap get no IMU
+  /// factor between them, their poses come from PnP on the window's landmarks and the window's
+  /// other IMU factors carry velocity, gravity and biases. Longer gaps, and any gap while
+  /// initialising, restart the estimator (the IMU chain of the window is broken).
+  double max_bridged_gap_s = 2.0;
 };
 
 struct EstimatorConfig {
@@ -154,6 +183,7 @@ struct EstimatorConfig {
   // --- initialisation and failure ------------------------------------------------------------
   EstimatorInitConfig init;
   EstimatorFailureConfig failure;
+  EstimatorImuFaultConfig imu_faults;
 
   /// Fill EstimatorUpdate::window every frame (poses and landmarks of the window keyframes, for
   /// loop closure). Costs a copy of the window per frame.

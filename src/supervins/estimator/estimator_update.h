@@ -52,6 +52,17 @@ struct EstimatorTimings {
   double total_ms = 0.0;           ///< the whole addFeatureFrame call
 };
 
+/// Sensor faults the estimator met since it was constructed (running totals).
+struct EstimatorFaultCounts {
+  int imu_non_finite = 0;     ///< IMU samples dropped: NaN or inf reading
+  int imu_out_of_range = 0;   ///< IMU samples dropped: beyond acc_max / gyr_max
+  int imu_out_of_order = 0;   ///< IMU samples dropped: time stamp not after the previous one
+  int imu_gaps_bridged = 0;   ///< IMU gaps crossed while tracking (no IMU factor across them)
+  int imu_gap_restarts = 0;   ///< IMU gaps that restarted the estimator (too long, or while initialising)
+  double longest_imu_gap_s = 0.0;
+  int frames_without_imu = 0;  ///< frames before the first IMU sample (not used)
+};
+
 struct EstimatorUpdate {
   /// Camera time stamp of the frame this update is for.
   TimestampNs t = 0;
@@ -80,6 +91,7 @@ struct EstimatorUpdate {
   int num_features = 0;
   int solver_iterations = 0;
   EstimatorTimings timings;
+  EstimatorFaultCounts faults;
 
   /// The window's keyframes, oldest first (filled when EstimatorConfig::report_window).
   std::vector<WindowKeyframe> window;

@@ -1,5 +1,7 @@
 #include "supervins/estimator/imu_buffer.h"
 
+#include <algorithm>
+
 #include <fmt/format.h>
 
 #include "supervins/common/error.h"
@@ -42,6 +44,21 @@ void ImuBuffer::integrate(TimestampNs from, TimestampNs to, ImuPreintegration& p
     pre.integrate(toSeconds(to - previous), end.accel, end.gyro);
   }
   dropBefore(to);
+}
+
+TimestampNs ImuBuffer::longestHole(TimestampNs from, TimestampNs to) const {
+  if (to <= from) return 0;
+  if (samples_.empty()) return to - from;
+  TimestampNs hole = 0;
+  if (samples_.front().t > from) hole = std::min(samples_.front().t, to) - from;
+  for (std::size_t i = 1; i < samples_.size(); ++i) {
+    const TimestampNs a = samples_[i - 1].t, b = samples_[i].t;
+    if (b <= from) continue;
+    if (a >= to) break;
+    hole = std::max(hole, b - a);
+  }
+  if (samples_.back().t < to) hole = std::max(hole, to - std::max(samples_.back().t, from));
+  return hole;
 }
 
 bool ImuBuffer::meanAccel(TimestampNs t, TimestampNs window, Eigen::Vector3d& mean) const {

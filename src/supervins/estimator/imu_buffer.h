@@ -26,6 +26,12 @@ class ImuBuffer {
   /// must be the one at `from`; keeps only what is needed after `to`.
   void integrate(TimestampNs from, TimestampNs to, ImuPreintegration& pre);
 
+  /// The longest stretch of (from, to] that no pair of consecutive samples brackets closely:
+  /// the largest spacing of consecutive samples overlapping the interval, or how much of it lies
+  /// before the first or after the last sample held. An interval inside one gap gets the gap's
+  /// whole length. 0 for an empty interval.
+  TimestampNs longestHole(TimestampNs from, TimestampNs to) const;
+
   /// Mean accelerometer reading over (t - window, t]; false when there is none.
   bool meanAccel(TimestampNs t, TimestampNs window, Eigen::Vector3d& mean) const;
 

@@ -1,5 +1,6 @@
 #include "supervins/estimator/sliding_window_estimator.h"
 
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
@@ -87,6 +88,7 @@ struct SlidingWindowEstimator::Impl {
     Ba.assign(capacity, Vector3d::Zero());
     Bg.assign(capacity, Vector3d::Zero());
     for (int k = 0; k < capacity; ++k) pre.push_back(std::make_unique<ImuPreintegration>());
+    imu_ok.assign(capacity, 1);
     para_pose.resize(capacity);
     para_speed_bias.resize(capacity);
     for (int c2 = 0; c2 < 2; ++c2) {
@@ -115,6 +117,9 @@ struct SlidingWindowEstimator::Impl {
   /// pre[k]: the interval from the frame before slot k to slot k (pre[0] is the interval that
   /// led to the oldest frame and is not used by the window).
   std::vector<std::unique_ptr<ImuPreintegration>> pre;
+  /// imu_ok[k]: pre[k] integrates real samples; false when the interval crosses an IMU gap
+  /// (bridged: no IMU factor between slots k - 1 and k).
+  std::vector<char> imu_ok;
   FeatureManager features;
   std::array<Vector3d, 2> t_bc;
   std::array<Quaterniond, 2> q_bc;
@@ -138,6 +143,13 @@ struct SlidingWindowEstimator::Impl {
   TimestampNs previous_frame_t = 0;
   TimestampNs previous_imu_t = 0;
   ImuSample previous_reading;
+  // Screening of the incoming samples (addImu).
+  bool have_imu_sample = false;
+  TimestampNs first_imu_t = 0, last_imu_t = 0;
+  std::vector<TimestampNs> first_intervals;  // the stream's first sample spacings: its nominal period
+  TimestampNs gap_threshold = fromSeconds(0.05);
+  EstimatorFaultCounts faults;
+  bool previous_interval_in_gap = false;
 
   // ---- status ----
   Stage stage = Stage::kInitialising;
@@ -156,6 +168,7 @@ struct SlidingWindowEstimator::Impl {
   // Scratch buffers reused across frames.
   std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>> corr;
   std::vector<SfmTrack> sfm_tracks;
+  std::vector<char> touched;
 
   WindowGeometry geometry() const {
     WindowGeometry g;
@@ -170,6 +183,7 @@ struct SlidingWindowEstimator::Impl {
 
   void resetWindow() {
     count = 0;
+    std::fill(imu_ok.begin(), imu_ok.end(), 1);
     features.clear();
     prior = MarginalizationPrior{};
     stage = Stage::kInitialising;
@@ -181,6 +195,9 @@ struct SlidingWindowEstimator::Impl {
   void resetAll() {
     resetWindow();
     imu.clear();
+    have_imu_sample = false;
+    first_intervals.clear();
+    gap_threshold = fromSeconds(0.05);
     have_previous_frame = false;
     ever_initialised = false;
     reinitialising = false;
@@ -192,6 +209,43 @@ struct SlidingWindowEstimator::Impl {
       q_bc[c] = Quaterniond(config.T_body_cam[c].linear()).normalized();
     }
     td = config.td;
+  }
+
+  // ---- IMU screening -------------------------------------------------------------------
+
+  /// Drops what no working IMU produces (and counts it); the hole a dropped sample leaves is
+  /// handled like any gap in the stream.
+  void screenImu(const ImuSample& s) {
+    if (!s.accel.allFinite() || !s.gyro.allFinite()) {
+      ++faults.imu_non_finite;
+      return;
+    }
+    if (s.accel.cwiseAbs().maxCoeff() > config.imu_faults.accel_range ||
+        s.gyro.cwiseAbs().maxCoeff() > config.imu_faults.gyro_range) {
+      ++faults.imu_out_of_range;
+      return;
+    }
+    if (have_imu_sample && s.t <= last_imu_t) {
+      ++faults.imu_out_of_order;
+      return;
+    }
+    if (have_imu_sample && first_intervals.size() < 32) {
+      first_intervals.push_back(s.t - last_imu_t);
+      std::vector<TimestampNs> sorted = first_intervals;
+      std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+      gap_threshold = static_cast<TimestampNs>(config.imu_faults.max_gap_periods *
+                                                static_cast<double>(sorted[sorted.size() / 2]));
+    }
+    if (!have_imu_sample) first_imu_t = s.t;
+    have_imu_sample = true;
+    last_imu_t = s.t;
+    imu.add(s);
+  }
+
+  bool plausible(const BodyState& s) const {
+    constexpr double kFarthest = 1e6;  // [m] no odometry run leaves a 1000 km radius
+    return s.P.allFinite() && s.Q.coeffs().allFinite() && s.V.allFinite() && s.P.norm() < kFarthest &&
+           s.V.norm() <= config.failure.max_speed;
   }
 
   // ---- state <-> parameter blocks -------------------------------------------------------
@@ -308,11 +362,19 @@ struct SlidingWindowEstimator::Impl {
 
     if (!prior.empty()) problem.AddResidualBlock(new MarginalizationFactor(&prior), nullptr, prior.blocks());
     if (config.use_imu) {
+      // Speed and biases of a slot that no IMU factor or prior touches (both its intervals
+      // crossed a gap) have nothing to fix them: held at their prediction.
+      touched.assign(count, 0);
       for (int j = 1; j < count; ++j) {
-        // An interval longer than 10 s (a long gap) is not a usable pre-integration.
-        if (pre[j]->sumDt() > 10.0) continue;
+        // An interval across an IMU gap (or longer than 10 s) is not a usable pre-integration.
+        if (!imu_ok[j] || pre[j]->sumDt() > 10.0) continue;
         problem.AddResidualBlock(new ImuFactor(pre[j].get(), gravity), nullptr, para_pose[j - 1].data(),
                                  para_speed_bias[j - 1].data(), para_pose[j].data(), para_speed_bias[j].data());
+        touched[j - 1] = touched[j] = 1;
+      }
+      for (int k = 0; k < count; ++k) {
+        if (!touched[k] && !prior.contains(para_speed_bias[k].data()))
+          problem.SetParameterBlockConstant(para_speed_bias[k].data());
       }
     }
     for (double& lambda : para_lambda) problem.AddParameterBlock(&lambda, 1);
@@ -378,7 +440,7 @@ struct SlidingWindowEstimator::Impl {
         }
         marginalizer.addFactor(std::make_unique<MarginalizationFactor>(&prior), nullptr, prior.blocks(), drop);
       }
-      if (config.use_imu && count > 1 && pre[1]->sumDt() <= 10.0) {
+      if (config.use_imu && count > 1 && imu_ok[1] && pre[1]->sumDt() <= 10.0) {
         marginalizer.addFactor(
             std::make_unique<ImuFactor>(pre[1].get(), gravity), nullptr,
             {para_pose[0].data(), para_speed_bias[0].data(), para_pose[1].data(), para_speed_bias[1].data()}, {0, 1});
@@ -448,11 +510,13 @@ struct SlidingWindowEstimator::Impl {
         Ba[k] = Ba[k + 1];
         Bg[k] = Bg[k + 1];
         std::swap(pre[k], pre[k + 1]);
+        imu_ok[k] = imu_ok[k + 1];
       }
     } else {
       const int newest = count - 1;
       features.removeSecondNewest(newest, geometry());
       pre[newest - 1]->append(*pre[newest]);
+      imu_ok[newest - 1] = imu_ok[newest - 1] && imu_ok[newest];
       t[newest - 1] = t[newest];
       P[newest - 1] = P[newest];
       Q[newest - 1] = Q[newest];
@@ -696,6 +760,9 @@ struct SlidingWindowEstimator::Impl {
       }
     }
     if (!P[k].allFinite() || !Q[k].coeffs().allFinite() || !V[k].allFinite()) return "non-finite state";
+    if (config.use_imu && V[k].norm() > f.max_speed) {
+      return fmt::format("speed {:.1f} m/s > failure.max_speed {:.1f}", V[k].norm(), f.max_speed);
+    }
     if (have_last_output) {
       const double jump = (P[k] - last_output.P).norm();
       if (jump > f.max_translation_jump) {
@@ -713,13 +780,24 @@ struct SlidingWindowEstimator::Impl {
     return {};
   }
 
-  void enterFailure(const std::string& reason, TimestampNs now, int k) {
-    // The last good output, carried over this frame's interval by the IMU.
+  /// `interval`: the pre-integration from the last output to now, or nullptr when there is
+  /// none (an IMU gap): the last good state is then carried at constant velocity.
+  void enterFailure(const std::string& reason, TimestampNs now, const ImuPreintegration* interval) {
     if (have_last_output) {
       dead_reckoning = last_output;
-      if (config.use_imu) propagate(dead_reckoning, *pre[k], gravity);
-    } else {
+      if (config.use_imu && interval != nullptr) {
+        propagate(dead_reckoning, *interval, gravity);
+      } else {
+        dead_reckoning.P += dead_reckoning.V * toSeconds(now - last_output.t);
+      }
+    } else if (count > 0) {
+      const int k = count - 1;
       dead_reckoning = BodyState{now, P[k], Q[k], V[k], Ba[k], Bg[k]};
+    }
+    // Never carry on from a state no vehicle can be in (a diverged solve): hold the last good one.
+    if (!plausible(dead_reckoning) && have_last_output) {
+      dead_reckoning = last_output;
+      dead_reckoning.V.setZero();
     }
     dead_reckoning.t = now;
     const bool biases_sane = dead_reckoning.Ba.norm() <= config.failure.max_accel_bias &&
@@ -753,6 +831,7 @@ struct SlidingWindowEstimator::Impl {
   }
 
   void fillOutput(EstimatorUpdate& u, int k) {
+    u.faults = faults;
     u.status = stage == Stage::kTracking ? EstimatorStatus::kTracking
                : reinitialising          ? EstimatorStatus::kReinitialising
                                          : EstimatorStatus::kInitialising;
@@ -821,18 +900,58 @@ struct SlidingWindowEstimator::Impl {
       }
     }
 
-    if (config.use_imu && imu.empty()) {
+    const TimestampNs t_imu = frame.t + fromSeconds(td);
+    // A frame before the IMU stream starts has nothing to tie it to the others (holding the
+    // first reading would claim the body stood still).
+    if (config.use_imu && (imu.empty() || t_imu < first_imu_t)) {
+      ++faults.frames_without_imu;
       u.event = "waiting for IMU samples";
       u.status = reinitialising ? EstimatorStatus::kReinitialising : EstimatorStatus::kInitialising;
+      u.faults = faults;
       u.timings.total_ms = millisecondsSince(start);
       return;
     }
 
+    // 0. A hole in the IMU stream since the previous frame: bridge it (tracking, short) or
+    //    restart the window.
+    bool imu_interval_ok = true;
+    if (config.use_imu && have_previous_frame) {
+      const TimestampNs hole = imu.longestHole(previous_imu_t, t_imu);
+      if (hole > gap_threshold) {
+        imu_interval_ok = false;
+        const double hole_s = toSeconds(hole);
+        faults.longest_imu_gap_s = std::max(faults.longest_imu_gap_s, hole_s);
+        // Frames that arrived during one hole all have intervals in it: count the hole once.
+        const bool new_gap = !previous_interval_in_gap;
+        if (stage == Stage::kTracking && count > 0 && hole_s <= config.imu_faults.max_bridged_gap_s) {
+          faults.imu_gaps_bridged += new_gap ? 1 : 0;
+          event = fmt::format("IMU gap of {:.0f} ms bridged (no IMU factor across it; pose from the landmarks)",
+                              hole_s * 1e3);
+        } else if (stage == Stage::kTracking) {
+          faults.imu_gap_restarts += new_gap ? 1 : 0;
+          enterFailure(fmt::format("IMU gap of {:.2f} s (longer than imu_max_bridged_gap {:.2f} s)", hole_s,
+                                   config.imu_faults.max_bridged_gap_s),
+                       frame.t, nullptr);
+        } else {
+          // The window being initialised needs an unbroken IMU chain: start it again here.
+          if (count > 0 && new_gap) ++faults.imu_gap_restarts;
+          if (reinitialising) {
+            dead_reckoning.P += dead_reckoning.V * toSeconds(frame.t - dead_reckoning.t);
+            dead_reckoning.t = frame.t;
+          }
+          resetWindow();
+          event = fmt::format("IMU gap of {:.2f} s while initialising: window restarted", hole_s);
+        }
+      }
+    }
+
+    if (config.use_imu && have_previous_frame) previous_interval_in_gap = !imu_interval_ok;
+
     // 1. Pre-integrate up to this frame and predict its state.
     const auto t_pre = Clock::now();
-    const TimestampNs t_imu = frame.t + fromSeconds(td);
     const int k = count;
     t[k] = frame.t;
+    imu_ok[k] = imu_interval_ok ? 1 : 0;
     if (config.use_imu) {
       const Vector3d ba = k > 0 ? Ba[k - 1] : initial_ba;
       const Vector3d bg = k > 0 ? Bg[k - 1] : initial_bg;
@@ -848,13 +967,20 @@ struct SlidingWindowEstimator::Impl {
       if (k > 0) {
         BodyState s{t[k - 1], P[k - 1], Q[k - 1], V[k - 1], Ba[k - 1], Bg[k - 1]};
         propagate(s, *pre[k], gravity);
-        P[k] = s.P;
+        P[k] = imu_interval_ok ? s.P : Vector3d(P[k - 1] + V[k - 1] * toSeconds(t[k] - t[k - 1]));
         Q[k] = s.Q;
-        V[k] = s.V;
+        V[k] = imu_interval_ok ? s.V : V[k - 1];
         Ba[k] = s.Ba;
         Bg[k] = s.Bg;
       }
-      if (reinitialising && have_previous_frame && pre[k]->sumDt() > 0.0) propagate(dead_reckoning, *pre[k], gravity);
+      if (reinitialising && have_previous_frame && pre[k]->sumDt() > 0.0 && imu_interval_ok) {
+        if (toSeconds(frame.t - failure_t) <= config.failure.max_dead_reckoning_s) {
+          propagate(dead_reckoning, *pre[k], gravity);
+        } else {
+          dead_reckoning.V.setZero();  // held: the IMU alone has drifted too far to be worth following
+        }
+        dead_reckoning.t = frame.t;
+      }
     } else if (k > 0) {
       P[k] = P[k - 1];
       Q[k] = Q[k - 1];
@@ -862,7 +988,7 @@ struct SlidingWindowEstimator::Impl {
     if (k == 0) {
       // The first frame of a window: from the dead-reckoned state when recovering, else at the
       // origin, gravity aligned with zero yaw.
-      if (reinitialising) {
+      if (reinitialising && plausible(dead_reckoning)) {
         P[0] = dead_reckoning.P;
         Q[0] = dead_reckoning.Q;
         V[0] = dead_reckoning.V;
@@ -924,22 +1050,29 @@ struct SlidingWindowEstimator::Impl {
         features.removeOutliers(geometry());
         if (reinitialising) {
           // Continue the output trajectory from where dead reckoning got to (after the solve, so
-          // that the frame reported now is the one anchored).
-          anchorTo(k, dead_reckoning);
-          event +=
-              fmt::format("; re-initialised {:.2f} s after the failure, anchored to the IMU-propagated last good pose",
-                          toSeconds(frame.t - failure_t));
+          // that the frame reported now is the one anchored); from the last good pose if the
+          // dead reckoning is not a state a vehicle can be in.
+          const bool dr_ok = plausible(dead_reckoning);
+          if (dr_ok || have_last_output) anchorTo(k, dr_ok ? dead_reckoning : last_output);
+          event += fmt::format("; re-initialised {:.2f} s after the failure, anchored to the {}",
+                               toSeconds(frame.t - failure_t),
+                               dr_ok ? "IMU-propagated last good pose" : "last good pose (dead reckoning implausible)");
           reinitialising = false;
         }
       }
     } else {
-      if (!config.use_imu) poseByPnP(k);
+      if (!config.use_imu || !imu_interval_ok) {
+        if (poseByPnP(k) && !imu_interval_ok && k > 0) {
+          const double dt = toSeconds(t[k] - t[k - 1]);
+          if (dt > 0.0) V[k] = (P[k] - P[k - 1]) / dt;
+        }
+      }
       features.triangulate(geometry());
       u.timings.optimisation_ms = optimise(keep_previous && window_full);
       u.solver_iterations = last_iterations;
       const std::string failure = detectFailure(k);
       if (!failure.empty()) {
-        enterFailure(failure, frame.t, k);
+        enterFailure(failure, frame.t, pre[k].get());
         fillOutput(u, k);
         u.event = event;
         u.window.clear();
@@ -973,7 +1106,7 @@ SlidingWindowEstimator::SlidingWindowEstimator(SlidingWindowEstimator&&) noexcep
 SlidingWindowEstimator& SlidingWindowEstimator::operator=(SlidingWindowEstimator&&) noexcept = default;
 
 void SlidingWindowEstimator::addImu(const ImuSample& sample) {
-  if (impl_->config.use_imu) impl_->imu.add(sample);
+  if (impl_->config.use_imu) impl_->screenImu(sample);
 }
 
 EstimatorUpdate SlidingWindowEstimator::addFeatureFrame(const FeatureFrame& frame) {

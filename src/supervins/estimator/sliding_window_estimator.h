@@ -27,8 +27,10 @@ class SlidingWindowEstimator {
   SlidingWindowEstimator(const SlidingWindowEstimator&) = delete;
   SlidingWindowEstimator& operator=(const SlidingWindowEstimator&) = delete;
 
-  /// IMU samples must come in strictly increasing time order and be finite; otherwise throws
-  /// InputError. Feed every sample up to (at least) a frame's time stamp + td before that frame:
+  /// A sample that no working IMU produces (non-finite, beyond acc_max / gyr_max, or not after
+  /// the previous one) is dropped and counted in EstimatorUpdate::faults; the hole it leaves is
+  /// treated like any gap in the stream (EstimatorImuFaultConfig). Feed every sample up to (at
+  /// least) a frame's time stamp + td before that frame:
   /// the estimator integrates up to the frame time, interpolating between the two samples
   /// around it, and holds the last sample when the stream ends early. Ignored when use_imu is
   /// false.

@@ -38,12 +38,12 @@ struct ListedImage {
   fs::path path;
 };
 
-std::vector<ListedImage> readImageList(const fs::path& sensor_folder) {
+std::vector<ListedImage> readImageList(const fs::path& sensor_folder, std::size_t& missing) {
   requireFolder(sensor_folder);
   requireFolder(sensor_folder / "data");
   TextRowReader rows(sensor_folder / "data.csv");
   std::vector<ListedImage> images;
-  std::size_t missing = 0;
+  missing = 0;
   std::error_code ec;
   TimestampNs previous = 0;
   bool first = true;
@@ -80,8 +80,11 @@ std::vector<ImuSample> readImu(const fs::path& folder) {
     if (!samples.empty() && s.t == samples.back().t) rows.fail(fmt::format("duplicate time stamp {}", s.t));
     if (!samples.empty() && s.t < samples.back().t)
       rows.fail(fmt::format("time stamp {} is earlier than the previous line's {}", s.t, samples.back().t));
-    s.gyro = {rows.number(1), rows.number(2), rows.number(3)};
-    s.accel = {rows.number(4), rows.number(5), rows.number(6)};
+    // A NaN or inf reading is a sensor fault, not a malformed file: the estimator drops such
+    // samples and counts them (EstimatorFaultCounts), as it would on a live stream.
+    constexpr auto kAny = TextRowReader::NonFinite::kAccept;
+    s.gyro = {rows.number(1, kAny), rows.number(2, kAny), rows.number(3, kAny)};
+    s.accel = {rows.number(4, kAny), rows.number(5, kAny), rows.number(6, kAny)};
     samples.push_back(s);
   }
   if (samples.empty()) throw InputError(rows.path(), 0, "no IMU samples");
@@ -93,14 +96,16 @@ std::vector<ImuSample> readImu(const fs::path& folder) {
 EurocDataset::EurocDataset(const fs::path& root, const EurocDatasetOptions& options) : mav0_(findMav0(root)) {
   requireFolder(mav0_ / "cam0");
   cam0_ = readCameraSensorYaml(mav0_ / "cam0" / "sensor.yaml");
-  const auto left = readImageList(mav0_ / "cam0");
+  const auto left = readImageList(mav0_ / "cam0", missing_images_);
   if (left.empty()) throw InputError((mav0_ / "cam0" / "data.csv").string(), 0, "no frames with an image file");
 
   std::error_code ec;
   std::vector<ListedImage> right;
   if (options.use_cam1 && fs::is_directory(mav0_ / "cam1", ec)) {
     cam1_ = readCameraSensorYaml(mav0_ / "cam1" / "sensor.yaml");
-    right = readImageList(mav0_ / "cam1");
+    std::size_t missing_right = 0;
+    right = readImageList(mav0_ / "cam1", missing_right);
+    missing_images_ += missing_right;
   }
 
   frames_.reserve(left.size());
@@ -154,17 +159,49 @@ EurocDataset::EurocDataset(const fs::path& root, const EurocDatasetOptions& opti
   }
 }
 
-cv::Mat EurocDataset::loadImage(const fs::path& path, const CameraCalibration& calibration) const {
+const char* toString(ImageFault fault) {
+  switch (fault) {
+    case ImageFault::kNone:
+      return "ok";
+    case ImageFault::kUndecodable:
+      return "undecodable";
+    case ImageFault::kNot8Bit:
+      return "not_8bit";
+    case ImageFault::kWrongSize:
+      return "wrong_size";
+  }
+  return "unknown";
+}
+
+LoadedImage EurocDataset::tryLoadImage(const fs::path& path, const CameraCalibration& calibration) const {
+  LoadedImage out;
   cv::Mat image = cv::imread(path.string(), cv::IMREAD_UNCHANGED);
-  if (image.empty()) throw InputError(path.string(), 0, "cannot decode image");
-  if (image.depth() != CV_8U) throw InputError(path.string(), 0, "expected an 8-bit image");
+  if (image.empty()) {
+    out.fault = ImageFault::kUndecodable;
+    out.message = "cannot decode image";
+    return out;
+  }
+  if (image.depth() != CV_8U) {
+    out.fault = ImageFault::kNot8Bit;
+    out.message = "expected an 8-bit image";
+    return out;
+  }
   if (image.channels() == 3) cv::cvtColor(image, image, cv::COLOR_BGR2GRAY);
   if (image.channels() == 4) cv::cvtColor(image, image, cv::COLOR_BGRA2GRAY);
-  if (image.cols != calibration.width || image.rows != calibration.height)
-    throw InputError(path.string(), 0,
-                     fmt::format("image is {}x{}, but sensor.yaml gives resolution {}x{}", image.cols, image.rows,
-                                 calibration.width, calibration.height));
-  return image;
+  if (image.cols != calibration.width || image.rows != calibration.height) {
+    out.fault = ImageFault::kWrongSize;
+    out.message = fmt::format("image is {}x{}, but sensor.yaml gives resolution {}x{}", image.cols, image.rows,
+                              calibration.width, calibration.height);
+    return out;
+  }
+  out.image = std::move(image);
+  return out;
+}
+
+cv::Mat EurocDataset::loadImage(const fs::path& path, const CameraCalibration& calibration) const {
+  LoadedImage loaded = tryLoadImage(path, calibration);
+  if (loaded.fault != ImageFault::kNone) throw InputError(path.string(), 0, loaded.message);
+  return std::move(loaded.image);
 }
 
 std::optional<SensorEvent> EurocDataset::Stream::next() {

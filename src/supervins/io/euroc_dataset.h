@@ -9,6 +9,7 @@
 
 #include <filesystem>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include <opencv2/core.hpp>
@@ -30,6 +31,16 @@ struct EurocDatasetOptions {
   bool require_imu = true;
 };
 
+/// Why an image could not be used (EurocDataset::tryLoadImage).
+enum class ImageFault { kNone, kUndecodable, kNot8Bit, kWrongSize };
+const char* toString(ImageFault fault);
+
+struct LoadedImage {
+  cv::Mat image;  ///< grey, 8-bit, the calibration's size; empty when `fault` is set
+  ImageFault fault = ImageFault::kNone;
+  std::string message;  ///< what is wrong with the file, for the log
+};
+
 class EurocDataset {
  public:
   /// `root` is the folder that holds mav0/ (or mav0 itself). Throws InputError/ConfigError.
@@ -43,12 +54,16 @@ class EurocDataset {
 
   const std::vector<CameraFrameRef>& frames() const { return frames_; }
   const std::vector<ImuSample>& imu() const { return imu_; }
+  /// Frames listed in cam0/cam1 data.csv whose image file is missing (skipped).
+  std::size_t missingImages() const { return missing_images_; }
   /// Ground truth in the body (IMU) frame, when the dataset has it.
   const std::optional<std::vector<GroundTruthState>>& groundTruth() const { return ground_truth_; }
 
   /// Decodes a grey image and checks it against the calibration's resolution. Throws InputError
   /// naming the file when it cannot be decoded or has the wrong size.
   cv::Mat loadImage(const std::filesystem::path& path, const CameraCalibration& calibration) const;
+  /// The same without throwing: a run skips a bad frame as it skips a missing one.
+  LoadedImage tryLoadImage(const std::filesystem::path& path, const CameraCalibration& calibration) const;
 
   /// All IMU samples and frames merged in time order; at equal stamps IMU comes first, so that
   /// a consumer has the IMU up to a frame's time when the frame arrives.
@@ -71,6 +86,7 @@ class EurocDataset {
   ImuCalibration imu_calibration_;
   std::vector<CameraFrameRef> frames_;
   std::vector<ImuSample> imu_;
+  std::size_t missing_images_ = 0;
   std::optional<std::vector<GroundTruthState>> ground_truth_;
 };
 

@@ -23,6 +23,7 @@ EstimatorStage::EstimatorStage(const EstimatorConfig& config, const PipelineOpti
       last_progress_(start_) {}
 
 void EstimatorStage::consume(FrontendOutput&& output) {
+  noteSkippedImages(output);
   for (const ImuSample& sample : output.imu) {
     estimator_.addImu(sample);
     last_imu_t_ = sample.t;
@@ -68,12 +69,20 @@ void EstimatorStage::process(PendingFrame& pending) {
   last_landmarks_ = update_.num_tracked_landmarks;
   report(update_);
   if (options_.on_estimator_update) options_.on_estimator_update(update_);
+  if (result_.initialised_t && last_estimated_t_) {
+    const double dt = toSeconds(update_.t - *last_estimated_t_);
+    result_.seconds_since_initialised += dt;
+    if (update_.status != EstimatorStatus::kTracking) result_.lost_seconds += dt;
+  }
+  last_estimated_t_ = update_.t;
   if (update_.has_pose) {
     StampedPose pose = update_.T_world_body;
     pose.t = update_.t;
     result_.trajectory.push_back(pose);
+    result_.trajectory_status.push_back(update_.status);
     if (!result_.initialised_t) result_.initialised_t = update_.t;
   }
+  result_.skipped.imu = update_.faults;
   result_.final_status = update_.status;
   printProgress(false);
 }
@@ -104,6 +113,20 @@ void EstimatorStage::report(const EstimatorUpdate& update) {
   } else if (!update.event.empty()) {
     // Initialisation attempts report on every frame until one succeeds: detail, not news.
     spdlog::debug("t={:.2f} s: {}", t_rel, update.event);
+  }
+}
+
+void EstimatorStage::noteSkippedImages(const FrontendOutput& output) {
+  SkippedInput& s = result_.skipped;
+  s.images_undecodable += static_cast<std::size_t>(output.images_undecodable);
+  s.images_not_8bit += static_cast<std::size_t>(output.images_not_8bit);
+  s.images_wrong_size += static_cast<std::size_t>(output.images_wrong_size);
+  constexpr std::size_t kLogged = 5;
+  for (const std::string& problem : output.image_problems) {
+    if (s.image_problems.size() < kLogged) {
+      spdlog::warn("{}; frame skipped", problem);
+      s.image_problems.push_back(problem);
+    }
   }
 }
 

@@ -34,6 +34,7 @@ class EstimatorStage {
   void process(PendingFrame& pending);
   void report(const EstimatorUpdate& update);
   void noteFrontend(const FrontendOutput& output);
+  void noteSkippedImages(const FrontendOutput& output);
   void printProgress(bool force);
 
   SlidingWindowEstimator estimator_;
@@ -42,6 +43,7 @@ class EstimatorStage {
   bool use_imu_;
   double td_seconds_;
   std::optional<TimestampNs> last_imu_t_;
+  std::optional<TimestampNs> last_estimated_t_;
   std::deque<PendingFrame> pending_;
   EstimatorUpdate update_;
   EstimatorStatus status_ = EstimatorStatus::kInitialising;

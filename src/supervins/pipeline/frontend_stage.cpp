@@ -3,6 +3,10 @@
 #include <cmath>
 #include <stdexcept>
 
+#include <fmt/format.h>
+
+#include "supervins/common/error.h"
+
 namespace supervins {
 
 namespace {
@@ -33,6 +37,35 @@ FrontendStage::FrontendStage(const EurocDataset& dataset, std::vector<CameraCali
   if (!tracker_) throw std::invalid_argument("FrontendStage: a tracker is required");
   if (cameras_.empty() || (stereo_ && cameras_.size() < 2))
     throw std::invalid_argument("FrontendStage: one calibration per camera is required");
+}
+
+bool FrontendStage::load(const std::filesystem::path& path, const CameraCalibration& calibration, cv::Mat& image,
+                         FrontendOutput& out) {
+  LoadedImage loaded = dataset_.tryLoadImage(path, calibration);
+  if (loaded.fault != ImageFault::kNone && !any_image_loaded_ && ++bad_before_first_good_ >= kBadFramesMeaningBadInput) {
+    // Not a fault of a few frames: the calibration or the dataset is wrong. Say so, naming a file.
+    throw InputError(path.string(), 0,
+                     fmt::format("{} (and every image before it: check the dataset and the calibration)",
+                                 loaded.message));
+  }
+  switch (loaded.fault) {
+    case ImageFault::kNone:
+      image = std::move(loaded.image);
+      any_image_loaded_ = true;
+      return true;
+    case ImageFault::kUndecodable:
+      ++out.images_undecodable;
+      break;
+    case ImageFault::kNot8Bit:
+      ++out.images_not_8bit;
+      break;
+    case ImageFault::kWrongSize:
+      ++out.images_wrong_size;
+      break;
+  }
+  constexpr std::size_t kProblemsKept = 5;
+  if (out.image_problems.size() < kProblemsKept) out.image_problems.push_back(path.string() + ": " + loaded.message);
+  return false;
 }
 
 std::optional<FrontendOutput> FrontendStage::next() {
@@ -67,8 +100,10 @@ std::optional<FrontendOutput> FrontendStage::next() {
     out.started = std::chrono::steady_clock::now();
     StereoImages images;
     images.t = ref.t;
-    images.left = dataset_.loadImage(ref.left, cameras_[0]);
-    if (stereo_ && ref.right) images.right = dataset_.loadImage(*ref.right, cameras_[1]);
+    // A frame with an image that cannot be used is skipped, like a frame whose file is missing;
+    // its IMU samples go on with the next frame.
+    if (!load(ref.left, cameras_[0], images.left, out)) continue;
+    if (stereo_ && ref.right && !load(*ref.right, cameras_[1], images.right, out)) continue;
     out.image_load_ms = millisecondsSince(out.started);
 
     const auto track_start = std::chrono::steady_clock::now();

@@ -7,6 +7,7 @@
 #include <cstddef>
 #include <memory>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "supervins/frontend/feature_tracker.h"
@@ -26,6 +27,10 @@ struct FrontendOutput {
   int num_features = 0;  ///< features in the left image
   double image_load_ms = 0.0;
   double track_ms = 0.0;
+  /// Frames skipped since the previous output because an image could not be used (decoded,
+  /// 8-bit, the calibration's size), by reason; the first few with the file and the problem.
+  int images_undecodable = 0, images_not_8bit = 0, images_wrong_size = 0;
+  std::vector<std::string> image_problems;
   std::chrono::steady_clock::time_point started;
 };
 
@@ -44,6 +49,16 @@ class FrontendStage {
   const FeatureTracker& tracker() const { return *tracker_; }
 
  private:
+  /// Decodes one image into `image`; false (and counted in `out`) when it cannot be used.
+  bool load(const std::filesystem::path& path, const CameraCalibration& calibration, cv::Mat& image,
+            FrontendOutput& out);
+
+  /// Images that cannot be used before any that can: that many is a wrong dataset or
+  /// calibration (an InputError), not a fault of a few frames.
+  static constexpr int kBadFramesMeaningBadInput = 3;
+  bool any_image_loaded_ = false;
+  int bad_before_first_good_ = 0;
+
   const EurocDataset& dataset_;
   std::vector<CameraCalibration> cameras_;
   std::unique_ptr<FeatureTracker> tracker_;

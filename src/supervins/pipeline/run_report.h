@@ -12,6 +12,9 @@ namespace supervins {
 
 std::string formatRunReport(const RunResult& result);
 
+/// Share of the camera time since the first initialisation spent lost (0 when never initialised).
+double lostShare(const RunResult& result);
+
 /// {frames_tracked, frames_estimated, initialised_after_s, failures, ..., timings: {stage:
 /// {count, mean_ms, median_ms, p95_ms, max_ms}}, events: [{t, what, failure}]}.
 nlohmann::json runResultToJson(const RunResult& result);

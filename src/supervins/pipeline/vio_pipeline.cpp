@@ -94,6 +94,7 @@ RunResult runVioPipeline(const EurocDataset& dataset, const VinsConfig& config, 
   result.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   result.stereo = stereo;
   result.frontend = options.frontend;
+  result.skipped.images_missing = dataset.missingImages();
   return result;
 }
 

@@ -63,9 +63,27 @@ struct StageTimings {
   TimingSeries latency;          ///< from the start of a frame's image load to its estimate
 };
 
+/// Input a run could not use, and why (the run went on without it).
+struct SkippedInput {
+  std::size_t images_missing = 0;      ///< listed in data.csv, no file (skipped when the dataset opened)
+  std::size_t images_undecodable = 0;  ///< frames skipped: an image that cannot be decoded
+  std::size_t images_not_8bit = 0;     ///< ... an image that is not 8-bit
+  std::size_t images_wrong_size = 0;   ///< ... an image whose size is not the calibration's
+  std::vector<std::string> image_problems;  ///< the first few, with the file
+  EstimatorFaultCounts imu;            ///< IMU samples dropped, gaps bridged or restarted
+};
+
 struct RunResult {
-  /// T_world_body (IMU frame) at each estimated frame's camera time stamp.
+  /// T_world_body (IMU frame) at each estimated frame's camera time stamp: the tracked poses
+  /// and, while re-initialising after a failure, the dead-reckoned ones (trajectory_status).
   Trajectory trajectory;
+  /// The status of each pose of `trajectory`: kTracking or kReinitialising (lost).
+  std::vector<EstimatorStatus> trajectory_status;
+  /// Camera time spent lost (re-initialising) after the first initialisation [s], and the
+  /// camera time from the first initialisation to the last frame [s].
+  double lost_seconds = 0.0;
+  double seconds_since_initialised = 0.0;
+  SkippedInput skipped;
   std::size_t frames_tracked = 0;    ///< camera frames the front end processed
   std::size_t frames_estimated = 0;  ///< frames handed to the estimator (after `freq`)
   std::optional<TimestampNs> first_frame_t;
