@@ -4,14 +4,17 @@
 
 namespace supervins::app {
 
-VinsConfig readDatasetVinsConfig(const EurocDataset& dataset, const std::string& config_path, bool mono, bool stereo) {
+VinsConfig readDatasetVinsConfig(const DatasetSource& dataset, const std::string& config_path, bool mono, bool stereo) {
   VinsConfigOptions options;
   if (mono) options.num_cameras = 1;
   if (stereo) options.num_cameras = 2;
-  options.dataset.source = dataset.root().string();
-  options.dataset.cam0 = dataset.cam0();
-  options.dataset.cam1 = dataset.cam1();
-  options.dataset.imu = dataset.imuCalibration();
+  options.dataset.source = dataset.name();
+  // A plain bag's calibration is the config's own (see openDatasetSource): nothing to fall back on.
+  if (dataset.shipsCalibration()) {
+    options.dataset.cam0 = dataset.cam0();
+    options.dataset.cam1 = dataset.cam1();
+    options.dataset.imu = dataset.imuCalibration();
+  }
   VinsConfig config = readVinsConfig(config_path, options);
   for (const auto& line : config.provenance) spdlog::debug("{}", line);
   for (const auto& key : config.unknown_keys) spdlog::warn("{}: key '{}' is not used (a typo?)", config_path, key);

@@ -37,7 +37,7 @@ void addLoopOptions(CLI::App& cmd, LoopArguments& args) {
   cmd.add_option("--save-map", args.save_map, "Write the pose graph and keyframe database here at the end");
 }
 
-std::unique_ptr<LoopStage> makeLoopStage(const EurocDataset& dataset, const VinsConfig& config,
+std::unique_ptr<LoopStage> makeLoopStage(const DatasetSource& dataset, const VinsConfig& config,
                                          const LoopArguments& args, bool deterministic) {
   LoopStageOptions options;
   options.vocabulary = args.vocabulary;

@@ -27,7 +27,7 @@ struct LoopArguments {
 };
 
 void addLoopOptions(CLI::App& cmd, LoopArguments& args);
-std::unique_ptr<LoopStage> makeLoopStage(const EurocDataset& dataset, const VinsConfig& config,
+std::unique_ptr<LoopStage> makeLoopStage(const DatasetSource& dataset, const VinsConfig& config,
                                          const LoopArguments& args, bool deterministic);
 /// Prints the summary line and writes --out-loop, the events CSV and --save-map.
 /// `tracked`: the run's tracked poses (the ones written to --out), which the loop-corrected

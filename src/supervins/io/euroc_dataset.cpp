@@ -2,11 +2,11 @@
 
 #include <algorithm>
 #include <cstdlib>
+#include <stdexcept>
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 #include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
 
 #include "supervins/common/error.h"
 #include "supervins/common/text_file.h"
@@ -159,59 +159,20 @@ EurocDataset::EurocDataset(const fs::path& root, const EurocDatasetOptions& opti
   }
 }
 
-const char* toString(ImageFault fault) {
-  switch (fault) {
-    case ImageFault::kNone:
-      return "ok";
-    case ImageFault::kUndecodable:
-      return "undecodable";
-    case ImageFault::kNot8Bit:
-      return "not_8bit";
-    case ImageFault::kWrongSize:
-      return "wrong_size";
-  }
-  return "unknown";
+LoadedImage EurocDataset::tryLoadImage(const fs::path& path, const CameraCalibration& calibration) const {
+  return checkGreyImage(cv::imread(path.string(), cv::IMREAD_UNCHANGED), calibration, "sensor.yaml");
 }
 
-LoadedImage EurocDataset::tryLoadImage(const fs::path& path, const CameraCalibration& calibration) const {
-  LoadedImage out;
-  cv::Mat image = cv::imread(path.string(), cv::IMREAD_UNCHANGED);
-  if (image.empty()) {
-    out.fault = ImageFault::kUndecodable;
-    out.message = "cannot decode image";
-    return out;
-  }
-  if (image.depth() != CV_8U) {
-    out.fault = ImageFault::kNot8Bit;
-    out.message = "expected an 8-bit image";
-    return out;
-  }
-  if (image.channels() == 3) cv::cvtColor(image, image, cv::COLOR_BGR2GRAY);
-  if (image.channels() == 4) cv::cvtColor(image, image, cv::COLOR_BGRA2GRAY);
-  if (image.cols != calibration.width || image.rows != calibration.height) {
-    out.fault = ImageFault::kWrongSize;
-    out.message = fmt::format("image is {}x{}, but sensor.yaml gives resolution {}x{}", image.cols, image.rows,
-                              calibration.width, calibration.height);
-    return out;
-  }
-  out.image = std::move(image);
-  return out;
+LoadedImage EurocDataset::tryLoadFrameImage(const CameraFrameRef& frame, int camera,
+                                            const CameraCalibration& calibration) const {
+  if (camera == 1 && !frame.right) throw std::invalid_argument(fmt::format("frame {} has no right image", frame.index));
+  return tryLoadImage(camera == 0 ? frame.left : *frame.right, calibration);
 }
 
 cv::Mat EurocDataset::loadImage(const fs::path& path, const CameraCalibration& calibration) const {
   LoadedImage loaded = tryLoadImage(path, calibration);
   if (loaded.fault != ImageFault::kNone) throw InputError(path.string(), 0, loaded.message);
   return std::move(loaded.image);
-}
-
-std::optional<SensorEvent> EurocDataset::Stream::next() {
-  const auto& imu = dataset_.imu_;
-  const auto& frames = dataset_.frames_;
-  const bool have_imu = imu_index_ < imu.size();
-  const bool have_frame = frame_index_ < frames.size();
-  if (!have_imu && !have_frame) return std::nullopt;
-  if (have_imu && (!have_frame || imu[imu_index_].t <= frames[frame_index_].t)) return imu[imu_index_++];
-  return frames[frame_index_++];
 }
 
 }  // namespace supervins

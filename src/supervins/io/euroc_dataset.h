@@ -14,6 +14,7 @@
 
 #include <opencv2/core.hpp>
 
+#include "supervins/io/dataset_source.h"
 #include "supervins/io/euroc_sensor_yaml.h"
 #include "supervins/io/sensor_data.h"
 #include "supervins/io/trajectory_io.h"
@@ -31,53 +32,33 @@ struct EurocDatasetOptions {
   bool require_imu = true;
 };
 
-/// Why an image could not be used (EurocDataset::tryLoadImage).
-enum class ImageFault { kNone, kUndecodable, kNot8Bit, kWrongSize };
-const char* toString(ImageFault fault);
-
-struct LoadedImage {
-  cv::Mat image;  ///< grey, 8-bit, the calibration's size; empty when `fault` is set
-  ImageFault fault = ImageFault::kNone;
-  std::string message;  ///< what is wrong with the file, for the log
-};
-
-class EurocDataset {
+class EurocDataset : public DatasetSource {
  public:
   /// `root` is the folder that holds mav0/ (or mav0 itself). Throws InputError/ConfigError.
   explicit EurocDataset(const std::filesystem::path& root, const EurocDatasetOptions& options = {});
 
   const std::filesystem::path& root() const { return mav0_; }
-  bool isStereo() const { return cam1_.has_value(); }
-  const CameraCalibration& cam0() const { return cam0_; }
-  const std::optional<CameraCalibration>& cam1() const { return cam1_; }
-  const ImuCalibration& imuCalibration() const { return imu_calibration_; }
+  std::string name() const override { return mav0_.string(); }
+  const CameraCalibration& cam0() const override { return cam0_; }
+  const std::optional<CameraCalibration>& cam1() const override { return cam1_; }
+  const ImuCalibration& imuCalibration() const override { return imu_calibration_; }
+  bool shipsCalibration() const override { return true; }
 
-  const std::vector<CameraFrameRef>& frames() const { return frames_; }
-  const std::vector<ImuSample>& imu() const { return imu_; }
+  const std::vector<CameraFrameRef>& frames() const override { return frames_; }
+  const std::vector<ImuSample>& imu() const override { return imu_; }
   /// Frames listed in cam0/cam1 data.csv whose image file is missing (skipped).
-  std::size_t missingImages() const { return missing_images_; }
+  std::size_t missingImages() const override { return missing_images_; }
   /// Ground truth in the body (IMU) frame, when the dataset has it.
-  const std::optional<std::vector<GroundTruthState>>& groundTruth() const { return ground_truth_; }
+  const std::optional<std::vector<GroundTruthState>>& groundTruth() const override { return ground_truth_; }
 
   /// Decodes a grey image and checks it against the calibration's resolution. Throws InputError
   /// naming the file when it cannot be decoded or has the wrong size.
   cv::Mat loadImage(const std::filesystem::path& path, const CameraCalibration& calibration) const;
   /// The same without throwing: a run skips a bad frame as it skips a missing one.
   LoadedImage tryLoadImage(const std::filesystem::path& path, const CameraCalibration& calibration) const;
-
-  /// All IMU samples and frames merged in time order; at equal stamps IMU comes first, so that
-  /// a consumer has the IMU up to a frame's time when the frame arrives.
-  class Stream {
-   public:
-    explicit Stream(const EurocDataset& dataset) : dataset_(dataset) {}
-    std::optional<SensorEvent> next();
-
-   private:
-    const EurocDataset& dataset_;
-    std::size_t imu_index_ = 0;
-    std::size_t frame_index_ = 0;
-  };
-  Stream stream() const { return Stream(*this); }
+  /// DatasetSource: the frame's left or right image file.
+  LoadedImage tryLoadFrameImage(const CameraFrameRef& frame, int camera,
+                                const CameraCalibration& calibration) const override;
 
  private:
   std::filesystem::path mav0_;

@@ -25,7 +25,7 @@ TimestampNs minPeriod(double freq) {
 
 }  // namespace
 
-FrontendStage::FrontendStage(const EurocDataset& dataset, std::vector<CameraCalibration> cameras,
+FrontendStage::FrontendStage(const DatasetSource& dataset, std::vector<CameraCalibration> cameras,
                              std::unique_ptr<FeatureTracker> tracker, bool stereo, double freq, std::size_t max_frames)
     : dataset_(dataset),
       cameras_(std::move(cameras)),
@@ -39,9 +39,9 @@ FrontendStage::FrontendStage(const EurocDataset& dataset, std::vector<CameraCali
     throw std::invalid_argument("FrontendStage: one calibration per camera is required");
 }
 
-bool FrontendStage::load(const std::filesystem::path& path, const CameraCalibration& calibration, cv::Mat& image,
-                         FrontendOutput& out) {
-  LoadedImage loaded = dataset_.tryLoadImage(path, calibration);
+bool FrontendStage::load(const CameraFrameRef& frame, int camera, cv::Mat& image, FrontendOutput& out) {
+  const std::filesystem::path& path = camera == 0 ? frame.left : *frame.right;
+  LoadedImage loaded = dataset_.tryLoadFrameImage(frame, camera, cameras_[static_cast<std::size_t>(camera)]);
   if (loaded.fault != ImageFault::kNone && !any_image_loaded_ && ++bad_before_first_good_ >= kBadFramesMeaningBadInput) {
     // Not a fault of a few frames: the calibration or the dataset is wrong. Say so, naming a file.
     throw InputError(path.string(), 0,
@@ -102,8 +102,8 @@ std::optional<FrontendOutput> FrontendStage::next() {
     images.t = ref.t;
     // A frame with an image that cannot be used is skipped, like a frame whose file is missing;
     // its IMU samples go on with the next frame.
-    if (!load(ref.left, cameras_[0], images.left, out)) continue;
-    if (stereo_ && ref.right && !load(*ref.right, cameras_[1], images.right, out)) continue;
+    if (!load(ref, 0, images.left, out)) continue;
+    if (stereo_ && ref.right && !load(ref, 1, images.right, out)) continue;
     out.image_load_ms = millisecondsSince(out.started);
 
     const auto track_start = std::chrono::steady_clock::now();

@@ -39,7 +39,7 @@ class FrontendStage {
   /// `stereo`: decode and track cam1 too. `cameras` are the config's calibrations (the images
   /// are checked against them). `freq` [Hz]: forward at most this many frames per second to the
   /// estimator (0 = all). `max_frames` = 0: the whole dataset.
-  FrontendStage(const EurocDataset& dataset, std::vector<CameraCalibration> cameras,
+  FrontendStage(const DatasetSource& dataset, std::vector<CameraCalibration> cameras,
                 std::unique_ptr<FeatureTracker> tracker, bool stereo, double freq, std::size_t max_frames);
 
   /// The next frame's output, or the final flush of remaining IMU samples, or nullopt when the
@@ -49,9 +49,9 @@ class FrontendStage {
   const FeatureTracker& tracker() const { return *tracker_; }
 
  private:
-  /// Decodes one image into `image`; false (and counted in `out`) when it cannot be used.
-  bool load(const std::filesystem::path& path, const CameraCalibration& calibration, cv::Mat& image,
-            FrontendOutput& out);
+  /// Decodes camera `camera`'s image of `frame` into `image`; false (and counted in `out`) when
+  /// it cannot be used.
+  bool load(const CameraFrameRef& frame, int camera, cv::Mat& image, FrontendOutput& out);
 
   /// Images that cannot be used before any that can: that many is a wrong dataset or
   /// calibration (an InputError), not a fault of a few frames.
@@ -59,13 +59,13 @@ class FrontendStage {
   bool any_image_loaded_ = false;
   int bad_before_first_good_ = 0;
 
-  const EurocDataset& dataset_;
+  const DatasetSource& dataset_;
   std::vector<CameraCalibration> cameras_;
   std::unique_ptr<FeatureTracker> tracker_;
   bool stereo_;
   TimestampNs min_period_ns_;
   std::size_t max_frames_;
-  EurocDataset::Stream stream_;
+  DatasetSource::Stream stream_;
   std::size_t frames_ = 0;
   std::optional<TimestampNs> last_forwarded_;
   bool finished_ = false;

@@ -22,7 +22,7 @@ std::shared_ptr<const loop::Vocabulary> loadVocabulary(const std::filesystem::pa
 
 }  // namespace
 
-LoopStage::LoopStage(const EurocDataset& dataset, const VinsConfig& config, LoopStageOptions options)
+LoopStage::LoopStage(const DatasetSource& dataset, const VinsConfig& config, LoopStageOptions options)
     : dataset_(dataset), cam0_calibration_(config.cameras.at(0)), options_(std::move(options)) {
   cam0_ = camera::makeCameraModel(cam0_calibration_);
   T_body_cam_ = config.estimator.T_body_cam.at(0);
@@ -142,7 +142,7 @@ const CameraFrameRef& LoopStage::frameAt(TimestampNs t) const {
 
 void LoopStage::describe(const PendingKeyframe& pending) {
   const WindowKeyframe& keyframe = pending.keyframe;
-  image_ = dataset_.loadImage(frameAt(keyframe.t).left, cam0_calibration_);
+  image_ = dataset_.loadFrameImage(frameAt(keyframe.t), 0, cam0_calibration_);
   extractor_->extract(image_, features_);
   const int dim = extractor_->kind().dimension;
 

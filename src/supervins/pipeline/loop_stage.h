@@ -65,7 +65,7 @@ class LoopStage {
  public:
   /// Loads the vocabulary (and the map), builds the extractor; throws InputError/ConfigError
   /// for a bad file or a vocabulary made with other descriptors.
-  LoopStage(const EurocDataset& dataset, const VinsConfig& config, LoopStageOptions options);
+  LoopStage(const DatasetSource& dataset, const VinsConfig& config, LoopStageOptions options);
   ~LoopStage();
   LoopStage(const LoopStage&) = delete;
   LoopStage& operator=(const LoopStage&) = delete;
@@ -101,7 +101,7 @@ class LoopStage {
   void rethrowWorkerError();
   const CameraFrameRef& frameAt(TimestampNs t) const;
 
-  const EurocDataset& dataset_;
+  const DatasetSource& dataset_;
   CameraCalibration cam0_calibration_;
   std::unique_ptr<camera::CameraModel> cam0_;
   LoopStageOptions options_;

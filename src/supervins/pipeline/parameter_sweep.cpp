@@ -86,7 +86,7 @@ VinsConfig applySweepSetting(const VinsConfig& config, const SweepGrid& grid, do
   return out;
 }
 
-SweepResult runParameterSweep(const EurocDataset& dataset, const VinsConfig& config, const Trajectory& ground_truth,
+SweepResult runParameterSweep(const DatasetSource& dataset, const VinsConfig& config, const Trajectory& ground_truth,
                               const SweepGrid& grid, const SweepOptions& options) {
   if (grid.radii.empty() || grid.thresholds.empty())
     throw std::invalid_argument("parameter sweep: the grid needs at least one radius and one threshold");

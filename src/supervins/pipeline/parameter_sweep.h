@@ -95,7 +95,7 @@ VinsConfig applySweepSetting(const VinsConfig& config, const SweepGrid& grid, do
 
 /// Runs every setting of `grid` in order. Throws what the runs throw (bad input) and ConfigError
 /// for a setting out of range (before any run starts).
-SweepResult runParameterSweep(const EurocDataset& dataset, const VinsConfig& config, const Trajectory& ground_truth,
+SweepResult runParameterSweep(const DatasetSource& dataset, const VinsConfig& config, const Trajectory& ground_truth,
                               const SweepGrid& grid, const SweepOptions& options);
 
 /// The rule of the header comment.

@@ -68,10 +68,10 @@ void runInTwoThreads(FrontendStage& frontend, EstimatorStage& estimator, std::si
 
 }  // namespace
 
-RunResult runVioPipeline(const EurocDataset& dataset, const VinsConfig& config, const PipelineOptions& options) {
+RunResult runVioPipeline(const DatasetSource& dataset, const VinsConfig& config, const PipelineOptions& options) {
   const bool stereo = config.estimator.num_cameras == 2;
   if (stereo && !dataset.isStereo())
-    throw InputError(dataset.root().string(), 0, "stereo was asked for, but the dataset has no cam1");
+    throw InputError(dataset.name(), 0, "stereo was asked for, but the dataset has no cam1");
   if (config.cameras.size() != static_cast<std::size_t>(config.estimator.num_cameras))
     throw ConfigError(config.path.string(), "num_of_cam", "one calibration per camera is required");
 

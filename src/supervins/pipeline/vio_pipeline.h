@@ -101,6 +101,6 @@ struct RunResult {
 
 /// Runs the configured system on `dataset`. Throws InputError/ConfigError for bad input (also
 /// when raised inside the front-end thread).
-RunResult runVioPipeline(const EurocDataset& dataset, const VinsConfig& config, const PipelineOptions& options);
+RunResult runVioPipeline(const DatasetSource& dataset, const VinsConfig& config, const PipelineOptions& options);
 
 }  // namespace supervins
