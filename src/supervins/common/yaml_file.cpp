@@ -57,8 +57,19 @@ YamlFile::YamlFile(const std::filesystem::path& path) : path_(path.string()) {
   if (!in) throw ConfigError(path_, "-", "cannot open file");
   std::stringstream buffer;
   buffer << in.rdbuf();
+  parse(buffer.str());
+}
+
+YamlFile YamlFile::fromText(const std::string& text, const std::string& name) {
+  YamlFile yaml;
+  yaml.path_ = name;
+  yaml.parse(text);
+  return yaml;
+}
+
+void YamlFile::parse(const std::string& text) {
   try {
-    root_ = YAML::Load(dropOpenCvDirective(buffer.str()));
+    root_ = YAML::Load(dropOpenCvDirective(text));
   } catch (const YAML::Exception& e) {
     throw InputError(path_, static_cast<std::size_t>(e.mark.line + 1), fmt::format("YAML syntax error: {}", e.msg));
   }

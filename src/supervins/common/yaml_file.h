@@ -18,6 +18,9 @@ class YamlFile {
  public:
   /// Throws ConfigError for a missing file or a YAML syntax error (with its line).
   explicit YamlFile(const std::filesystem::path& path);
+  /// YAML held in memory (e.g. a sensor.yaml a bag carries); `name` stands for the file in
+  /// messages. Throws InputError for a syntax error.
+  static YamlFile fromText(const std::string& text, const std::string& name);
 
   const std::string& path() const { return path_; }
   const YAML::Node& root() const { return root_; }
@@ -39,6 +42,8 @@ class YamlFile {
   [[noreturn]] void fail(const std::string& key, const std::string& what) const;
 
  private:
+  YamlFile() = default;
+  void parse(const std::string& text);
   YAML::Node require(const std::string& key) const;
   Eigen::MatrixXd readMatrix(const std::string& key, int rows, int cols) const;
 

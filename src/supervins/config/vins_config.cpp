@@ -16,13 +16,10 @@ namespace supervins {
 
 namespace {
 
-// Keys VINS-Fusion and SuperVINS configs carry that this system has no use for (ROS topics,
-// output folders, GPU switches, loop-closure files): present in real files, never a typo.
+// Keys VINS-Fusion and SuperVINS configs carry that this system has no use for (output
+// folders, GPU switches, loop-closure files): present in real files, never a typo.
 const std::set<std::string>& ignoredVinsKeys() {
-  static const std::set<std::string> keys = {"imu_topic",
-                                             "image0_topic",
-                                             "image1_topic",
-                                             "output_path",
+  static const std::set<std::string> keys = {"output_path",
                                              "use_gpu",
                                              "use_gpu_acc_flow",
                                              "use_gpu_ceres",
@@ -84,7 +81,10 @@ const std::set<std::string>& readKeys() {
                                              "acc_max",
                                              "gyr_max",
                                              "imu_max_gap_periods",
-                                             "imu_max_bridged_gap"};
+                                             "imu_max_bridged_gap",
+                                             "imu_topic",
+                                             "image0_topic",
+                                             "image1_topic"};
   return keys;
 }
 
@@ -191,6 +191,21 @@ void readImuNoise(const YamlFile& yaml, const VinsConfigOptions& options, VinsCo
 
 }  // namespace
 
+VinsTopics readVinsTopics(const YamlFile& yaml) {
+  VinsTopics topics;
+  topics.imu = yaml.getString("imu_topic", topics.imu);
+  topics.image0 = yaml.getString("image0_topic", topics.image0);
+  topics.image1 = yaml.getString("image1_topic", topics.image1);
+  if (topics.imu.empty()) yaml.fail("imu_topic", "must not be empty");
+  if (topics.image0.empty()) yaml.fail("image0_topic", "must not be empty");
+  if (topics.image1.empty()) yaml.fail("image1_topic", "must not be empty");
+  return topics;
+}
+
+VinsTopics readVinsTopics(const std::filesystem::path& path) {
+  return readVinsTopics(YamlFile(path));
+}
+
 FrontendConfig readFrontendConfig(const YamlFile& yaml) {
   FrontendConfig f;
   f.max_cnt = yaml.getInt("max_cnt");
@@ -262,6 +277,7 @@ VinsConfig readVinsConfig(const std::filesystem::path& path, const VinsConfigOpt
   if (!(out.freq >= 0.0)) yaml.fail("freq", fmt::format("must not be negative, found {}", out.freq));
   out.show_track = readFlag(yaml, "show_track", false);
   out.multiple_thread = readFlag(yaml, "multiple_thread", true);
+  out.topics = readVinsTopics(yaml);
 
   for (const auto& entry : yaml.root()) {
     const std::string key = entry.first.as<std::string>();

@@ -14,6 +14,7 @@
 //   estimate_td, td                      EstimatorConfig (required)
 //   freq                                 VinsConfig::freq (optional, 0 = every frame)
 //   show_track, multiple_thread          parsed and kept (optional)
+//   imu_topic, image0_topic, image1_topic  ROS topics of a bag or the node (optional, EuRoC's names)
 //   equalize                             FrontendConfig::equalize (VINS-Mono's key, optional)
 //   matche_score_threshold, ransacReprojThreshold, extractor_weight_path, matcher_weight_path
 //                                        SuperVINS' learned front end (optional)
@@ -52,6 +53,14 @@ struct VinsConfigOptions {
   DatasetCalibration dataset;
 };
 
+/// The ROS topics a VINS-Fusion config names: what a bag source (`run --bag`) and the ROS node
+/// read. A key the file leaves out takes EuRoC's own name (the EuRoC bags' and `convert`'s).
+struct VinsTopics {
+  std::string imu = "/imu0";
+  std::string image0 = "/cam0/image_raw";
+  std::string image1 = "/cam1/image_raw";
+};
+
 struct VinsConfig {
   std::filesystem::path path;
   EstimatorConfig estimator;
@@ -66,6 +75,8 @@ struct VinsConfig {
   bool show_track = false;
   /// `multiple_thread`: VINS' switch for its threaded pipeline; kept, the run command decides.
   bool multiple_thread = true;
+  /// `imu_topic`, `image0_topic`, `image1_topic`.
+  VinsTopics topics;
   /// One line per calibration item saying where it came from, for the run's log.
   std::vector<std::string> provenance;
   /// Keys in the file that nothing reads (possibly typos), for a warning.
@@ -76,6 +87,11 @@ struct VinsConfig {
 /// the rest optional, weight paths resolved against the file's folder), for tools that run the
 /// front end without the estimator (`supervins features`). Not validated: call validate().
 FrontendConfig readFrontendConfig(const YamlFile& yaml);
+
+/// The topic keys alone (a bag is opened before the rest of the config is read, since a
+/// converted bag carries the calibration the config may leave out). Throws ConfigError.
+VinsTopics readVinsTopics(const YamlFile& yaml);
+VinsTopics readVinsTopics(const std::filesystem::path& path);
 
 /// Throws ConfigError (file + key) for a missing required key, a wrong matrix size, an unknown
 /// camera model, an out-of-range value, or a calibration file that cannot be read.

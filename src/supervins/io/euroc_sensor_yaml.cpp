@@ -48,7 +48,10 @@ std::string formatTransform(const Eigen::Isometry3d& T) {
 }  // namespace
 
 CameraCalibration readCameraSensorYaml(const std::filesystem::path& path) {
-  const YamlFile yaml(path);
+  return readCameraSensorYaml(YamlFile(path));
+}
+
+CameraCalibration readCameraSensorYaml(const YamlFile& yaml) {
   CameraCalibration c;
   c.T_B_S = readTransform(yaml, "T_BS");
   c.rate_hz = positive(yaml, "rate_hz");
@@ -75,7 +78,10 @@ CameraCalibration readCameraSensorYaml(const std::filesystem::path& path) {
 }
 
 ImuCalibration readImuSensorYaml(const std::filesystem::path& path) {
-  const YamlFile yaml(path);
+  return readImuSensorYaml(YamlFile(path));
+}
+
+ImuCalibration readImuSensorYaml(const YamlFile& yaml) {
   ImuCalibration c;
   c.T_B_S = readTransform(yaml, "T_BS");
   c.rate_hz = positive(yaml, "rate_hz");

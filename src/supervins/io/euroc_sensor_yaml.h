@@ -10,6 +10,8 @@
 
 namespace supervins {
 
+class YamlFile;
+
 struct CameraCalibration {
   std::string camera_model = "pinhole";
   /// "radial-tangential" (k1 k2 p1 p2) or "equidistant" (k1 k2 k3 k4, Kannala-Brandt).
@@ -34,6 +36,9 @@ struct ImuCalibration {
 /// Throws ConfigError naming the file and key for missing or invalid values.
 CameraCalibration readCameraSensorYaml(const std::filesystem::path& path);
 ImuCalibration readImuSensorYaml(const std::filesystem::path& path);
+/// The same from a parsed file (a sensor.yaml held in memory, as a converted bag carries it).
+CameraCalibration readCameraSensorYaml(const YamlFile& yaml);
+ImuCalibration readImuSensorYaml(const YamlFile& yaml);
 /// Reads T_BS alone (body.yaml, the ground-truth sensor.yaml).
 Eigen::Isometry3d readSensorExtrinsics(const std::filesystem::path& path);
 
