@@ -30,6 +30,7 @@ find_package(fmt REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(Threads REQUIRED)
+include(cmake/Ros1.cmake)  # optional: SUPERVINS_WITH_ROS
 
 # Project-wide warning flags, applied through an interface target so that third-party
 # headers (included as SYSTEM) do not trip them.

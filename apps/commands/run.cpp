@@ -1,5 +1,5 @@
-// `supervins run`: visual-inertial odometry on an EuRoC/ASL dataset folder with a VINS-Fusion /
-// SuperVINS config, writing the body (IMU) trajectory in TUM format for `supervins eval`.
+// `supervins run`: visual-inertial odometry on an EuRoC/ASL dataset folder (or a ROS 1 bag) with a
+// VINS-Fusion / SuperVINS config, writing the body (IMU) trajectory in TUM format for `supervins eval`.
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
@@ -7,6 +7,7 @@
 
 #include "commands/commands.h"
 #include "commands/dataset_config.h"
+#include "commands/dataset_source_options.h"
 #include "commands/run_loop.h"
 #include "supervins/config/vins_config.h"
 #include "supervins/io/atomic_file.h"
@@ -22,7 +23,7 @@ namespace supervins::app {
 namespace {
 
 struct RunArguments {
-  std::string dataset;
+  DatasetSourceArguments source;
   std::string config;
   std::string out;
   std::string frontend = "klt";
@@ -62,7 +63,8 @@ std::string unreliability(const RunResult& result, double max_lost_share) {
 }
 
 void runOdometry(const RunArguments& args) {
-  const EurocDataset dataset(args.dataset);
+  const std::unique_ptr<DatasetSource> source = openDatasetSource(args.source, args.config, args.mono, args.stereo);
+  const DatasetSource& dataset = *source;
 
   const VinsConfig config = readDatasetVinsConfig(dataset, args.config, args.mono, args.stereo);
 
@@ -80,7 +82,7 @@ void runOdometry(const RunArguments& args) {
     options.on_estimator_update = [&loop_stage](const EstimatorUpdate& update) { loop_stage->observe(update); };
   }
 
-  spdlog::info("run: {} ({} frames{}), {} + IMU, {} front end, {}", dataset.root().string(), dataset.frames().size(),
+  spdlog::info("run: {} ({} frames{}), {} + IMU, {} front end, {}", dataset.name(), dataset.frames().size(),
                args.max_frames > 0 ? fmt::format(", first {}", args.max_frames) : "",
                config.estimator.num_cameras == 2 ? "stereo" : "mono", args.frontend,
                args.deterministic ? "deterministic (one thread)" : "front end and estimator in two threads");
@@ -112,7 +114,7 @@ void runOdometry(const RunArguments& args) {
 void registerRunCommand(CLI::App& app) {
   auto* cmd = app.add_subcommand("run", "Visual-inertial odometry on an EuRoC/ASL dataset; writes a TUM trajectory");
   auto args = std::make_shared<RunArguments>();
-  cmd->add_option("--dataset", args->dataset, "Dataset folder holding mav0/")->required()->check(CLI::ExistingPath);
+  addDatasetSourceOptions(*cmd, args->source, "Dataset folder holding mav0/ (or --bag)");
   cmd->add_option("--config", args->config, "VINS-Fusion / SuperVINS config file (see config/)")
       ->required()
       ->check(CLI::ExistingFile);
@@ -137,7 +139,10 @@ void registerRunCommand(CLI::App& app) {
       ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
   addLoopOptions(*cmd, args->loop);
-  cmd->callback([args] { runOdometry(*args); });
+  cmd->callback([args] {
+    requireDatasetSource(args->source);
+    runOdometry(*args);
+  });
 }
 
 }  // namespace supervins::app

@@ -9,6 +9,7 @@
 
 #include "commands/commands.h"
 #include "commands/dataset_config.h"
+#include "commands/dataset_source_options.h"
 #include "supervins/common/error.h"
 #include "supervins/config/vins_config.h"
 #include "supervins/io/atomic_file.h"
@@ -22,7 +23,7 @@ namespace supervins::app {
 namespace {
 
 struct SweepArguments {
-  std::string dataset;
+  DatasetSourceArguments source;
   std::string config;
   std::string ground_truth;
   std::string frontend = "superpoint";
@@ -55,10 +56,15 @@ CLI::Validator numberList(const std::string& option) {
 void runSweep(const SweepArguments& args) {
   EurocDatasetOptions dataset_options;
   if (!args.ground_truth.empty()) dataset_options.ground_truth_file = args.ground_truth;
-  const EurocDataset dataset(args.dataset, dataset_options);
+  const std::unique_ptr<DatasetSource> source =
+      openDatasetSource(args.source, args.config, args.mono, args.stereo, dataset_options);
+  const DatasetSource& dataset = *source;
   if (!dataset.groundTruth() || dataset.groundTruth()->empty())
-    throw InputError(args.dataset, 0,
-                     "no ground truth (mav0/state_groundtruth_estimate0/data.csv is absent or empty); give --gt FILE");
+    throw InputError(dataset.name(), 0,
+                     args.source.isBag()
+                         ? "no ground truth (the bag has no ground-truth topic); give --gt FILE or --gt-topic"
+                         : "no ground truth (mav0/state_groundtruth_estimate0/data.csv is absent or empty); give "
+                           "--gt FILE");
   Trajectory ground_truth;
   ground_truth.reserve(dataset.groundTruth()->size());
   for (const GroundTruthState& s : *dataset.groundTruth()) ground_truth.push_back(s.pose);
@@ -84,9 +90,8 @@ void runSweep(const SweepArguments& args) {
                  row.note.empty() ? "" : " (" + row.note + ")");
   };
 
-  spdlog::info("sweep: {} ({} frames{}), {} + IMU, {} front end, {} x {} settings of min_dist x {}",
-               dataset.root().string(), dataset.frames().size(),
-               args.max_frames > 0 ? fmt::format(", first {}", args.max_frames) : "",
+  spdlog::info("sweep: {} ({} frames{}), {} + IMU, {} front end, {} x {} settings of min_dist x {}", dataset.name(),
+               dataset.frames().size(), args.max_frames > 0 ? fmt::format(", first {}", args.max_frames) : "",
                config.estimator.num_cameras == 2 ? "stereo" : "mono", args.frontend, grid.radii.size(),
                grid.thresholds.size(), toString(grid.threshold_key));
   const SweepResult result = runParameterSweep(dataset, config, ground_truth, grid, options);
@@ -103,9 +108,7 @@ void registerSweepCommand(CLI::App& app) {
   auto* cmd = app.add_subcommand(
       "sweep", "Per-environment tuning: ATE/Hz of every mask radius x RANSAC threshold setting, and the best one");
   auto args = std::make_shared<SweepArguments>();
-  cmd->add_option("--dataset", args->dataset, "Dataset folder holding mav0/ (with ground truth)")
-      ->required()
-      ->check(CLI::ExistingPath);
+  addDatasetSourceOptions(*cmd, args->source, "Dataset folder holding mav0/ (with ground truth; or --bag)");
   cmd->add_option("--config", args->config, "VINS-Fusion / SuperVINS config file (see config/)")
       ->required()
       ->check(CLI::ExistingFile);
@@ -137,7 +140,10 @@ void registerSweepCommand(CLI::App& app) {
   cmd->add_option("--max-frames", args->max_frames, "Stop each run after this many camera frames (0 = all)")
       ->check(CLI::NonNegativeNumber);
   cmd->add_option("--json", args->json, "Also write the table and the best setting as JSON");
-  cmd->callback([args] { runSweep(*args); });
+  cmd->callback([args] {
+    requireDatasetSource(args->source);
+    runSweep(*args);
+  });
 }
 
 }  // namespace supervins::app

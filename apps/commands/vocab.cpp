@@ -13,6 +13,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "commands/commands.h"
+#include "commands/dataset_source_options.h"
 #include "supervins/common/error.h"
 #include "supervins/io/euroc_dataset.h"
 #include "supervins/loop/descriptor_extractor.h"
@@ -24,6 +25,8 @@ namespace {
 
 struct TrainArguments {
   std::vector<std::string> datasets;
+  std::vector<std::string> bags;
+  std::string image0_topic;
   std::vector<std::string> image_globs;
   std::string out;
   std::string text_out;
@@ -36,17 +39,29 @@ struct TrainArguments {
   int max_images = 0;
 };
 
-// One image to read: a file, decoded as grey (datasets also check the calibrated size).
+// One image to read: a file, decoded as grey, or a dataset's frame (checked against its size).
 struct ImageSource {
   std::string path;
-  const EurocDataset* dataset = nullptr;
+  const DatasetSource* dataset = nullptr;
+  const CameraFrameRef* frame = nullptr;
 };
 
-std::vector<ImageSource> listImages(const TrainArguments& args, std::vector<std::unique_ptr<EurocDataset>>& datasets) {
+std::vector<ImageSource> listImages(const TrainArguments& args, std::vector<std::unique_ptr<DatasetSource>>& datasets) {
   std::vector<ImageSource> images;
-  for (const auto& dir : args.datasets) {
-    datasets.push_back(std::make_unique<EurocDataset>(dir));
-    for (const auto& frame : datasets.back()->frames()) images.push_back({frame.left.string(), datasets.back().get()});
+  const auto add = [&](std::unique_ptr<DatasetSource> dataset) {
+    datasets.push_back(std::move(dataset));
+    for (const auto& frame : datasets.back()->frames())
+      images.push_back({frame.left.string(), datasets.back().get(), &frame});
+  };
+  for (const auto& dir : args.datasets) add(std::make_unique<EurocDataset>(dir));
+  for (const auto& bag : args.bags) {
+    DatasetSourceArguments source;
+    source.bag = bag;
+    source.image0_topic = args.image0_topic;
+    EurocDatasetOptions options;
+    options.require_imu = false;
+    options.use_cam1 = false;
+    add(openDatasetSource(source, "", false, false, options, true));
   }
   for (const auto& pattern : args.image_globs) {
     std::vector<cv::String> files;
@@ -63,7 +78,7 @@ std::vector<ImageSource> listImages(const TrainArguments& args, std::vector<std:
 }
 
 cv::Mat readGrey(const ImageSource& source) {
-  if (source.dataset != nullptr) return source.dataset->loadImage(source.path, source.dataset->cam0());
+  if (source.dataset != nullptr) return source.dataset->loadFrameImage(*source.frame, 0, source.dataset->cam0());
   cv::Mat image = cv::imread(source.path, cv::IMREAD_GRAYSCALE);
   if (image.empty()) throw InputError(source.path, 0, "cannot read or decode the image");
   return image;
@@ -72,9 +87,9 @@ cv::Mat readGrey(const ImageSource& source) {
 void train(const TrainArguments& args) {
   const auto start = std::chrono::steady_clock::now();
   const auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };
-  std::vector<std::unique_ptr<EurocDataset>> datasets;
+  std::vector<std::unique_ptr<DatasetSource>> datasets;
   const std::vector<ImageSource> images = listImages(args, datasets);
-  if (images.empty()) throw InputError("no training images (give --dataset DIR or --images GLOB)");
+  if (images.empty()) throw InputError("no training images (give --dataset DIR, --bag FILE or --images GLOB)");
   auto extractor = loop::makeDescriptorExtractor(args.extractor);
   loop::TrainingSet set(extractor->kind());
   fmt::print("vocab: {} images, extractor {}, k = {}, L = {} (up to {} words)\n", images.size(),
@@ -142,6 +157,11 @@ void registerVocabCommand(CLI::App& app) {
   auto* dataset = train_cmd->add_option("--dataset", args->datasets, "EuRoC/ASL folder (cam0 images); repeatable");
   auto* images = train_cmd->add_option("--images", args->image_globs, "Image files, e.g. 'dir/*.png'; repeatable");
   dataset->check(CLI::ExistingDirectory);
+  auto* bag = train_cmd->add_option("--bag", args->bags, "ROS 1 bag (its image0 topic's images); repeatable")
+                  ->check(CLI::ExistingFile);
+  train_cmd
+      ->add_option("--image0-topic", args->image0_topic, "The bags' image topic (default: EuRoC's /cam0/image_raw)")
+      ->needs(bag);
   (void)images;
   train_cmd->add_option("--out", args->out, "Vocabulary file to write (binary)")->required();
   train_cmd->add_option("--text", args->text_out, "Also write the readable text format here");
@@ -166,7 +186,8 @@ void registerVocabCommand(CLI::App& app) {
   train_cmd->add_option("--max-images", args->max_images, "Use at most this many images (0: all)")
       ->capture_default_str();
   train_cmd->callback([args] {
-    if (args->datasets.empty() && args->image_globs.empty()) throw CLI::RequiredError("--dataset or --images");
+    if (args->datasets.empty() && args->bags.empty() && args->image_globs.empty())
+      throw CLI::RequiredError("--dataset, --bag or --images");
     train(*args);
   });
 
