@@ -36,6 +36,7 @@ int main(int argc, char** argv) {
   supervins::app::registerSweepCommand(app);
   supervins::app::registerAddImuCommand(app);
   supervins::app::registerPairRulerCommand(app);
+  supervins::app::registerConvertCommand(app);
 
   spdlog::set_pattern("[%l] %v");
   try {

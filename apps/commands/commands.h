@@ -30,5 +30,6 @@ void registerSimCommand(CLI::App& app);
 void registerSweepCommand(CLI::App& app);
 void registerAddImuCommand(CLI::App& app);
 void registerPairRulerCommand(CLI::App& app);
+void registerConvertCommand(CLI::App& app);
 
 }  // namespace supervins::app

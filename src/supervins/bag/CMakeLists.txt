@@ -5,6 +5,6 @@ if(NOT SUPERVINS_WITH_ROS)
   return()
 endif()
 supervins_module(bag
-  SOURCES ros_messages.cpp bag_dataset.cpp
+  SOURCES ros_messages.cpp bag_dataset.cpp bag_conversion.cpp
   DEPS supervins::io supervins::common supervins::rosbag_storage opencv_imgcodecs opencv_imgproc)
 set_target_properties(supervins_bag PROPERTIES CXX_STANDARD 17)
