@@ -29,6 +29,8 @@ struct ConvertArguments {
   std::string config;
   std::string compression = "none";
   bool mono = false;
+  bool no_calibration = false;
+  bool no_ground_truth = false;
   DatasetSourceArguments source;  // topic overrides only
 };
 
@@ -58,6 +60,8 @@ void folderToBag(const ConvertArguments& args) {
   options.compression = args.compression == "lz4"   ? BagCompression::kLz4
                         : args.compression == "bz2" ? BagCompression::kBz2
                                                     : BagCompression::kNone;
+  options.write_calibration = !args.no_calibration;
+  options.write_ground_truth = !args.no_ground_truth;
   spdlog::info("convert: {} ({} frames, {}, {} IMU samples) -> {}", folder.name(), folder.frames().size(),
                folder.isStereo() ? "stereo" : "mono", folder.imu().size(), args.out);
   const ConversionSummary s = convertFolderToBag(folder, args.out, options);
@@ -134,6 +138,10 @@ void registerConvertCommand(CLI::App& app) {
       ->check(CLI::IsMember({"none", "lz4", "bz2"}))
       ->capture_default_str();
   cmd->add_flag("--mono", args->mono, "cam0 only (leave cam1 out)");
+  cmd->add_flag("--no-calibration", args->no_calibration,
+                "Folder -> bag: leave the sensor.yaml files out (as a real EuRoC bag; runs then need a config with "
+                "the calibration)");
+  cmd->add_flag("--no-ground-truth", args->no_ground_truth, "Folder -> bag: leave the ground truth out");
   addBagTopicOptions(*cmd, args->source);
   cmd->callback([args] { convert(*args); });
 }

@@ -145,15 +145,17 @@ ConversionSummary convertFolderToBag(const EurocDataset& folder, const fs::path&
     if (!imu.empty()) first = std::min(first, imu.front().t);
     // The calibration first, stamped at the start, so that a player sees it before the data.
     const ros::Time t0 = toRosTime(first);
-    bag.write(bag_layout::kCalibrationCam0, t0, textMessage(readWholeFile(folder.root() / "cam0" / "sensor.yaml")));
-    if (folder.isStereo())
-      bag.write(bag_layout::kCalibrationCam1, t0, textMessage(readWholeFile(folder.root() / "cam1" / "sensor.yaml")));
-    std::error_code ec;
-    if (fs::is_regular_file(folder.root() / "imu0" / "sensor.yaml", ec))
-      bag.write(bag_layout::kCalibrationImu0, t0, textMessage(readWholeFile(folder.root() / "imu0" / "sensor.yaml")));
+    if (options.write_calibration) {
+      bag.write(bag_layout::kCalibrationCam0, t0, textMessage(readWholeFile(folder.root() / "cam0" / "sensor.yaml")));
+      if (folder.isStereo())
+        bag.write(bag_layout::kCalibrationCam1, t0, textMessage(readWholeFile(folder.root() / "cam1" / "sensor.yaml")));
+      std::error_code ec;
+      if (fs::is_regular_file(folder.root() / "imu0" / "sensor.yaml", ec))
+        bag.write(bag_layout::kCalibrationImu0, t0, textMessage(readWholeFile(folder.root() / "imu0" / "sensor.yaml")));
+    }
 
     const std::vector<GroundTruthState> no_ground_truth;
-    const auto& gt = folder.groundTruth() ? *folder.groundTruth() : no_ground_truth;
+    const auto& gt = folder.groundTruth() && options.write_ground_truth ? *folder.groundTruth() : no_ground_truth;
     std::size_t gt_index = 0;
     const auto writeGroundTruthUpTo = [&](TimestampNs t) {
       for (; gt_index < gt.size() && gt[gt_index].pose.t <= t; ++gt_index) {

@@ -31,6 +31,10 @@ enum class BagCompression { kNone, kLz4, kBz2 };
 struct FolderToBagOptions {
   BagTopics topics;  ///< the topics written (ground_truth: empty = /supervins/ground_truth)
   BagCompression compression = BagCompression::kNone;
+  /// Off: EuRoC's topics only, as a real EuRoC bag has them (a run then takes the calibration
+  /// from the config, and the ground truth from --gt).
+  bool write_calibration = true;
+  bool write_ground_truth = true;
   double progress_interval_s = 2.0;
 };
 

@@ -3,10 +3,12 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdlib>
+#include <fstream>
 #include <map>
 #include <mutex>
 #include <set>
 
+#include <console_bridge/console.h>
 #include <fmt/format.h>
 #include <geometry_msgs/PointStamped.h>
 #include <geometry_msgs/PoseStamped.h>
@@ -121,6 +123,9 @@ struct BagDataset::Impl {
 };
 
 void BagDataset::Impl::open() {
+  // rosbag logs its errors through console_bridge before throwing them; they are reported here,
+  // with the file, as InputErrors instead.
+  console_bridge::setLogLevel(console_bridge::CONSOLE_BRIDGE_LOG_NONE);
   std::error_code ec;
   if (!fs::is_regular_file(file, ec)) fail("bag file does not exist");
   try {
@@ -131,7 +136,15 @@ void BagDataset::Impl::open() {
                     "`rosbag reindex {}` rebuilds it",
                     file.string()));
   } catch (const rosbag::BagException& e) {
-    fail(fmt::format("cannot read the bag: {} (is it a ROS 1 bag, complete and uncorrupted?)", e.what()));
+    std::ifstream in(file, std::ios::binary);
+    std::string magic(13, '\0');
+    in.read(magic.data(), static_cast<std::streamsize>(magic.size()));
+    if (magic != "#ROSBAG V2.0\n" && magic.rfind("#ROSBAG V1.2", 0) != 0)
+      fail(fmt::format("not a ROS 1 bag ({})", e.what()));
+    fail(
+        fmt::format("cannot read the bag: {} (a truncated file or an interrupted recording; `rosbag reindex {}` "
+                    "rebuilds the index of what was recorded)",
+                    e.what(), file.string()));
   }
 }
 
