@@ -7,5 +7,8 @@ target_link_libraries(supervins PRIVATE supervins_warnings CLI11::CLI11 ${SUPERV
 set_target_properties(supervins PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 # `supervins features` reads the front end's settings from the shipped superpoint config by default.
 target_compile_definitions(supervins PRIVATE SUPERVINS_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
-# ROS 1 (cmake/Ros1.cmake): --bag and `convert` are compiled in only with it.
+# ROS 1 (cmake/Ros1.cmake): --bag and `convert` are compiled in only with it; the node is its own target.
 target_compile_definitions(supervins PRIVATE SUPERVINS_WITH_ROS=$<BOOL:${SUPERVINS_WITH_ROS}>)
+if(SUPERVINS_WITH_ROS)
+  add_subdirectory(node)
+endif()

@@ -10,3 +10,12 @@ supervins_test(test_bag
 set_target_properties(test_bag PROPERTIES CXX_STANDARD 17)
 # The command-line tests run the built `supervins`.
 add_dependencies(test_bag supervins)
+
+# supervins_node end to end: its own roscore at a free port, roslaunch, rosbag play at 1x and 5x,
+# rosbag record (node_test.py; skipped, exit 77, without ros-core's tools).
+add_test(NAME BagNode.PlaysABagIntoTheNodeAt1xAnd5x
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/node_test.py --supervins $<TARGET_FILE:supervins>
+          --package-path ${PROJECT_BINARY_DIR}/ros --source-dir ${PROJECT_SOURCE_DIR}
+          --scratch ${PROJECT_BINARY_DIR}/test_scratch/BagNode)
+set_tests_properties(BagNode.PlaysABagIntoTheNodeAt1xAnd5x PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900)
+add_dependencies(test_bag supervins_node)
