@@ -19,6 +19,10 @@ PACKAGES=(
   libtcmalloc-minimal4
   # real photographs for simulator textures and detector training
   plasma-workspace-wallpapers gimp-data mate-backgrounds lomiri-wallpapers ukui-wallpapers
+  # ROS 1 (docs/ros.md): bags (run --bag, convert), supervins_node, its test (roscore, roslaunch,
+  # rosbag play/record) and RViz; cmake/Ros1.cmake builds the ROS parts when these are present
+  librosbag-storage-dev pluginlib-dev libroscpp-dev libstd-msgs-dev libsensor-msgs-dev libgeometry-msgs-dev
+  libnav-msgs-dev libtf2-ros-dev ros-core rviz xvfb scrot
 )
 
 missing=()

@@ -187,6 +187,28 @@ TEST(VinsConfig, ReadsAVinsFusionStereoConfigAsItIs) {
   EXPECT_TRUE(c.unknown_keys.empty());
 }
 
+TEST(VinsConfig, RosTopicsAreReadWithEurocsNamesAsDefaults) {
+  // The stereo config names EuRoC's topics; other names are read as written.
+  std::string text = with(kStereoConfig, "imu_topic", "\"/mavros/imu/data_raw\"");
+  text = with(text, "image0_topic", "\"/camera/infra1/image_rect_raw\"");
+  const auto path = writeConfig("topics", text);
+  const VinsConfig c = readVinsConfig(path);
+  EXPECT_EQ(c.topics.imu, "/mavros/imu/data_raw");
+  EXPECT_EQ(c.topics.image0, "/camera/infra1/image_rect_raw");
+  EXPECT_EQ(c.topics.image1, "/cam1/image_raw");
+  const VinsTopics alone = readVinsTopics(path);  // without the rest of the config
+  EXPECT_EQ(alone.imu, c.topics.imu);
+  EXPECT_EQ(alone.image0, c.topics.image0);
+  // Left out: EuRoC's names (the EuRoC bags', and what `supervins convert` writes).
+  const std::regex topic_lines("\\n(imu|image0|image1)_topic:[^\\n]*");
+  const auto bare = writeConfig("no_topics", std::regex_replace(kStereoConfig, topic_lines, ""));
+  const VinsConfig d = readVinsConfig(bare);
+  EXPECT_EQ(d.topics.imu, "/imu0");
+  EXPECT_EQ(d.topics.image0, "/cam0/image_raw");
+  EXPECT_EQ(d.topics.image1, "/cam1/image_raw");
+  EXPECT_TRUE(errorNames(with(kStereoConfig, "image1_topic", "\"\""), "image1_topic", "empty_topic"));
+}
+
 TEST(VinsConfig, SuperVinsKeysAndOurOwnAreKept) {
   std::string text = kStereoConfig;
   text = with(text, "matche_score_threshold", "0.55");
