@@ -115,8 +115,8 @@ void convert(const ConvertArguments& args) {
 #else
   (void)args;
   throw InputError(
-      "convert: this supervins was built without ROS 1 (SUPERVINS_WITH_ROS is OFF: the ROS packages "
-      "were missing at configure time); run scripts/install_deps.sh and configure again");
+      "convert: this supervins was built without ROS 1 (SUPERVINS_WITH_ROS=OFF, or configured without Debian's "
+      "ROS 1 packages); run scripts/install_deps.sh and configure again");
 #endif
 }
 

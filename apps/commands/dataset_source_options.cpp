@@ -84,8 +84,8 @@ std::unique_ptr<DatasetSource> openDatasetSource(const DatasetSourceArguments& a
   (void)stereo;
   (void)calibration_optional;
   throw InputError(args.bag, 0,
-                   "--bag: this supervins was built without ROS 1 (SUPERVINS_WITH_ROS is OFF: the ROS packages were "
-                   "missing at configure time); run scripts/install_deps.sh and configure again, or convert the bag "
+                   "--bag: this supervins was built without ROS 1 (SUPERVINS_WITH_ROS=OFF, or configured without "
+                   "Debian's ROS 1 packages); run scripts/install_deps.sh and configure again, or convert the bag "
                    "to a folder on a machine with ROS (`supervins convert`)");
 #endif
 }

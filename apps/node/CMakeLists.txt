@@ -5,7 +5,7 @@ target_link_libraries(supervins_node PRIVATE supervins::pipeline supervins::bag 
 set_target_properties(supervins_node PROPERTIES CXX_STANDARD 17 RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 
 # A ROS package in the build tree (build/ros/supervins: package.xml, the launch and RViz files and
-# the node), so that `roslaunch supervins supervins.launch` and rostest find it without catkin:
+# the node), so that `roslaunch supervins supervins.launch` finds it without catkin:
 #   export ROS_PACKAGE_PATH=<build>/ros:$ROS_PACKAGE_PATH
 set(SUPERVINS_ROS_PACKAGE_DIR ${PROJECT_BINARY_DIR}/ros/supervins)
 configure_file(package.xml ${SUPERVINS_ROS_PACKAGE_DIR}/package.xml COPYONLY)

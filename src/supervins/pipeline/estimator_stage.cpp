@@ -156,7 +156,9 @@ void EstimatorStage::printProgress(bool force) {
   if (!force && since < options_.progress_interval_s) return;
   const std::size_t done = result_.frames_tracked;
   const double hz = since > 0.0 ? static_cast<double>(done - frames_at_last_progress_) / since : 0.0;
-  spdlog::info("frames {}/{}  {:.1f} Hz  {}  features {}  landmarks {}", done, total_frames_, hz, toString(status_),
+  // A live run (LiveOdometry) does not know its total: 0.
+  const std::string total = total_frames_ > 0 ? fmt::format("/{}", total_frames_) : std::string();
+  spdlog::info("frames {}{}  {:.1f} Hz  {}  features {}  landmarks {}", done, total, hz, toString(status_),
                last_num_features_, last_landmarks_);
   last_progress_ = now;
   frames_at_last_progress_ = done;
