@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 
 #include "commands/commands.h"
+#include "commands/option_checks.h"
 #include "supervins/common/time.h"
 #include "supervins/sim/semi_real.h"
 
@@ -27,7 +28,9 @@ void registerAddImuCommand(CLI::App& app) {
   cmd->add_option("--dataset", o->dataset, "Source folder holding mav0/ (cam0 + state_groundtruth_estimate0)")
       ->required()
       ->check(CLI::ExistingDirectory);
-  cmd->add_option("--out", o->out, "Output folder (mav0/ and SYNTHETIC_IMU.md are written inside)")->required();
+  cmd->add_option("--out", o->out, "Output folder (mav0/ and SYNTHETIC_IMU.md are written inside)")
+      ->required()
+      ->check(writableOutputFolder());
   cmd->add_option("--seed", o->semi.seed, "Seed of the IMU noise and initial biases")->capture_default_str();
   cmd->add_option("--rate", o->semi.rate_hz, "IMU rate [Hz]")->check(CLI::PositiveNumber)->capture_default_str();
   cmd->add_option("--knot-spacing", o->semi.knot_spacing_s,

@@ -6,6 +6,7 @@
 #include <fmt/format.h>
 
 #include "commands/commands.h"
+#include "commands/option_checks.h"
 #include "supervins/eval/synthetic_drift.h"
 #include "supervins/io/trajectory_io.h"
 
@@ -15,7 +16,9 @@ void registerDemoTrajectoryCommand(CLI::App& app) {
   auto* cmd = app.add_subcommand("demo-trajectories", "Write a ground-truth path and a drifting estimate of it (TUM)");
   auto out = std::make_shared<std::string>();
   auto options = std::make_shared<eval::SyntheticDriftOptions>();
-  cmd->add_option("--out", *out, "Output folder (gets groundtruth.tum and estimate.tum)")->required();
+  cmd->add_option("--out", *out, "Output folder (gets groundtruth.tum and estimate.tum)")
+      ->required()
+      ->check(writableOutputFolder());
   cmd->add_option("--duration", options->duration_s, "Length [s]")
       ->check(CLI::Range(1.0, 36000.0))
       ->capture_default_str();

@@ -33,6 +33,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "commands/commands.h"
+#include "commands/option_checks.h"
 #include "supervins/common/error.h"
 #include "supervins/common/yaml_file.h"
 #include "supervins/config/vins_config.h"
@@ -351,8 +352,9 @@ void registerFeaturesCommand(CLI::App& app) {
   cmd->add_option("--matcher-weights", o->matcher_weights, "LightGlue weights (default: the config's)")
       ->check(CLI::ExistingFile);
   cmd->add_flag("--no-matcher", o->no_matcher, "Keypoints only");
-  cmd->add_option("--out", o->out, "Picture of the pair (.png): keypoints, matches, KLT");
-  cmd->add_option("--json", o->json, "Keypoints, matches (and KLT) of every pair and the settings, as JSON");
+  cmd->add_option("--out", o->out, "Picture of the pair (.png): keypoints, matches, KLT")->check(writableOutputFile());
+  cmd->add_option("--json", o->json, "Keypoints, matches (and KLT) of every pair and the settings, as JSON")
+      ->check(writableOutputFile());
   cmd->add_flag("--klt", o->klt, "Also track the KLT front end's corners from the first image to the second");
   cmd->add_option("--long-side", o->long_side, "Override learned_long_side (0 = full resolution)")
       ->check(CLI::NonNegativeNumber);

@@ -25,6 +25,7 @@
 
 #include "commands/commands.h"
 #include "commands/dataset_config.h"
+#include "commands/option_checks.h"
 #include "supervins/camera/camera_factory.h"
 #include "supervins/common/error.h"
 #include "supervins/eval/two_view_ruler.h"
@@ -206,7 +207,8 @@ void registerPairRulerCommand(CLI::App& app) {
   cmd->add_option("--frontend", args->frontend, "Front end")
       ->check(CLI::IsMember(featureTrackerNames()))
       ->capture_default_str();
-  cmd->add_option("--json", args->json, "Write the per-gap medians and every pair as JSON");
+  cmd->add_option("--json", args->json, "Write the per-gap medians and every pair as JSON")
+      ->check(writableOutputFile());
   cmd->add_option("--gaps", args->gaps, "Frame gaps")
       ->delimiter(',')
       ->check(CLI::PositiveNumber)

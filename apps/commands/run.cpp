@@ -7,6 +7,7 @@
 
 #include "commands/commands.h"
 #include "commands/dataset_config.h"
+#include "commands/option_checks.h"
 #include "commands/run_loop.h"
 #include "supervins/config/vins_config.h"
 #include "supervins/io/atomic_file.h"
@@ -35,6 +36,7 @@ struct RunArguments {
 };
 
 void runOdometry(const RunArguments& args) {
+  checkLoopOutputs(args.loop);
   const EurocDataset dataset(args.dataset);
 
   const VinsConfig config = readDatasetVinsConfig(dataset, args.config, args.mono, args.stereo);
@@ -82,7 +84,9 @@ void registerRunCommand(CLI::App& app) {
   cmd->add_option("--config", args->config, "VINS-Fusion / SuperVINS config file (see config/)")
       ->required()
       ->check(CLI::ExistingFile);
-  cmd->add_option("--out", args->out, "Trajectory to write (TUM: t x y z qx qy qz qw, body = IMU frame)")->required();
+  cmd->add_option("--out", args->out, "Trajectory to write (TUM: t x y z qx qy qz qw, body = IMU frame)")
+      ->required()
+      ->check(writableOutputFile());
   cmd->add_option("--frontend", args->frontend, "Front end")
       ->check(CLI::IsMember(featureTrackerNames()))
       ->capture_default_str();
@@ -91,7 +95,8 @@ void registerRunCommand(CLI::App& app) {
   mono->excludes(stereo);
   cmd->add_flag("--deterministic", args->deterministic,
                 "One thread, stages in order: the same trajectory on every run (tests)");
-  cmd->add_option("--stats", args->stats, "Also write the run summary and per-stage timings as JSON");
+  cmd->add_option("--stats", args->stats, "Also write the run summary and per-stage timings as JSON")
+      ->check(writableOutputFile());
   cmd->add_option("--max-frames", args->max_frames, "Stop after this many camera frames (0 = all)")
       ->check(CLI::NonNegativeNumber);
   cmd->add_option("--progress", args->progress_s, "Seconds between progress lines (0 = none)")

@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include "commands/option_checks.h"
 #include "supervins/io/trajectory_io.h"
 #include "supervins/loop/loop_output.h"
 #include "supervins/loop/shipped_models.h"
@@ -19,9 +20,11 @@ void addLoopOptions(CLI::App& cmd, LoopArguments& args) {
   // strongest 600 cost about the same time here and leave room for the tracked features.
   args.extractor.max_features = 600;
   cmd.add_option("--out-loop", args.out_loop,
-                 "Also run loop closure and write the loop-corrected trajectory here (TUM, beside --out)");
+                 "Also run loop closure and write the loop-corrected trajectory here (TUM, beside --out)")
+      ->check(writableOutputFile());
   cmd.add_option("--loop-events", args.loop_events,
-                 "Loop events as CSV (default with --out-loop: its name with .loops.csv)");
+                 "Loop events as CSV (default with --out-loop: its name with .loops.csv)")
+      ->check(writableOutputFile());
   cmd.add_option("--vocabulary", args.vocabulary, "Bag-of-words vocabulary for loop closure (supervins vocab train)")
       ->capture_default_str();
   cmd.add_option("--loop-extractor", args.extractor.name, "Descriptor extractor for loop closure")
@@ -34,7 +37,18 @@ void addLoopOptions(CLI::App& cmd, LoopArguments& args) {
       ->capture_default_str();
   cmd.add_option("--load-map", args.load_map, "Map to relocalise into (written by --save-map)")
       ->check(CLI::ExistingFile);
-  cmd.add_option("--save-map", args.save_map, "Write the pose graph and keyframe database here at the end");
+  cmd.add_option("--save-map", args.save_map, "Write the pose graph and keyframe database here at the end")
+      ->check(writableOutputFile());
+}
+
+std::filesystem::path loopEventsPath(const LoopArguments& args) {
+  if (!args.loop_events.empty() || args.out_loop.empty()) return args.loop_events;
+  return std::filesystem::path(args.out_loop).replace_extension(".loops.csv");
+}
+
+void checkLoopOutputs(const LoopArguments& args) {
+  // The options themselves are checked as they are parsed; the default events file is not one.
+  if (args.loop_events.empty() && !args.out_loop.empty()) requireWritableOutput(loopEventsPath(args), "--out-loop");
 }
 
 std::unique_ptr<LoopStage> makeLoopStage(const EurocDataset& dataset, const VinsConfig& config,
@@ -67,9 +81,7 @@ void writeLoopOutputs(LoopStage& stage, const RunResult& result, const LoopArgum
     writeTum(args.out_loop, corrected);
     fmt::print("wrote {} ({} poses, loop-corrected)\n", args.out_loop, corrected.size());
   }
-  std::filesystem::path events = args.loop_events;
-  if (events.empty() && !args.out_loop.empty())
-    events = std::filesystem::path(args.out_loop).replace_extension(".loops.csv");
+  const std::filesystem::path events = loopEventsPath(args);
   if (!events.empty()) {
     loop::writeLoopEvents(events, list);
     fmt::print("wrote {} ({} loop events)\n", events.string(), list.size());

@@ -3,6 +3,7 @@
 // (the loop-corrected trajectory, the loop events, the map). Loop closure runs when any of its
 // outputs or a map is asked for; a plain run stays pure VIO.
 
+#include <filesystem>
 #include <memory>
 #include <string>
 
@@ -27,6 +28,11 @@ struct LoopArguments {
 };
 
 void addLoopOptions(CLI::App& cmd, LoopArguments& args);
+/// --loop-events, or its default beside --out-loop; empty when neither is given.
+std::filesystem::path loopEventsPath(const LoopArguments& args);
+/// Throws CLI::ValidationError when an output the options imply (the default events file) cannot
+/// be written; call before the run.
+void checkLoopOutputs(const LoopArguments& args);
 std::unique_ptr<LoopStage> makeLoopStage(const EurocDataset& dataset, const VinsConfig& config,
                                          const LoopArguments& args, bool deterministic);
 /// Prints the summary line and writes --out-loop, the events CSV and --save-map.

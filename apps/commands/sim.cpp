@@ -15,6 +15,7 @@
 #include <spdlog/spdlog.h>
 
 #include "commands/commands.h"
+#include "commands/option_checks.h"
 #include "supervins/common/error.h"
 #include "supervins/sim/simulator.h"
 
@@ -56,7 +57,9 @@ void registerSimCommand(CLI::App& app) {
   preset->excludes(config);
   suite->excludes(preset);
   suite->excludes(config);
-  cmd->add_option("--out", o->out, "Output folder (mav0/ is written inside)")->required();
+  cmd->add_option("--out", o->out, "Output folder (mav0/ is written inside)")
+      ->required()
+      ->check(writableOutputFolder());
   auto* trajectory = cmd->add_option("--trajectory", o->trajectory,
                                      "Trajectory to fly (TUM, EuRoC CSV or KITTI) instead of the config's");
   auto* seed = cmd->add_option("--seed", o->seed, "Seed of the scene layout and the noise");

@@ -9,6 +9,7 @@
 
 #include "commands/commands.h"
 #include "commands/dataset_config.h"
+#include "commands/option_checks.h"
 #include "supervins/common/error.h"
 #include "supervins/config/vins_config.h"
 #include "supervins/io/atomic_file.h"
@@ -136,7 +137,8 @@ void registerSweepCommand(CLI::App& app) {
                 "One thread, stages in order: every setting reproducible (Hz then is single-threaded)");
   cmd->add_option("--max-frames", args->max_frames, "Stop each run after this many camera frames (0 = all)")
       ->check(CLI::NonNegativeNumber);
-  cmd->add_option("--json", args->json, "Also write the table and the best setting as JSON");
+  cmd->add_option("--json", args->json, "Also write the table and the best setting as JSON")
+      ->check(writableOutputFile());
   cmd->callback([args] { runSweep(*args); });
 }
 

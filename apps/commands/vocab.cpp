@@ -13,6 +13,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "commands/commands.h"
+#include "commands/option_checks.h"
 #include "supervins/common/error.h"
 #include "supervins/io/euroc_dataset.h"
 #include "supervins/loop/descriptor_extractor.h"
@@ -143,7 +144,9 @@ void registerVocabCommand(CLI::App& app) {
   auto* images = train_cmd->add_option("--images", args->image_globs, "Image files, e.g. 'dir/*.png'; repeatable");
   dataset->check(CLI::ExistingDirectory);
   (void)images;
-  train_cmd->add_option("--out", args->out, "Vocabulary file to write (binary)")->required();
+  train_cmd->add_option("--out", args->out, "Vocabulary file to write (binary)")
+      ->required()
+      ->check(writableOutputFile());
   train_cmd->add_option("--text", args->text_out, "Also write the readable text format here");
   train_cmd->add_option("--k", args->branching, "Branching factor")->capture_default_str()->check(CLI::Range(2, 255));
   train_cmd->add_option("--levels", args->levels, "Depth of the tree")->capture_default_str()->check(CLI::Range(1, 16));

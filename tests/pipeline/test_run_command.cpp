@@ -13,6 +13,8 @@
 namespace supervins {
 namespace {
 
+namespace fs = std::filesystem;
+
 constexpr const char* kClip = "data/real/kimera_micro_euroc_V1_01";
 constexpr const char* kClipGroundTruth = "data/real/openvins_euroc_groundtruth/V1_01_easy.csv";
 
@@ -48,6 +50,39 @@ TEST(RunCommand, BadArgumentsExitWithTwo) {
     EXPECT_EQ(r.exit_code, 2) << r.output;
   }
   EXPECT_FALSE(std::filesystem::exists(out));
+}
+
+TEST(RunCommand, UnwritableOutputsExitWithTwoBeforeTheRun) {
+  // Each used to be found only after the whole run ("cannot move the written file into place:
+  // Success" for a folder).
+  const auto dir = test::scratchDir("unwritable");
+  test::writeText(dir / "a_file", "x");
+  const std::string base = supervins() + " run --dataset " + dir.string() + " --config " +
+                           shippedConfig("euroc_stereo_imu.yaml");  // the dataset is not even read
+  const std::string out = " --out " + (dir / "t.tum").string();
+  fs::create_directories(dir / "taken.loops.csv");
+  struct Case {
+    std::string args;
+    std::string names;  // the option and the path
+  };
+  std::vector<Case> cases = {
+      {" --out " + dir.string(), "--out: " + dir.string() + ": is a folder"},
+      {" --out " + (dir / "a_file" / "t.tum").string(), "--out: " + (dir / "a_file" / "t.tum").string()},
+      {out + " --stats " + (dir / "a_file" / "s.json").string(), "--stats"},
+      {out + " --out-loop " + dir.string(), "--out-loop"},
+      {out + " --loop-events " + dir.string(), "--loop-events"},
+      {out + " --save-map " + (dir / "a_file" / "m.map").string(), "--save-map"},
+      // The events file --out-loop implies (its name with .loops.csv) is a folder.
+      {out + " --out-loop " + (dir / "taken.tum").string(), "--out-loop: " + (dir / "taken.loops.csv").string()},
+  };
+  if (fs::is_directory("/sys")) cases.push_back({" --out /sys/t.tum", "cannot create files in folder /sys"});
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.args);
+    const auto r = test::runCommand(base + c.args);
+    EXPECT_EQ(r.exit_code, 2) << r.output;
+    EXPECT_NE(r.output.find(c.names), std::string::npos) << r.output;
+  }
+  EXPECT_FALSE(fs::exists(dir / "t.tum"));
 }
 
 TEST(RunCommand, ABadConfigExitsWithOneNamingTheKey) {

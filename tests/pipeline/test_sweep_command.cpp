@@ -184,6 +184,8 @@ TEST(SweepCommand, BadOptionsFailNamingTheOption) {
            {dataset + " --align best", 2, "--align"},
            {" --dataset " + (dir / "absent").string(), 2, "--dataset"},
            {dataset + " --gt " + (dir / "absent.csv").string(), 2, "--gt"},
+           // --json names a folder: found before the first run, not after the last.
+           {dataset + " --json " + dir.string(), 2, "--json"},
        }) {
     SCOPED_TRACE(c.args);
     const auto r = test::runCommand(base + c.args);
