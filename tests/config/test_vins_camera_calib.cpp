@@ -77,6 +77,25 @@ projection_parameters:
   EXPECT_EQ(c.width, 848);
 }
 
+TEST(VinsCameraCalib, ImplausibleKannalaBrandtValuesNameTheKey) {
+  const auto dir = scratchDir("calib_kb_bounds");
+  const auto kb = [](const std::string& k2, const std::string& k3, const std::string& mu) {
+    return "model_type: KANNALA_BRANDT\nimage_width: 848\nimage_height: 800\nprojection_parameters:\n   k2: " + k2 +
+           "\n   k3: " + k3 + "\n   k4: 0.0341\n   k5: 0.0052\n   mu: " + mu +
+           "\n   mv: 285.19\n   u0: 426.08\n   v0: 401.72\n";
+  };
+  writeText(dir / "good.yaml", kb("-0.0018", "0.0359", "285.09"));
+  EXPECT_NO_THROW(readVinsCameraCalib(dir / "good.yaml"));
+  writeText(dir / "big_k3.yaml", kb("-0.0018", "1e6", "285.09"));
+  EXPECT_TRUE(configErrorNames([&] { readVinsCameraCalib(dir / "big_k3.yaml"); }, "projection_parameters.k3"));
+  writeText(dir / "big_mu.yaml", kb("-0.0018", "0.0359", "1e9"));
+  EXPECT_TRUE(configErrorNames([&] { readVinsCameraCalib(dir / "big_mu.yaml"); }, "projection_parameters.mu"));
+  // theta (1 - theta^2 + ...) peaks at ~35 deg (distorted radius ~0.4), far inside the image's
+  // edges (distorted radius 1.41 at mv 285): the model folds over inside the image.
+  writeText(dir / "fold.yaml", kb("-1", "0.0359", "285.09"));
+  EXPECT_TRUE(configErrorNames([&] { readVinsCameraCalib(dir / "fold.yaml"); }, "projection_parameters"));
+}
+
 TEST(VinsCameraCalib, UnknownModelMissingAndBadValuesNameTheKey) {
   const auto dir = scratchDir("calib_bad");
   writeText(dir / "mei.yaml", "%YAML:1.0\nmodel_type: MEI\nimage_width: 752\nimage_height: 480\n");

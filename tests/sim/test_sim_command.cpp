@@ -147,6 +147,28 @@ TEST(SimCommand, BadConfigurationsFailWithTheKey) {
                                    (dir / "nope.txt").string(), (dir / "o9").string()));
   EXPECT_EQ(missing.exit_code, 1);
   EXPECT_NE(missing.output.find("nope.txt"), std::string::npos) << missing.output;
+  // A calibration the run would refuse (distortion no lens has), refused before rendering.
+  std::string distorted_yaml = tinyConfig("normal");
+  const std::size_t cam0 = distorted_yaml.find("cam0: {");
+  ASSERT_NE(cam0, std::string::npos);
+  distorted_yaml.insert(cam0 + 7, "distortion_coefficients: [1e6, -1e6, 0, 0], ");
+  test::writeText(dir / "bad_k1.yaml", distorted_yaml);
+  const auto distorted = test::runCommand(fmt::format("{} sim --config {} --out {}", test::supervinsBinary().string(),
+                                                      (dir / "bad_k1.yaml").string(), (dir / "o11").string()));
+  EXPECT_EQ(distorted.exit_code, 1) << distorted.output;
+  EXPECT_NE(distorted.output.find("rig.cam0.distortion_coefficients"), std::string::npos) << distorted.output;
+  // An output folder that is a file, or in a place nothing can be written: a command-line error
+  // before anything is simulated.
+  test::writeText(dir / "a_file", "x");
+  std::vector<fs::path> bad_outputs = {dir / "a_file", dir / "a_file" / "seq"};
+  if (fs::is_directory("/sys")) bad_outputs.emplace_back("/sys/supervins-seq");  // sysfs: no new files, even for root
+  for (const fs::path& out : bad_outputs) {
+    const auto r = test::runCommand(
+        fmt::format("{} sim --preset normal --duration 0.2 --out {}", test::supervinsBinary().string(), out.string()));
+    EXPECT_EQ(r.exit_code, 2) << out << ": " << r.output;
+    EXPECT_NE(r.output.find("--out"), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find(out.string()), std::string::npos) << r.output;
+  }
   // Neither --preset nor --config: a command-line error.
   EXPECT_EQ(test::runCommand(fmt::format("{} sim --out {}", test::supervinsBinary().string(), (dir / "o10").string()))
                 .exit_code,

@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 
 #include "supervins/common/yaml_file.h"
+#include "supervins/io/camera_calibration_check.h"
 
 namespace supervins {
 
@@ -29,10 +30,40 @@ double nestedNumber(const YamlFile& yaml, const std::string& group, const std::s
   return value;
 }
 
-int positiveSize(const YamlFile& yaml, const std::string& key) {
+int imageSize(const YamlFile& yaml, const std::string& key) {
   const int v = yaml.getInt(key);
-  if (v < 1) yaml.fail(key, fmt::format("must be a positive number of pixels, found {}", v));
+  if (v < 1 || v > kMaxImageSide)
+    yaml.fail(key, fmt::format("must be a number of pixels within [1, {}], found {}", kMaxImageSide, v));
   return v;
+}
+
+// The key of the calibration file that holds a field, for the model read.
+std::string vinsCalibKey(const CalibrationProblem& problem, bool kannala_brandt) {
+  using Field = CalibrationProblem::Field;
+  const char* group = "projection_parameters";
+  switch (problem.field) {
+    case Field::kWidth:
+      return "image_width";
+    case Field::kHeight:
+      return "image_height";
+    case Field::kFocalX:
+      return fmt::format("{}.{}", group, kannala_brandt ? "mu" : "fx");
+    case Field::kFocalY:
+      return fmt::format("{}.{}", group, kannala_brandt ? "mv" : "fy");
+    case Field::kCentreX:
+      return fmt::format("{}.{}", group, kannala_brandt ? "u0" : "cx");
+    case Field::kCentreY:
+      return fmt::format("{}.{}", group, kannala_brandt ? "v0" : "cy");
+    case Field::kDistortion:
+      break;
+    case Field::kRate:
+      return "rate_hz";
+  }
+  const char* distortion_group = kannala_brandt ? "projection_parameters" : "distortion_parameters";
+  if (!problem.coefficient) return distortion_group;
+  static const char* const kRadtan[] = {"k1", "k2", "p1", "p2"};
+  static const char* const kKannalaBrandt[] = {"k2", "k3", "k4", "k5"};
+  return fmt::format("{}.{}", distortion_group, (kannala_brandt ? kKannalaBrandt : kRadtan)[*problem.coefficient % 4]);
 }
 
 }  // namespace
@@ -41,8 +72,8 @@ CameraCalibration readVinsCameraCalib(const std::filesystem::path& path) {
   const YamlFile yaml(path);
   CameraCalibration c;
   const std::string model = yaml.getString("model_type");
-  c.width = positiveSize(yaml, "image_width");
-  c.height = positiveSize(yaml, "image_height");
+  c.width = imageSize(yaml, "image_width");
+  c.height = imageSize(yaml, "image_height");
   c.camera_model = "pinhole";
   if (model == "PINHOLE") {
     c.distortion_model = "radial-tangential";
@@ -65,6 +96,9 @@ CameraCalibration readVinsCameraCalib(const std::filesystem::path& path) {
   }
   if (!(c.intrinsics[0] > 0.0 && c.intrinsics[1] > 0.0))
     yaml.fail("projection_parameters", "focal lengths must be positive");
+  // The file has no rate (the dataset's sensor.yaml gives it).
+  if (const auto problem = findCalibrationProblem(c, false))
+    yaml.fail(vinsCalibKey(*problem, model == "KANNALA_BRANDT"), problem->what);
   return c;
 }
 

@@ -1,3 +1,3 @@
 supervins_module(io
-  SOURCES trajectory_io.cpp euroc_sensor_yaml.cpp euroc_dataset.cpp atomic_file.cpp camera_exposure.cpp
+  SOURCES trajectory_io.cpp euroc_sensor_yaml.cpp camera_calibration_check.cpp euroc_dataset.cpp atomic_file.cpp camera_exposure.cpp
   DEPS supervins::common opencv_core opencv_imgcodecs)

@@ -5,8 +5,10 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
+#include "supervins/common/bounds.h"
 #include "supervins/common/yaml_file.h"
 #include "supervins/io/atomic_file.h"
+#include "supervins/io/camera_calibration_check.h"
 
 namespace supervins {
 
@@ -31,6 +33,35 @@ double positive(const YamlFile& yaml, const std::string& key) {
   return v;
 }
 
+// IMU noise densities [unit / sqrt(Hz)] and random walks: positive, and at most 1 in SI units.
+// Consumer MEMS IMUs have accelerometer densities ~1e-3 m/s^2/sqrt(Hz) and gyroscope densities
+// ~1e-4 rad/s/sqrt(Hz) (EuRoC's ADIS16448: 2e-3 and 1.7e-4); 1 is hundreds of times the worst
+// datasheet, at which the IMU would carry no information (1 rad/s of noise at 1 Hz).
+double noiseDensity(const YamlFile& yaml, const std::string& key, const char* unit) {
+  const double v = yaml.getDouble(key);
+  requirePositiveAtMost(yaml.path(), key, v, 1.0, unit);
+  return v;
+}
+
+// The sensor.yaml key that holds a calibration field.
+const char* sensorYamlKey(CalibrationProblem::Field field) {
+  switch (field) {
+    case CalibrationProblem::Field::kWidth:
+    case CalibrationProblem::Field::kHeight:
+      return "resolution";
+    case CalibrationProblem::Field::kFocalX:
+    case CalibrationProblem::Field::kFocalY:
+    case CalibrationProblem::Field::kCentreX:
+    case CalibrationProblem::Field::kCentreY:
+      return "intrinsics";
+    case CalibrationProblem::Field::kDistortion:
+      return "distortion_coefficients";
+    case CalibrationProblem::Field::kRate:
+      return "rate_hz";
+  }
+  return "-";
+}
+
 std::string formatTransform(const Eigen::Isometry3d& T) {
   const Eigen::Matrix4d m = T.matrix();
   std::string rows;
@@ -53,9 +84,12 @@ CameraCalibration readCameraSensorYaml(const std::filesystem::path& path) {
   c.T_B_S = readTransform(yaml, "T_BS");
   c.rate_hz = positive(yaml, "rate_hz");
   const auto resolution = yaml.getDoubles("resolution", 2);
-  if (resolution[0] < 1 || resolution[1] < 1 || resolution[0] != std::floor(resolution[0]) ||
-      resolution[1] != std::floor(resolution[1]))
-    yaml.fail("resolution", "expected two positive integers [width, height]");
+  // Range first: casting a double beyond int's range (1e30) to int is undefined (it gave
+  // -2147483648 here).
+  if (!within(resolution[0], 1, kMaxImageSide) || !within(resolution[1], 1, kMaxImageSide) ||
+      resolution[0] != std::floor(resolution[0]) || resolution[1] != std::floor(resolution[1]))
+    yaml.fail("resolution", fmt::format("expected two integers [width, height] within [1, {}] px, found [{}, {}]",
+                                        kMaxImageSide, resolution[0], resolution[1]));
   c.width = static_cast<int>(resolution[0]);
   c.height = static_cast<int>(resolution[1]);
   c.camera_model = yaml.getString("camera_model");
@@ -71,6 +105,7 @@ CameraCalibration readCameraSensorYaml(const std::filesystem::path& path) {
                                               "equidistant)",
                                               c.distortion_model));
   c.distortion = yaml.getDoubles("distortion_coefficients", 4);
+  if (const auto problem = findCalibrationProblem(c, true)) yaml.fail(sensorYamlKey(problem->field), problem->what);
   return c;
 }
 
@@ -78,11 +113,12 @@ ImuCalibration readImuSensorYaml(const std::filesystem::path& path) {
   const YamlFile yaml(path);
   ImuCalibration c;
   c.T_B_S = readTransform(yaml, "T_BS");
-  c.rate_hz = positive(yaml, "rate_hz");
-  c.gyroscope_noise_density = positive(yaml, "gyroscope_noise_density");
-  c.gyroscope_random_walk = positive(yaml, "gyroscope_random_walk");
-  c.accelerometer_noise_density = positive(yaml, "accelerometer_noise_density");
-  c.accelerometer_random_walk = positive(yaml, "accelerometer_random_walk");
+  c.rate_hz = yaml.getDouble("rate_hz");
+  requireWithin(yaml.path(), "rate_hz", c.rate_hz, kMinImuRateHz, kMaxImuRateHz, "Hz");
+  c.gyroscope_noise_density = noiseDensity(yaml, "gyroscope_noise_density", "rad/s/sqrt(Hz)");
+  c.gyroscope_random_walk = noiseDensity(yaml, "gyroscope_random_walk", "rad/s^2/sqrt(Hz)");
+  c.accelerometer_noise_density = noiseDensity(yaml, "accelerometer_noise_density", "m/s^2/sqrt(Hz)");
+  c.accelerometer_random_walk = noiseDensity(yaml, "accelerometer_random_walk", "m/s^3/sqrt(Hz)");
   return c;
 }
 

@@ -22,6 +22,11 @@ struct CameraCalibration {
   Eigen::Isometry3d T_B_S = Eigen::Isometry3d::Identity();  ///< sensor to body (IMU) frame
 };
 
+/// IMU sample rates accepted [Hz]: below 1 Hz nothing can be integrated between two frames;
+/// 10 kHz is beyond the fastest MEMS IMUs' output rates (ADIS/BMI families: up to ~6.4 kHz).
+inline constexpr double kMinImuRateHz = 1.0;
+inline constexpr double kMaxImuRateHz = 10000.0;
+
 struct ImuCalibration {
   Eigen::Isometry3d T_B_S = Eigen::Isometry3d::Identity();
   double rate_hz = 0.0;
@@ -31,7 +36,9 @@ struct ImuCalibration {
   double accelerometer_random_walk = 0.0;    ///< m / s^3 / sqrt(Hz)
 };
 
-/// Throws ConfigError naming the file and key for missing or invalid values.
+/// Throws ConfigError naming the file and key for missing or invalid values, including values
+/// beyond plausibility bounds (camera_calibration_check.h; IMU rate kMinImuRateHz ..
+/// kMaxImuRateHz, noise densities and random walks in (0, 1] SI units).
 CameraCalibration readCameraSensorYaml(const std::filesystem::path& path);
 ImuCalibration readImuSensorYaml(const std::filesystem::path& path);
 /// Reads T_BS alone (body.yaml, the ground-truth sensor.yaml).

@@ -9,7 +9,9 @@
 #include <fmt/ranges.h>
 #include <yaml-cpp/yaml.h>
 
+#include "supervins/common/bounds.h"
 #include "supervins/common/error.h"
+#include "supervins/io/camera_calibration_check.h"
 
 namespace supervins::sim {
 
@@ -664,8 +666,8 @@ void validateSimConfig(const SimConfig& c, const std::string& source) {
   positive("duration_s", c.duration_s);
   if (c.threads < 1 || c.threads > 256) throw ConfigError(source, "threads", "must be between 1 and 256");
   positive("gravity", c.gravity);
-  positive("rig.camera_rate_hz", c.rig.cam0.rate_hz);
-  positive("rig.imu_rate_hz", c.rig.imu_rate_hz);
+  requireWithin(source, "rig.camera_rate_hz", c.rig.cam0.rate_hz, kMinCameraRateHz, kMaxCameraRateHz, "Hz");
+  requireWithin(source, "rig.imu_rate_hz", c.rig.imu_rate_hz, kMinImuRateHz, kMaxImuRateHz, "Hz");
   const double imu_period_ns = 1e9 / c.rig.imu_rate_hz;
   if (std::abs(imu_period_ns - std::round(imu_period_ns)) > 1e-6)
     throw ConfigError(source, "rig.imu_rate_hz", "the IMU period must be a whole number of nanoseconds");
@@ -679,6 +681,15 @@ void validateSimConfig(const SimConfig& c, const std::string& source) {
     if (!(cam->intrinsics[0] > 0.0 && cam->intrinsics[1] > 0.0))
       throw ConfigError(source, key + ".intrinsics", "focal lengths must be positive");
     if (cam->distortion.size() != 4) throw ConfigError(source, key + ".distortion_coefficients", "needs k1 k2 p1 p2");
+    // The bounds `supervins run` applies to the sensor.yaml written from this: refused here,
+    // before hours of rendering, rather than when the sequence is read.
+    if (const auto problem = findCalibrationProblem(*cam, false)) {
+      using Field = CalibrationProblem::Field;
+      const char* field = problem->field == Field::kDistortion                                ? ".distortion_coefficients"
+                          : problem->field == Field::kWidth || problem->field == Field::kHeight ? ".resolution"
+                                                                                                 : ".intrinsics";
+      throw ConfigError(source, key + field, problem->what);
+    }
     const Eigen::Matrix3d R = cam->T_B_S.linear();
     if ((R.transpose() * R - Eigen::Matrix3d::Identity()).norm() > 1e-4 || R.determinant() < 0.0)
       throw ConfigError(source, key + ".T_BS", "rotation part is not a rotation");
