@@ -253,6 +253,86 @@ TEST(VinsConfig, BadValuesAreNamed) {
   EXPECT_TRUE(errorNames(scaled, "body_T_cam0", "bad_rotation"));
 }
 
+/// Reading `text` throws a ConfigError naming `key` and containing `bound` (the range it broke).
+::testing::AssertionResult errorNamesBound(const std::string& text, const std::string& key, const std::string& bound,
+                                           const std::string& name) {
+  const auto path = writeConfig(name, text);
+  try {
+    readVinsConfig(path);
+  } catch (const ConfigError& e) {
+    const std::string message = e.what();
+    if (message.find("'" + key + "'") == std::string::npos || message.find(bound) == std::string::npos)
+      return ::testing::AssertionFailure() << "the message does not name '" << key << "' and " << bound << ": "
+                                           << message;
+    return ::testing::AssertionSuccess();
+  }
+  return ::testing::AssertionFailure() << "expected a ConfigError naming '" << key << "'";
+}
+
+TEST(VinsConfig, ImplausibleValuesNameTheKeyAndTheBound) {
+  // key, value, the bound the message must give. Each was accepted before: g_norm 98.1 gave an
+  // 868 m trajectory, 1e300 infinite positions; min_dist 1e9 ~10 s a frame.
+  const std::vector<std::array<std::string, 3>> cases = {
+      {"g_norm", "98.1", "[9, 10.5]"},
+      {"g_norm", "1e300", "[9, 10.5]"},
+      {"g_norm", ".nan", "not finite"},
+      {"g_norm", "-.inf", "not finite"},
+      {"min_dist", "1e9", "752 px"},
+      {"min_dist", "800", "752 px"},  // beyond the cameras' longer side
+      {"max_cnt", "100000", "[1, 10000]"},
+      {"F_threshold", "1e6", "[0, 100]"},
+      {"freq", "1e6", "[1, 1000] Hz"},
+      {"freq", "0.5", "[1, 1000] Hz"},
+      {"acc_n", "1e3", "at most 10"},
+      {"gyr_n", "0", "at most 1"},
+      {"acc_w", "1e3", "at most 1"},
+      {"gyr_w", "5", "at most 0.1"},
+      {"max_num_iterations", "1000000", "[1, 1000]"},
+      {"max_solver_time", "1e9", "at most 1000"},
+      {"keyframe_parallax", "1e9", "[0, 1000]"},
+      {"solver_threads", "100000", "[1, 256]"},
+      {"window_size", "1000", "between 4 and 100"},
+      {"klt_window", "1001", "[3, 101]"},
+      {"flow_back_max_error", "1e9", "(0, 100]"},
+      {"stereo_epipolar_threshold", "1e9", "[0, 100]"},
+      {"ransacReprojThreshold", "1e9", "(0, 100]"},
+      {"learned_max_keypoints", "1000000", "[8, 20000]"},
+      {"learned_long_side", "100000", "[64, 16384]"},
+      {"learned_klt_max_px", "1e9", "(0, 100]"},
+      {"td", "1e9", "[-1, 1]"},
+  };
+  for (const auto& [key, value, bound] : cases)
+    EXPECT_TRUE(errorNamesBound(with(kStereoConfig, key, value), key, bound, "bound_" + key)) << key << ": " << value;
+  // Without a camera (the features tool, a sweep's override) min_dist is bounded by the
+  // largest image there is.
+  FrontendConfig frontend;
+  frontend.min_dist = 1e9;
+  const std::string message = configErrorMessage([&] { frontend.validate("sweep"); });
+  EXPECT_NE(message.find("'min_dist': must be within [0, 16384] px"), std::string::npos) << message;
+}
+
+TEST(VinsConfig, ImplausibleCalibrationFilesNameTheKey) {
+  // cam0's calibration file broken in one value; the message names the file's key.
+  const std::vector<std::array<std::string, 3>> cases = {
+      {"image_width: 752", "image_width: 100000", "image_width"},
+      {"fx: 458.6", "fx: 1e9", "projection_parameters.fx"},
+      {"cx: 367.2", "cx: -5", "projection_parameters.cx"},
+      {"k1: -0.28", "k1: 1e6", "distortion_parameters.k1"},
+      {"p2: 0.00002", "p2: 0.5", "distortion_parameters.p2"},
+      // r (1 - 0.9 r^2) stops growing at distorted radius 0.41, before EuRoC's corners (0.98).
+      {"k1: -0.28, k2: 0.07", "k1: -0.9, k2: 0.0", "distortion_parameters"},
+  };
+  for (const auto& [from, to, key] : cases) {
+    SCOPED_TRACE(to);
+    const auto path = writeConfig("calib_" + key, kStereoConfig);
+    const std::string broken = std::regex_replace(std::string(kCam0), std::regex(from), to);
+    ASSERT_NE(broken, std::string(kCam0));
+    writeText(path.parent_path() / "cam0_pinhole.yaml", broken);
+    const std::string message = configErrorMessage([&] { readVinsConfig(path); });
+    EXPECT_NE(message.find("cam0_pinhole.yaml: key '" + key + "'"), std::string::npos) << message;
+  }
+}
+
 TEST(VinsConfig, UnknownCameraModelInTheCalibrationFileIsNamed) {
   const auto path = writeConfig("mei", kStereoConfig);
   writeText(path.parent_path() / "cam0_pinhole.yaml",
@@ -348,6 +428,24 @@ TEST(VinsConfig, NumberOfCamerasCanBeOverridden) {
   const VinsConfig s = readVinsConfig(mono_path, as_stereo);
   EXPECT_EQ(s.cameras.size(), 2U);
   EXPECT_EQ(s.cameras[1].intrinsics, as_stereo.dataset.cam1->intrinsics);
+}
+
+TEST(VinsConfig, EveryShippedConfigPassesTheBounds) {
+  // Every VINS config in config/ (models.yaml is the weights' list, the *_pinhole.yaml files
+  // are calibrations the configs name). The sim_* configs take their calibration from the
+  // sequence, here a synthetic one.
+  VinsConfigOptions options;
+  options.dataset = syntheticDataset();
+  std::size_t read = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(test::sourceDir() / "config")) {
+    const std::string name = entry.path().filename().string();
+    if (entry.path().extension() != ".yaml" || name == "models.yaml" || name.find("_pinhole") != std::string::npos)
+      continue;
+    SCOPED_TRACE(name);
+    EXPECT_NO_THROW(readVinsConfig(entry.path(), options));
+    ++read;
+  }
+  EXPECT_GE(read, 12u);
 }
 
 TEST(VinsConfig, TheShippedConfigsParse) {

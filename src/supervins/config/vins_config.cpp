@@ -7,10 +7,12 @@
 
 #include <fmt/format.h>
 
+#include "supervins/common/bounds.h"
 #include "supervins/common/error.h"
 #include "supervins/common/yaml_file.h"
 #include "supervins/config/vins_camera_calib.h"
 #include "supervins/imu/imu_noise.h"
+#include "supervins/io/camera_calibration_check.h"
 
 namespace supervins {
 
@@ -250,7 +252,17 @@ VinsConfig readVinsConfig(const std::filesystem::path& path, const VinsConfigOpt
   f.virtual_focal_px = e.focal_length;
 
   out.freq = yaml.getDouble("freq", 0.0);
-  if (!(out.freq >= 0.0)) yaml.fail("freq", fmt::format("must not be negative, found {}", out.freq));
+  // 0 (every frame) or a rate a camera can have.
+  if (!(out.freq == 0.0 || within(out.freq, kMinCameraRateHz, kMaxCameraRateHz)))
+    yaml.fail("freq", fmt::format("must be 0 (every frame) or within [{}, {}] Hz, found {}", kMinCameraRateHz,
+                                  kMaxCameraRateHz, out.freq));
+  // A mask radius beyond the image's longer side keeps one feature per image (and a huge one
+  // costs seconds a frame): a typing error, or a value meant for another camera.
+  for (const CameraCalibration& camera : out.cameras) {
+    const int side = std::max(camera.width, camera.height);
+    if (!(f.min_dist <= side))
+      yaml.fail("min_dist", fmt::format("must be at most the image's longer side, {} px, found {}", side, f.min_dist));
+  }
   out.show_track = readFlag(yaml, "show_track", false);
   out.multiple_thread = readFlag(yaml, "multiple_thread", true);
 

@@ -23,6 +23,20 @@
 // Calibration the file leaves out (no camX_calib, no body_T_camX, no IMU noise keys) comes from
 // the dataset's sensor.yaml files when the caller passes them; otherwise the missing key is an
 // error. Every error is a ConfigError naming the file and the key.
+//
+// Plausibility bounds (a value outside is refused with the key and the bound; NaN and inf are
+// refused everywhere; the reasons are beside each check):
+//   g_norm 9 .. 10.5 m/s^2 (Earth's gravity, 9.78 .. 9.83, with room for an accelerometer's scale
+//   error); acc_n (0, 10] m/s^2, gyr_n (0, 1] rad/s, acc_w (0, 1], gyr_w (0, 0.1] per sample;
+//   td [-1, 1] s; freq 0 or 1 .. 1000 Hz; max_cnt 1 .. 10000; min_dist 0 .. the cameras' longer
+//   image side [px]; F_threshold, stereo_epipolar_threshold [0, 100] px, ransacReprojThreshold,
+//   flow_back_max_error, learned_klt_max_px (0, 100] px; klt_window odd 3 .. 101;
+//   keyframe_parallax [0, 1000] px; max_solver_time (0, 1000] s; max_num_iterations 1 .. 1000;
+//   window_size 4 .. 100; solver_threads 1 .. 256; learned_max_keypoints 8 .. 20000;
+//   learned_long_side 0 or 64 .. 16384. Camera calibrations (either file): see
+//   io/camera_calibration_check.h (resolution 1 .. 16384 px, focal lengths 1/100 .. 100x the
+//   longer side, principal point on the image, |k| <= 10, |p| <= 0.1, and a distortion that can
+//   be inverted over the image).
 
 #include <filesystem>
 #include <optional>

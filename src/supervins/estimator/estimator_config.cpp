@@ -4,6 +4,7 @@
 
 #include <fmt/format.h>
 
+#include "supervins/common/bounds.h"
 #include "supervins/common/error.h"
 
 namespace supervins {
@@ -44,15 +45,24 @@ void EstimatorConfig::validate(const std::string& source) const {
   }
   requireRigid(source, "body_T_cam0", T_body_cam[0]);
   if (num_cameras == 2) requireRigid(source, "body_T_cam1", T_body_cam[1]);
-  requirePositive(source, "acc_n", imu_noise.acc_n);
-  requirePositive(source, "gyr_n", imu_noise.gyr_n);
-  requirePositive(source, "acc_w", imu_noise.acc_w);
-  requirePositive(source, "gyr_w", imu_noise.gyr_w);
-  requirePositive(source, "g_norm", g_norm);
+  // Per-sample noise (VINS' meaning, imu_noise.h): positive, and below what would leave the IMU
+  // without information. An accelerometer whose every sample is off by ~1 g, a gyroscope off by
+  // 1 rad/s (57 deg/s), or biases that walk that far per sample measure nothing; VINS-Fusion's
+  // (inflated) EuRoC values are 0.1, 0.01, 0.001, 0.0001.
+  requirePositiveAtMost(source, "acc_n", imu_noise.acc_n, 10.0, "m/s^2", "1 g of noise per sample");
+  requirePositiveAtMost(source, "gyr_n", imu_noise.gyr_n, 1.0, "rad/s", "57 deg/s of noise per sample");
+  requirePositiveAtMost(source, "acc_w", imu_noise.acc_w, 1.0, "m/s^3");
+  requirePositiveAtMost(source, "gyr_w", imu_noise.gyr_w, 0.1, "rad/s^2");
+  // Gravity on Earth's surface is 9.780 (equator) to 9.832 m/s^2 (poles), 0.003 m/s^2 less per
+  // km of height; 9.0 .. 10.5 leaves room for an accelerometer's scale error and refuses typing
+  // errors (98.1 gave an 868 m trajectory, 1e300 infinite positions).
+  requireWithin(source, "g_norm", g_norm, 9.0, 10.5, "m/s^2", "the range of Earth's gravity");
   if (window_size < 4 || window_size > 100) {
     throw ConfigError(source, "window_size", fmt::format("must be between 4 and 100, got {}", window_size));
   }
-  requireNonNegative(source, "keyframe_parallax", keyframe_parallax);
+  // In pixels of the 460 px virtual focal length: 460 px is 45 deg of parallax, already far
+  // beyond what consecutive keyframes see.
+  requireWithin(source, "keyframe_parallax", keyframe_parallax, 0.0, 1000.0, "px");
   requirePositive(source, "focal_length", focal_length);
   requirePositive(source, "feature_sigma_px", feature_sigma_px);
   requirePositive(source, "huber_scale", huber_scale);
@@ -64,11 +74,12 @@ void EstimatorConfig::validate(const std::string& source) const {
     throw ConfigError(source, "min_track_length", fmt::format("must be at least 2, got {}", min_track_length));
   }
   requirePositive(source, "outlier_reprojection_px", outlier_reprojection_px);
-  requirePositive(source, "max_solver_time", max_solver_time);
-  if (max_num_iterations < 1) {
-    throw ConfigError(source, "max_num_iterations", fmt::format("must be at least 1, got {}", max_num_iterations));
-  }
-  if (solver_threads < 1) throw ConfigError(source, "solver_threads", "must be at least 1");
+  // A budget per window solve; 1000 s is the pipeline's "no limit" of deterministic runs (the
+  // iteration cap bounds them), anything above is a typing error.
+  requirePositiveAtMost(source, "max_solver_time", max_solver_time, 1000.0, "s");
+  // VINS runs 8; Gauss-Newton on a window converges in tens, so 1000 is only ever a typing error.
+  requireWithin(source, "max_num_iterations", max_num_iterations, 1, 1000);
+  requireWithin(source, "solver_threads", solver_threads, 1, 256);
   const int mode = static_cast<int>(estimate_extrinsic);
   if (mode < 0 || mode > 2) {
     throw ConfigError(source, "estimate_extrinsic", fmt::format("must be 0, 1 or 2, got {}", mode));

@@ -6,6 +6,7 @@
 #include <fmt/format.h>
 
 #include "supervins/common/error.h"
+#include "supervins/io/camera_calibration_check.h"
 #include "supervins/common/yaml_file.h"
 
 namespace supervins {
@@ -44,9 +45,13 @@ Enum readChoice(const YamlFile& yaml, const std::string& key, const std::pair<co
 void LearnedTrackerConfig::validate(const std::string& source) const {
   auto fail = [&source](const char* key, const std::string& what) { throw ConfigError(source, key, what); };
   // Below 64 px the 8x8-cell networks see fewer than 8 cells across.
-  if (long_side != 0 && long_side < 64)
-    fail("learned_long_side", fmt::format("must be 0 (full size) or at least 64, found {}", long_side));
-  if (max_keypoints < 8) fail("learned_max_keypoints", fmt::format("must be at least 8, found {}", max_keypoints));
+  if (long_side != 0 && (long_side < 64 || long_side > kMaxImageSide))
+    fail("learned_long_side",
+         fmt::format("must be 0 (full size) or within [64, {}] px, found {}", kMaxImageSide, long_side));
+  // LightGlue's attention is quadratic in the keypoints: 20000 per image is ~2500x the work of
+  // the default 400.
+  if (max_keypoints < 8 || max_keypoints > 20000)
+    fail("learned_max_keypoints", fmt::format("must be within [8, 20000], found {}", max_keypoints));
   if (!(keypoint_threshold >= 0.0 && keypoint_threshold < 1.0))
     fail("superpoint_keypoint_threshold", fmt::format("must be in [0, 1), found {}", keypoint_threshold));
   if (nms_radius < 0 || nms_radius > 32)
@@ -61,7 +66,8 @@ void LearnedTrackerConfig::validate(const std::string& source) const {
     fail("lightglue_width_confidence", fmt::format("must be at most 1, found {}", width_confidence));
   if (recovery_frames < 0 || recovery_frames > 100)
     fail("recovery_frames", fmt::format("must be in [0, 100], found {}", recovery_frames));
-  if (!(klt_max_px > 0.0)) fail("learned_klt_max_px", fmt::format("must be positive, found {}", klt_max_px));
+  if (!(klt_max_px > 0.0 && klt_max_px <= 100.0))
+    fail("learned_klt_max_px", fmt::format("must be within (0, 100] px, found {}", klt_max_px));
   if (precision != "fp32" && precision != "bf16")
     fail("nn_precision", fmt::format("must be fp32 or bf16, found '{}'", precision));
 }
