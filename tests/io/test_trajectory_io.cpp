@@ -63,6 +63,27 @@ TEST(TrajectoryIo, TumBadInput) {
   }
 }
 
+TEST(TrajectoryIo, AbsurdCoordinatesNameTheLine) {
+  // 1e300 is a finite number but no position: the evaluation's squares overflowed to an inf ATE.
+  const auto dir = test::scratchDir("absurd");
+  test::writeText(dir / "a.tum", "1.0 0 0 0 0 0 0 1\n2.0 1e300 0 0 0 0 0 1\n");
+  test::writeText(dir / "a.csv", "1000,0,0,0,1,0,0,0\n2000,0,-2e8,0,1,0,0,0\n");
+  test::writeText(dir / "a.kitti", "1 0 0 0 0 1 0 0 0 0 1 0\n1 0 0 0 0 1 0 0 0 0 1 3e9\n");
+  for (const char* name : {"a.tum", "a.csv", "a.kitti"}) {
+    try {
+      readTrajectory(dir / name);
+      ADD_FAILURE() << "no error for " << name;
+    } catch (const InputError& e) {
+      const std::string message = e.what();
+      EXPECT_NE(message.find(std::string(name) + ":2:"), std::string::npos) << message;
+      EXPECT_NE(message.find("1e+08 m"), std::string::npos) << message;
+    }
+  }
+  // Earth-fixed coordinates (ECEF: ~6.4e6 m) are fine.
+  test::writeText(dir / "ecef.tum", "1.0 4.2e6 0.6e6 4.7e6 0 0 0 1\n");
+  EXPECT_EQ(readTum(dir / "ecef.tum").size(), 1u);
+}
+
 TEST(TrajectoryIo, EurocStatesRoundTrip) {
   const auto dir = test::scratchDir("euroc");
   std::vector<GroundTruthState> states;

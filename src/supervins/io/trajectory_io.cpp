@@ -1,5 +1,6 @@
 #include "supervins/io/trajectory_io.h"
 
+#include <cmath>
 #include <fstream>
 
 #include <fmt/format.h>
@@ -21,6 +22,19 @@ Eigen::Quaterniond checkedQuaternion(const TextRowReader& rows, double w, double
   if (!(n > 0.9 && n < 1.1)) rows.fail(fmt::format("quaternion has norm {:.6f}, expected 1", n));
   q.normalize();
   return q;
+}
+
+// Positions farther than this from the origin [m] are not a trajectory: Earth-fixed (ECEF, UTM)
+// coordinates stay below 1e7 m; 1e8 m is a quarter of the way to the Moon. Beyond it the
+// squares the evaluation sums overflow (1e300 gave an infinite ATE, reported as a result).
+constexpr double kMaxCoordinateM = 1e8;
+
+Eigen::Vector3d checkedPosition(const TextRowReader& rows, double x, double y, double z) {
+  for (const double v : {x, y, z})
+    if (!(std::abs(v) <= kMaxCoordinateM))
+      rows.fail(fmt::format("position coordinate {} is beyond {:g} m from the origin; is it in metres?", v,
+                            kMaxCoordinateM));
+  return {x, y, z};
 }
 
 void appendChecked(const TextRowReader& rows, Trajectory& trajectory, const StampedPose& pose, std::size_t& repeated) {
@@ -53,7 +67,7 @@ Trajectory readTum(const std::filesystem::path& path) {
     rows.expectFields(8);
     StampedPose pose;
     pose.t = rows.seconds(0);
-    pose.p = {rows.number(1), rows.number(2), rows.number(3)};
+    pose.p = checkedPosition(rows, rows.number(1), rows.number(2), rows.number(3));
     pose.q = checkedQuaternion(rows, rows.number(7), rows.number(4), rows.number(5), rows.number(6));
     appendChecked(rows, trajectory, pose, repeated);
   }
@@ -86,7 +100,7 @@ std::vector<GroundTruthState> readEurocStates(const std::filesystem::path& path)
     rows.expectFields(columns);
     GroundTruthState s;
     s.pose.t = rows.integer(0);
-    s.pose.p = {rows.number(1), rows.number(2), rows.number(3)};
+    s.pose.p = checkedPosition(rows, rows.number(1), rows.number(2), rows.number(3));
     s.pose.q = checkedQuaternion(rows, rows.number(4), rows.number(5), rows.number(6), rows.number(7));
     if (columns == 17) {
       s.velocity = {rows.number(8), rows.number(9), rows.number(10)};
@@ -173,7 +187,7 @@ Trajectory readKitti(const std::filesystem::path& path, const std::optional<std:
     } else {
       pose.t = static_cast<TimestampNs>(index) * kNsPerSecond;
     }
-    pose.p = t;
+    pose.p = checkedPosition(rows, t.x(), t.y(), t.z());
     pose.q = Eigen::Quaterniond(R).normalized();
     trajectory.push_back(pose);
   }

@@ -1,6 +1,8 @@
 #pragma once
 // Trajectory files: TUM text (`t tx ty tz qx qy qz qw`, seconds), EuRoC ground-truth CSV
 // (`t[ns], p, q_wxyz, v, b_g, b_a`, or just p and q) and KITTI 3x4 pose rows (no time stamps).
+// The readers refuse, naming file:line, what cannot be a pose: non-finite numbers, quaternions
+// far from unit length, and positions beyond 1e8 m from the origin (not metres, or garbage).
 
 #include <filesystem>
 #include <optional>
