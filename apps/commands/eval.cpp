@@ -5,6 +5,7 @@
 #include <spdlog/spdlog.h>
 
 #include "commands/commands.h"
+#include "commands/option_checks.h"
 #include "supervins/eval/evaluation_json.h"
 #include "supervins/eval/html_report.h"
 #include "supervins/io/trajectory_io.h"
@@ -40,6 +41,8 @@ void runEval(const EvalArguments& args) {
   options.rpe.delta = args.rpe_delta;
   options.rpe.unit = args.rpe_unit == "m" ? eval::RpeUnit::kMeters : eval::RpeUnit::kFrames;
   options.rpe.pairs_from_ground_truth = args.rpe_pairs_from == "gt";
+  options.ground_truth_name = args.ground_truth;
+  options.estimate_name = args.estimate;
 
   const eval::EvaluationResult result = eval::evaluateTrajectory(ground_truth, estimate, options);
   const eval::EvaluationLabels labels{args.ground_truth, args.estimate};
@@ -68,14 +71,18 @@ void registerEvalCommand(CLI::App& app) {
   cmd->add_option("--align", args->alignment, "Alignment before ATE: posyaw (4-DoF, right for VIO), se3, sim3, none")
       ->check(CLI::IsMember({"se3", "sim3", "posyaw", "none"}))
       ->capture_default_str();
+  // Pairs farther apart than 1 s are not the same moment of a flight; beyond ~292 years the
+  // nanosecond time stamps overflow (--max-dt 1e308 did). 1e6 s (11.6 days) covers any clock
+  // offset between two recordings of one run.
   cmd->add_option("--max-dt", args->max_dt_s, "Largest time difference of an associated pair [s]")
-      ->check(CLI::PositiveNumber)
+      ->check(numberWithin(1e-6, 1.0, "s"))
       ->capture_default_str();
   cmd->add_option("--offset", args->offset_s, "Added to the estimate's time stamps before association [s]")
+      ->check(numberWithin(-1e6, 1e6, "s"))
       ->capture_default_str();
   cmd->add_flag("--pair-by-index", args->pair_by_index, "Pair poses by index (automatic for KITTI files)");
   cmd->add_option("--rpe-delta", args->rpe_delta, "RPE pair distance")
-      ->check(CLI::PositiveNumber)
+      ->check(CLI::PositiveNumber & numberWithin(0.0, 1e6))
       ->capture_default_str();
   cmd->add_option("--rpe-unit", args->rpe_unit, "RPE distance unit: m (path length) or frames")
       ->check(CLI::IsMember({"m", "frames"}))
@@ -84,8 +91,9 @@ void registerEvalCommand(CLI::App& app) {
                   "Choose RPE pairs on the estimate's path (evo's default) or the ground truth's")
       ->check(CLI::IsMember({"estimate", "gt"}))
       ->capture_default_str();
-  cmd->add_option("--json", args->json, "Write the results as JSON");
-  cmd->add_option("--report", args->report, "Write a self-contained HTML report with plots");
+  cmd->add_option("--json", args->json, "Write the results as JSON")->check(writableOutputFile());
+  cmd->add_option("--report", args->report, "Write a self-contained HTML report with plots")
+      ->check(writableOutputFile());
   cmd->callback([args] { runEval(*args); });
 }
 

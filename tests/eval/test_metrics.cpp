@@ -118,25 +118,34 @@ TEST(Ate, DriftIsMeasured) {
   EXPECT_EQ(r.pairs.size(), data.ground_truth.size());
 }
 
-TEST(Ate, AHoveringTrajectoryFlagsTheAlignmentRotationAsUndetermined) {
-  // A hover: the ground truth moves 1 mm, the estimate is off by up to 0.5 mm. No rotation can
-  // be fitted from that, so the rotation ATE after alignment is arbitrary and must be flagged.
-  Trajectory gt = straightLine(50, 0.0);
-  Trajectory est = gt;
-  for (std::size_t k = 0; k < gt.size(); ++k) {
+// A hover of `n` poses: the ground truth moves 1 mm, the estimate is off by `error_m`
+// (deterministic, incoherent with the motion).
+SyntheticTrajectories hover(int n, double error_m) {
+  SyntheticTrajectories data;
+  data.ground_truth = straightLine(n, 0.0);
+  data.estimate = data.ground_truth;
+  for (std::size_t k = 0; k < data.ground_truth.size(); ++k) {
     const double a = 0.3 * static_cast<double>(k);
-    gt[k].p = {0.001 * std::cos(a), 0.001 * std::sin(a), 0.0005 * std::sin(2 * a)};
-    est[k].p = gt[k].p + Eigen::Vector3d(0.0005 * std::sin(1.7 * a), 0.0005 * std::cos(1.3 * a), 0.0);
+    data.ground_truth[k].p = {0.001 * std::cos(a), 0.001 * std::sin(a), 0.0005 * std::sin(2 * a)};
+    data.estimate[k].p =
+        data.ground_truth[k].p + error_m * Eigen::Vector3d(std::sin(1.7 * a), std::cos(1.3 * a), std::sin(0.7 * a));
   }
+  return data;
+}
+
+TEST(Ate, AHoveringTrajectoryFlagsTheAlignmentRotationAsUndetermined) {
+  // 50 poses within 1 mm, the estimate off by ~3 mm (VIO after a few seconds): no rotation can be
+  // fitted from that, so the rotation ATE after alignment is arbitrary and must be flagged.
+  const auto still = hover(50, 0.003);
   for (const auto kind : {AlignmentKind::kSe3, AlignmentKind::kPositionYaw}) {
     EvaluationOptions options;
     options.alignment = kind;
-    const EvaluationResult r = evaluateTrajectory(gt, est, options);
+    const EvaluationResult r = evaluateTrajectory(still.ground_truth, still.estimate, options);
     EXPECT_TRUE(r.alignment_rotation_undetermined) << toString(kind);
     EXPECT_GT(r.alignment_rotation_uncertainty_deg, kMaxAlignmentRotationUncertaintyDeg) << toString(kind);
     EXPECT_LT(r.alignment_spread_m, 0.002) << toString(kind);
   }
-  // The same errors on a 60 s flight that spreads over metres: well determined.
+  // The same kind of errors on a 60 s flight that spreads over metres: well determined.
   SyntheticDriftOptions o;
   o.duration_s = 60;
   const auto data = makeSyntheticDrift(o);
@@ -149,6 +158,18 @@ TEST(Ate, AHoveringTrajectoryFlagsTheAlignmentRotationAsUndetermined) {
   }
 }
 
+TEST(Ate, TheAlignmentRotationIsBetterDeterminedByMorePoses) {
+  // Every pose is one more measurement of the rotation: 100 times the poses with the same errors
+  // and spread fix it 10 times better (the old atan(rmse / spread) did not change at all).
+  EvaluationOptions options;
+  options.alignment = AlignmentKind::kPositionYaw;
+  const auto few = hover(50, 0.0005);
+  const auto many = hover(5000, 0.0005);
+  const EvaluationResult a = evaluateTrajectory(few.ground_truth, few.estimate, options);
+  const EvaluationResult b = evaluateTrajectory(many.ground_truth, many.estimate, options);
+  EXPECT_NEAR(a.alignment_rotation_uncertainty_deg / b.alignment_rotation_uncertainty_deg, 10.0, 1.0);
+}
+
 TEST(Ate, TooFewPairsExplainsWhy) {
   const Trajectory gt = straightLine(10, 1.0);
   Trajectory est = gt;
@@ -158,6 +179,49 @@ TEST(Ate, TooFewPairsExplainsWhy) {
     FAIL();
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("same clock"), std::string::npos) << e.what();
+  }
+}
+
+// The message `evaluateTrajectory` throws, or "" when it succeeds.
+std::string evaluationError(const Trajectory& gt, const Trajectory& est, const EvaluationOptions& options) {
+  try {
+    evaluateTrajectory(gt, est, options);
+  } catch (const std::invalid_argument& e) {
+    return e.what();
+  }
+  return {};
+}
+
+TEST(Ate, OneOrTwoOverlappingPosesSayHowManyAndWhichFile) {
+  const Trajectory gt = straightLine(10, 1.0);
+  // Two estimate poses at ground-truth times, the rest between them (0.5 s off).
+  Trajectory est = straightLine(6, 1.0);
+  for (std::size_t k = 2; k < est.size(); ++k) est[k].t += kNsPerSecond / 2;
+  EvaluationOptions options;
+  options.estimate_name = "run.tum";
+  const std::string message = evaluationError(gt, est, options);
+  EXPECT_NE(message.find("only 2 poses of run.tum overlap the ground truth within --max-dt 0.02 s, need at least 3"),
+            std::string::npos)
+      << message;
+  EXPECT_EQ(message.find("raise --max-dt"), std::string::npos) << message;
+  // An estimate of two poses says so.
+  const std::string short_message = evaluationError(gt, straightLine(2, 1.0), options);
+  EXPECT_NE(short_message.find("run.tum has only 2 poses"), std::string::npos) << short_message;
+}
+
+TEST(Ate, ANonFiniteResultIsAnErrorNamingTheEstimate) {
+  // Finite coordinates whose squares overflow (the trajectory readers refuse them; a caller
+  // building trajectories in memory gets this).
+  const Trajectory gt = straightLine(10, 1.0);
+  Trajectory est = gt;
+  est[4].p.x() = 1e300;
+  for (const auto kind : {AlignmentKind::kNone, AlignmentKind::kPositionYaw, AlignmentKind::kSe3}) {
+    EvaluationOptions options;
+    options.alignment = kind;
+    options.estimate_name = "huge.tum";
+    const std::string message = evaluationError(gt, est, options);
+    EXPECT_NE(message.find("huge.tum"), std::string::npos) << toString(kind) << ": " << message;
+    EXPECT_NE(message.find("not finite"), std::string::npos) << toString(kind) << ": " << message;
   }
 }
 

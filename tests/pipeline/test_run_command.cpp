@@ -123,6 +123,12 @@ TEST(RunCommand, StereoImuRunsTheRealV101ClipToTheEnd) {
   options.alignment = eval::AlignmentKind::kSe3;
   const auto result = eval::evaluateTrajectory(readEurocTrajectory(gt_file), estimate, options);
   EXPECT_LT(result.ate_translation.rmse, 0.05) << run.output;
+  // A hover within 0.4 mm fixes no rotation: the evaluation must say that the rotation ATE after
+  // aligning this real estimate is arbitrary, for the 4-DoF alignment too.
+  EXPECT_TRUE(result.alignment_rotation_undetermined) << result.alignment_rotation_uncertainty_deg << " deg";
+  options.alignment = eval::AlignmentKind::kPositionYaw;
+  const auto posyaw = eval::evaluateTrajectory(readEurocTrajectory(gt_file), estimate, options);
+  EXPECT_TRUE(posyaw.alignment_rotation_undetermined) << posyaw.alignment_rotation_uncertainty_deg << " deg";
 }
 
 TEST(RunCommand, DeterministicRunsGiveTheSameTrajectory) {

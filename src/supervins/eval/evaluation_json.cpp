@@ -38,6 +38,8 @@ nlohmann::json toJson(const EvaluationResult& result, const EvaluationOptions& o
                       {a.rotation(2, 0), a.rotation(2, 1), a.rotation(2, 2)}}}};
   j["ground_truth_path_length_m"] = result.ground_truth_path_length_m;
   j["alignment"]["spread_m"] = result.alignment_spread_m;
+  j["alignment"]["residual_sigma_m"] = result.alignment_residual_sigma_m;
+  j["alignment"]["correlated_poses"] = result.alignment_correlated_poses;
   j["alignment"]["rotation_uncertainty_deg"] = result.alignment_rotation_uncertainty_deg;
   j["alignment"]["rotation_undetermined"] = result.alignment_rotation_undetermined;
   j["ate"] = {{"translation_m", toJson(result.ate_translation)}, {"rotation_deg", toJson(result.ate_rotation)}};
@@ -76,10 +78,12 @@ std::string formatEvaluationTable(const EvaluationResult& result, const Evaluati
   out += "\n";
   if (result.alignment_rotation_undetermined)
     out += fmt::format(
-        "warning: the ground truth spreads only {:.4f} m in the directions that fix the alignment's rotation, "
-        "so that rotation is uncertain by ~{:.0f} deg (atan(ATE rmse / spread)): the rotation ATE below is not "
-        "meaningful\n",
-        result.alignment_spread_m, result.alignment_rotation_uncertainty_deg);
+        "warning: the alignment's rotation is uncertain by ~{:.0f} deg (1 sigma{}: residuals of {:.4f} m, "
+        "correlated over {:.0f} of the {} poses, which spread only {:.4f} m in the directions that fix it): the "
+        "rotation ATE below is not meaningful\n",
+        result.alignment_rotation_uncertainty_deg, result.alignment.kind == AlignmentKind::kPositionYaw ? " in yaw" : "",
+        result.alignment_residual_sigma_m, result.alignment_correlated_poses, result.pairs.size(),
+        result.alignment_spread_m);
   out += fmt::format("  {:<18} {:>10} {:>10} {:>10} {:>10} {:>10} {:>10}\n", "", "rmse", "mean", "median", "std", "min",
                      "max");
   out += fmt::format("ATE ({} poses)\n", result.ate_translation.count);
