@@ -262,8 +262,8 @@ TEST(VinsConfig, BadValuesAreNamed) {
   } catch (const ConfigError& e) {
     const std::string message = e.what();
     if (message.find("'" + key + "'") == std::string::npos || message.find(bound) == std::string::npos)
-      return ::testing::AssertionFailure() << "the message does not name '" << key << "' and " << bound << ": "
-                                           << message;
+      return ::testing::AssertionFailure()
+             << "the message does not name '" << key << "' and " << bound << ": " << message;
     return ::testing::AssertionSuccess();
   }
   return ::testing::AssertionFailure() << "expected a ConfigError naming '" << key << "'";

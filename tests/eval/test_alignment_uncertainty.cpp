@@ -155,8 +155,7 @@ TEST(AlignmentUncertainty, FiresOnTheHoveringV101Clip) {
   SUPERVINS_REQUIRE_SHARED(gt_file, "data/real/openvins_euroc_groundtruth/V1_01_easy.csv");
   // The 95 frames of data/real/kimera_micro_euroc_V1_01 (4.7 s): the MAV hovers within 0.4 mm
   // RMS (1.7 cm of path); VIO is a few millimetres off over that time.
-  const Trajectory ground_truth =
-      subsample(readEurocTrajectory(gt_file), 1, 1403715273262142976, 1403715277962142976);
+  const Trajectory ground_truth = subsample(readEurocTrajectory(gt_file), 1, 1403715273262142976, 1403715277962142976);
   ASSERT_GE(ground_truth.size(), 90u);
   const Trajectory estimate = driftingEstimate(ground_truth, 0.002, 0.001, 5);
   test::CheckList checks;

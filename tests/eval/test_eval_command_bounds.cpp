@@ -33,10 +33,10 @@ class EvalCommandBounds : public ::testing::Test {
 
 TEST_F(EvalCommandBounds, OutOfRangeOptionsExitTwoNamingTheOption) {
   // --max-dt 1e308 overflowed the nanosecond time stamps; nan passed CLI11's range checks.
-  for (const std::string& args : {std::string(" --max-dt 1e308"), std::string(" --max-dt nan"),
-                                  std::string(" --max-dt 2"), std::string(" --offset nan"),
-                                  std::string(" --offset 1e300"), std::string(" --offset -inf"),
-                                  std::string(" --rpe-delta nan"), std::string(" --rpe-delta 1e300")}) {
+  for (const std::string& args :
+       {std::string(" --max-dt 1e308"), std::string(" --max-dt nan"), std::string(" --max-dt 2"),
+        std::string(" --offset nan"), std::string(" --offset 1e300"), std::string(" --offset -inf"),
+        std::string(" --rpe-delta nan"), std::string(" --rpe-delta 1e300")}) {
     SCOPED_TRACE(args);
     const auto r = eval(est() + args + " --json " + (dir_ / "r.json").string());
     EXPECT_EQ(r.exit_code, 2) << r.output;

@@ -147,24 +147,40 @@ TEST_F(EurocBadInput, ImplausibleCalibrationNamesTheKeyAndTheBound) {
       {cam, "resolution: \\[16, 12\\]", "resolution: [1e30, 12]", {"'resolution'", "16384", "1e+30"}},
       {cam, "resolution: \\[16, 12\\]", "resolution: [16, -12]", {"'resolution'", "[1, 16384]"}},
       {cam, "rate_hz: 20", "rate_hz: 1e9", {"'rate_hz'", "[1, 1000] Hz"}},
-      {cam, "intrinsics: \\[10.0, 10.0, 8.0, 6.0\\]", "intrinsics: [1e9, 10.0, 8.0, 6.0]", {"'intrinsics'", "fx", "1600"}},
-      {cam, "intrinsics: \\[10.0, 10.0, 8.0, 6.0\\]", "intrinsics: [10.0, 0.01, 8.0, 6.0]", {"'intrinsics'", "fy", "0.16"}},
-      {cam, "intrinsics: \\[10.0, 10.0, 8.0, 6.0\\]", "intrinsics: [10.0, 10.0, 80.0, 6.0]", {"'intrinsics'", "cx", "[0, 16]"}},
+      {cam,
+       "intrinsics: \\[10.0, 10.0, 8.0, 6.0\\]",
+       "intrinsics: [1e9, 10.0, 8.0, 6.0]",
+       {"'intrinsics'", "fx", "1600"}},
+      {cam,
+       "intrinsics: \\[10.0, 10.0, 8.0, 6.0\\]",
+       "intrinsics: [10.0, 0.01, 8.0, 6.0]",
+       {"'intrinsics'", "fy", "0.16"}},
+      {cam,
+       "intrinsics: \\[10.0, 10.0, 8.0, 6.0\\]",
+       "intrinsics: [10.0, 10.0, 80.0, 6.0]",
+       {"'intrinsics'", "cx", "[0, 16]"}},
       {cam, "intrinsics: \\[10.0, 10.0, 8.0, 6.0\\]", "intrinsics: [10.0, 10.0, 8.0, -6.0]", {"'intrinsics'", "cy"}},
-      {cam, "distortion_coefficients: \\[0.01, -0.01, 0.0, 0.0\\]", "distortion_coefficients: [1e6, -1e6, 0, 0]",
+      {cam,
+       "distortion_coefficients: \\[0.01, -0.01, 0.0, 0.0\\]",
+       "distortion_coefficients: [1e6, -1e6, 0, 0]",
        {"'distortion_coefficients'", "k1", "[-10, 10]"}},
-      {cam, "distortion_coefficients: \\[0.01, -0.01, 0.0, 0.0\\]", "distortion_coefficients: [0, 0, 0.5, 0]",
+      {cam,
+       "distortion_coefficients: \\[0.01, -0.01, 0.0, 0.0\\]",
+       "distortion_coefficients: [0, 0, 0.5, 0]",
        {"'distortion_coefficients'", "p1", "[-0.1, 0.1]"}},
       // Legal magnitudes, but r (1 - r^2) peaks at r = 0.58 (distorted radius 0.38): the image corner
       // (radius 1 of the focal length) has no ray.
-      {cam, "distortion_coefficients: \\[0.01, -0.01, 0.0, 0.0\\]", "distortion_coefficients: [-1, 0, 0, 0]",
+      {cam,
+       "distortion_coefficients: \\[0.01, -0.01, 0.0, 0.0\\]",
+       "distortion_coefficients: [-1, 0, 0, 0]",
        {"'distortion_coefficients'", "cannot be inverted over the image"}},
       {imu, "rate_hz: 200", "rate_hz: 1e6", {"imu0/sensor.yaml", "'rate_hz'", "10000"}},
       {imu, "rate_hz: 200", "rate_hz: 0.5", {"imu0/sensor.yaml", "'rate_hz'", "[1, 10000]"}},
-      {imu, "gyroscope_noise_density: 1.6968e-04", "gyroscope_noise_density: 1e3",
+      {imu,
+       "gyroscope_noise_density: 1.6968e-04",
+       "gyroscope_noise_density: 1e3",
        {"'gyroscope_noise_density'", "at most 1"}},
-      {imu, "accelerometer_random_walk: 3.0000e-3", "accelerometer_random_walk: .nan",
-       {"'accelerometer_random_walk'"}},
+      {imu, "accelerometer_random_walk: 3.0000e-3", "accelerometer_random_walk: .nan", {"'accelerometer_random_walk'"}},
   };
   for (const Case& c : cases) {
     SCOPED_TRACE(c.replacement);
@@ -180,9 +196,9 @@ TEST_F(EurocBadInput, ImplausibleCalibrationNamesTheKeyAndTheBound) {
 }
 
 TEST_F(EurocBadInput, RealCalibrationsPassTheBounds) {
-  for (const char* relative :
-       {"data/real/kimera_micro_euroc_V1_01/mav0/cam0/sensor.yaml", "data/real/kimera_micro_euroc_V1_01/mav0/cam1/sensor.yaml",
-        "data/real/euroc_MH05_clip_10s/mav0/cam0/sensor.yaml"}) {
+  for (const char* relative : {"data/real/kimera_micro_euroc_V1_01/mav0/cam0/sensor.yaml",
+                               "data/real/kimera_micro_euroc_V1_01/mav0/cam1/sensor.yaml",
+                               "data/real/euroc_MH05_clip_10s/mav0/cam0/sensor.yaml"}) {
     const auto file = test::sharedPath(relative);
     if (!file) GTEST_SKIP() << "../shared/" << relative << " is absent";
     EXPECT_NO_THROW(readCameraSensorYaml(*file)) << relative;

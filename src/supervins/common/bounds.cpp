@@ -25,8 +25,8 @@ void requireWithin(const std::string& source, const std::string& key, double val
                     fmt::format("must be within [{}, {}]{}, found {}{}", lo, hi, suffix(unit), value, reason(why)));
 }
 
-void requireWithin(const std::string& source, const std::string& key, int value, int lo, int hi,
-                   std::string_view unit, std::string_view why) {
+void requireWithin(const std::string& source, const std::string& key, int value, int lo, int hi, std::string_view unit,
+                   std::string_view why) {
   if (value >= lo && value <= hi) return;
   throw ConfigError(source, key,
                     fmt::format("must be within [{}, {}]{}, found {}{}", lo, hi, suffix(unit), value, reason(why)));
@@ -36,8 +36,7 @@ void requirePositiveAtMost(const std::string& source, const std::string& key, do
                            std::string_view unit, std::string_view why) {
   if (value > 0.0 && value <= hi) return;
   throw ConfigError(source, key,
-                    fmt::format("must be positive and at most {}{}, found {}{}", hi, suffix(unit), value,
-                                reason(why)));
+                    fmt::format("must be positive and at most {}{}, found {}{}", hi, suffix(unit), value, reason(why)));
 }
 
 }  // namespace supervins

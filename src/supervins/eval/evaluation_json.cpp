@@ -81,9 +81,9 @@ std::string formatEvaluationTable(const EvaluationResult& result, const Evaluati
         "warning: the alignment's rotation is uncertain by ~{:.0f} deg (1 sigma{}: residuals of {:.4f} m, "
         "correlated over {:.0f} of the {} poses, which spread only {:.4f} m in the directions that fix it): the "
         "rotation ATE below is not meaningful\n",
-        result.alignment_rotation_uncertainty_deg, result.alignment.kind == AlignmentKind::kPositionYaw ? " in yaw" : "",
-        result.alignment_residual_sigma_m, result.alignment_correlated_poses, result.pairs.size(),
-        result.alignment_spread_m);
+        result.alignment_rotation_uncertainty_deg,
+        result.alignment.kind == AlignmentKind::kPositionYaw ? " in yaw" : "", result.alignment_residual_sigma_m,
+        result.alignment_correlated_poses, result.pairs.size(), result.alignment_spread_m);
   out += fmt::format("  {:<18} {:>10} {:>10} {:>10} {:>10} {:>10} {:>10}\n", "", "rmse", "mean", "median", "std", "min",
                      "max");
   out += fmt::format("ATE ({} poses)\n", result.ate_translation.count);

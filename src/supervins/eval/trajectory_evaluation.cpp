@@ -40,20 +40,23 @@ namespace {
 //     sigma sqrt(tau / lambda_min(H)),
 // with rho_k estimated from the residuals in time order and summed while positive (Geyer's
 // initial positive sequence), tau capped at N (the whole trajectory one measurement: then this
-// is atan(rmse / spread)'s small-angle form). Monte Carlo on the MH_01 flight (random-walk drift
-// of 0.02 m/sqrt(s) + 1 cm noise, se3, 60 draws): the fitted rotation spreads by 3.1 deg; this
-// gives 2.8 deg, the independent-residual formula 0.10 deg (white noise alone: 0.10 vs 0.10).
+// is about atan(rmse / spread)). Monte Carlo (tests/eval/test_alignment_uncertainty.cpp) on the
+// MH_01 flight at 20 Hz with random-walk drift of 0.02 m/sqrt(s) + 1 cm noise, 60 draws: the
+// fitted rotation spreads by 3.18 deg (se3) / 0.69 deg (yaw); this gives 2.63 / 0.65 deg on
+// average, the independent-residual formula alone ~0.1 / 0.02 deg. With white noise only both
+// agree with the spread to 6 %.
 struct RotationConditioning {
-  double spread_m = 0.0;          ///< sqrt(lambda_min(H) / N)
-  double residual_sigma_m = 0.0;  ///< sigma
+  double spread_m = 0.0;           ///< sqrt(lambda_min(H) / N)
+  double residual_sigma_m = 0.0;   ///< sigma
   double correlation_poses = 1.0;  ///< tau
-  double uncertainty_deg = 0.0;   ///< sigma sqrt(tau / lambda_min(H)), capped at 180
+  double uncertainty_deg = 0.0;    ///< sigma sqrt(tau / lambda_min(H)), capped at 180
 };
 
 // tau above, of the residuals' components that `kind` fits (x and y for posyaw).
 double integratedAutocorrelation(const std::vector<Eigen::Vector3d>& residuals, AlignmentKind kind) {
   const std::size_t n = residuals.size();
-  const Eigen::Vector3d weight = kind == AlignmentKind::kPositionYaw ? Eigen::Vector3d(1, 1, 0) : Eigen::Vector3d(1, 1, 1);
+  const Eigen::Vector3d weight =
+      kind == AlignmentKind::kPositionYaw ? Eigen::Vector3d(1, 1, 0) : Eigen::Vector3d(1, 1, 1);
   double variance = 0.0;
   for (const auto& r : residuals) variance += r.cwiseProduct(weight).squaredNorm();
   if (!(variance > 0.0)) return 1.0;
@@ -111,8 +114,8 @@ RotationConditioning rotationConditioning(const std::vector<Eigen::Vector3d>& po
     // All positions on one point (or, for se3/sim3, one line): nothing fixes the rotation.
     c.uncertainty_deg = kCapDeg;
   } else {
-    c.uncertainty_deg = std::min(
-        kCapDeg, c.residual_sigma_m * std::sqrt(c.correlation_poses / information) * 180.0 / std::numbers::pi);
+    c.uncertainty_deg =
+        std::min(kCapDeg, c.residual_sigma_m * std::sqrt(c.correlation_poses / information) * 180.0 / std::numbers::pi);
   }
   return c;
 }
@@ -143,8 +146,9 @@ std::string tooFewPairs(const Trajectory& ground_truth, const Trajectory& estima
       timeRange(ground_truth), timeRange(estimate),
       offset != 0 ? fmt::format(", shifted by --offset {} s", toSeconds(offset)) : std::string());
   if (!overlap)
-    message += ": the time ranges do not overlap; check that both files use the same clock in seconds (or give "
-               "--offset)";
+    message +=
+        ": the time ranges do not overlap; check that both files use the same clock in seconds (or give "
+        "--offset)";
   else
     message += ": the time ranges overlap, but few poses are that close in time; check the files' time stamps";
   return message;
@@ -199,9 +203,10 @@ EvaluationResult evaluateTrajectory(const Trajectory& ground_truth, const Trajec
   result.ate_translation = computeStatistics(result.ate.translation_m);
   result.ate_rotation = computeStatistics(result.ate.rotation_deg);
   if (!std::isfinite(result.ate_translation.sse))
-    throw std::invalid_argument(fmt::format("the ATE of {} against {} is not finite (its squares overflow): are the "
-                                            "coordinates metres?",
-                                            options.estimate_name, options.ground_truth_name));
+    throw std::invalid_argument(
+        fmt::format("the ATE of {} against {} is not finite (its squares overflow): are the "
+                    "coordinates metres?",
+                    options.estimate_name, options.ground_truth_name));
   std::vector<Eigen::Vector3d> residuals;
   residuals.reserve(result.ground_truth.size());
   for (std::size_t k = 0; k < result.ground_truth.size(); ++k)

@@ -6,8 +6,8 @@
 #include <fmt/format.h>
 
 #include "supervins/common/error.h"
-#include "supervins/io/camera_calibration_check.h"
 #include "supervins/common/yaml_file.h"
+#include "supervins/io/camera_calibration_check.h"
 
 namespace supervins {
 

@@ -81,8 +81,7 @@ void checkWritableOutput(const fs::path& path, const std::string& what) {
 
 void writeFileAtomically(const fs::path& path, const std::function<void(std::ostream&)>& write) {
   std::error_code ec;
-  if (fs::is_directory(path, ec))
-    throw InputError(path.string(), 0, "is a folder; cannot write a file in its place");
+  if (fs::is_directory(path, ec)) throw InputError(path.string(), 0, "is a folder; cannot write a file in its place");
   const auto parent = path.parent_path();
   if (!parent.empty()) {
     fs::create_directories(parent, ec);

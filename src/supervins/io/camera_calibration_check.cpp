@@ -50,7 +50,8 @@ std::optional<Fold> foldBefore(const std::function<double(double)>& radius, doub
 
 std::optional<CalibrationProblem> findCalibrationProblem(const CameraCalibration& c, bool check_rate) {
   if (c.width < 1 || c.width > kMaxImageSide)
-    return problem(Field::kWidth, fmt::format("image width must be within [1, {}] px, found {}", kMaxImageSide, c.width));
+    return problem(Field::kWidth,
+                   fmt::format("image width must be within [1, {}] px, found {}", kMaxImageSide, c.width));
   if (c.height < 1 || c.height > kMaxImageSide)
     return problem(Field::kHeight,
                    fmt::format("image height must be within [1, {}] px, found {}", kMaxImageSide, c.height));
@@ -58,8 +59,9 @@ std::optional<CalibrationProblem> findCalibrationProblem(const CameraCalibration
   const double f_min = side / 100.0;
   const double f_max = side * 100.0;
   const auto focal = [&](double f, const char* name) {
-    return fmt::format("focal length {} must be within [{}, {}] px (1/100 to 100 times the longer image side), found {}",
-                       name, f_min, f_max, f);
+    return fmt::format(
+        "focal length {} must be within [{}, {}] px (1/100 to 100 times the longer image side), found {}", name, f_min,
+        f_max, f);
   };
   if (!within(c.intrinsics[0], f_min, f_max)) return problem(Field::kFocalX, focal(c.intrinsics[0], "fx"));
   if (!within(c.intrinsics[1], f_min, f_max)) return problem(Field::kFocalY, focal(c.intrinsics[1], "fy"));
@@ -77,7 +79,8 @@ std::optional<CalibrationProblem> findCalibrationProblem(const CameraCalibration
   const bool equidistant = c.distortion_model == "equidistant";
   if (!radtan && !equidistant) return std::nullopt;  // the readers reject unknown models themselves
   if (c.distortion.size() != 4)
-    return problem(Field::kDistortion, fmt::format("expected 4 distortion coefficients, found {}", c.distortion.size()));
+    return problem(Field::kDistortion,
+                   fmt::format("expected 4 distortion coefficients, found {}", c.distortion.size()));
   for (std::size_t i = 0; i < 4; ++i) {
     const double bound = radtan && i >= 2 ? 0.1 : 10.0;
     const std::string name = radtan ? std::array<const char*, 4>{"k1", "k2", "p1", "p2"}[i] : fmt::format("k{}", i + 1);
@@ -99,8 +102,8 @@ std::optional<CalibrationProblem> findCalibrationProblem(const CameraCalibration
   const double right = (c.width - cx) / fx;
   const double top = cy / fy;
   const double bottom = (c.height - cy) / fy;
-  const double target = radtan ? std::hypot(std::max(left, right), std::max(top, bottom))
-                               : std::min({left, right, top, bottom});
+  const double target =
+      radtan ? std::hypot(std::max(left, right), std::max(top, bottom)) : std::min({left, right, top, bottom});
   if (!(target > 0.0)) return std::nullopt;
   const std::vector<double>& k = c.distortion;
   if (radtan) {

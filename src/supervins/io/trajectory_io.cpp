@@ -32,8 +32,8 @@ constexpr double kMaxCoordinateM = 1e8;
 Eigen::Vector3d checkedPosition(const TextRowReader& rows, double x, double y, double z) {
   for (const double v : {x, y, z})
     if (!(std::abs(v) <= kMaxCoordinateM))
-      rows.fail(fmt::format("position coordinate {} is beyond {:g} m from the origin; is it in metres?", v,
-                            kMaxCoordinateM));
+      rows.fail(
+          fmt::format("position coordinate {} is beyond {:g} m from the origin; is it in metres?", v, kMaxCoordinateM));
   return {x, y, z};
 }
 

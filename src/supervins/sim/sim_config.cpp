@@ -685,9 +685,9 @@ void validateSimConfig(const SimConfig& c, const std::string& source) {
     // before hours of rendering, rather than when the sequence is read.
     if (const auto problem = findCalibrationProblem(*cam, false)) {
       using Field = CalibrationProblem::Field;
-      const char* field = problem->field == Field::kDistortion                                ? ".distortion_coefficients"
+      const char* field = problem->field == Field::kDistortion ? ".distortion_coefficients"
                           : problem->field == Field::kWidth || problem->field == Field::kHeight ? ".resolution"
-                                                                                                 : ".intrinsics";
+                                                                                                : ".intrinsics";
       throw ConfigError(source, key + field, problem->what);
     }
     const Eigen::Matrix3d R = cam->T_B_S.linear();
