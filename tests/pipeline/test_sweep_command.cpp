@@ -72,6 +72,20 @@ TEST(SweepSetting, OverridesTheKeyAndValidates) {
     EXPECT_NE(std::string(e.what()).find("'min_dist'"), std::string::npos) << e.what();
   }
   EXPECT_THROW(applySweepSetting(config, grid, 10, 0), ConfigError);  // ransacReprojThreshold must be > 0
+  // A radius beyond the camera's image (a hang at 1e9 before the bounds).
+  CameraCalibration camera;
+  camera.width = 752;
+  camera.height = 480;
+  config.cameras.push_back(camera);
+  EXPECT_NO_THROW(applySweepSetting(config, grid, 752, 2));
+  try {
+    applySweepSetting(config, grid, 753, 2);
+    ADD_FAILURE() << "a radius beyond the image was accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("'min_dist': must be at most the image's longer side, 752 px"),
+              std::string::npos)
+        << e.what();
+  }
 }
 
 SweepRow row(std::optional<double> ate, int failures, bool initialised = true) {

@@ -1,5 +1,6 @@
 #include "supervins/pipeline/parameter_sweep.h"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <stdexcept>
@@ -81,8 +82,15 @@ VinsConfig applySweepSetting(const VinsConfig& config, const SweepGrid& grid, do
     out.frontend.f_threshold = threshold;
   else
     out.frontend.ransac_reproj_threshold = threshold;
-  out.frontend.validate(fmt::format("{} (swept setting min_dist {}, {} {})", config.path.string(), radius,
-                                    toString(grid.threshold_key), threshold));
+  const std::string source = fmt::format("{} (swept setting min_dist {}, {} {})", config.path.string(), radius,
+                                         toString(grid.threshold_key), threshold);
+  out.frontend.validate(source);
+  // As readVinsConfig bounds the file's own min_dist: a radius beyond the image keeps one feature.
+  for (const CameraCalibration& camera : out.cameras) {
+    const int side = std::max(camera.width, camera.height);
+    if (!(radius <= side))
+      throw ConfigError(source, "min_dist", fmt::format("must be at most the image's longer side, {} px", side));
+  }
   return out;
 }
 
