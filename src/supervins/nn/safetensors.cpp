@@ -80,7 +80,11 @@ SafetensorsFile SafetensorsFile::open(const std::filesystem::path& path) {
     throw InputError(file, 0, fmt::format("malformed safetensors header: {}", e.what()));
   }
   if (!json.is_object()) throw InputError(file, 0, "malformed safetensors header: not a JSON object");
-  for (const auto& [name, value] : json.items()) {
+  for (const auto& item : json.items()) {
+    // Named copies, not a structured binding: a lambda below captures the name, which C++20
+    // allows only from clang 16 (the fuzz build uses clang 14).
+    const std::string& name = item.key();
+    const auto& value = item.value();
     if (name == "__metadata__") {
       if (value.is_object())
         for (const auto& [k, v] : value.items()) result.metadata_[k] = v.is_string() ? v.get<std::string>() : v.dump();
