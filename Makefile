@@ -155,3 +155,17 @@ bench-faults: configure
 	cmake --build $(BUILD) --target supervins -j$(JOBS)
 	/usr/bin/python3 bench/fault_injection.py --supervins $(BUILD)/bin/supervins --out $(BUILD)/bench-faults \
 	    --json $(BUILD)/bench-faults/results.json --markdown $(BUILD)/bench-faults/table.md $(FAULT_ARGS)
+
+# Fuzzing (issue 17): libFuzzer targets for every parser, built with clang-14 + ASan + UBSan in
+# build-fuzz/, each run for FUZZ_RUNS executions (or FUZZ_SECONDS); results in
+# build-fuzz/fuzz-results/ (docs/benchmarks.md, "Fuzzing and sanitizers").
+.PHONY: fuzz
+FUZZ_RUNS ?= 1000000
+FUZZ_SECONDS ?= 3600
+fuzz:
+	cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++-14 \
+	    -DSUPERVINS_FUZZ=ON -DSUPERVINS_WERROR=OFF -DSUPERVINS_BUILD_TESTS=OFF -DSUPERVINS_BUILD_BENCH=OFF
+	cmake --build build-fuzz -j$(JOBS) --target fuzz_trajectory fuzz_euroc_dataset fuzz_yaml_configs fuzz_binary_files
+	/usr/bin/python3 bench/run_fuzz.py --build build-fuzz --out build-fuzz/fuzz-results --runs $(FUZZ_RUNS) \
+	    --seconds $(FUZZ_SECONDS) --json build-fuzz/fuzz-results/results.json \
+	    --markdown build-fuzz/fuzz-results/table.md

@@ -12,6 +12,8 @@ PACKAGES=(
   libeigen3-dev libceres-dev libopencv-dev libdnnl-dev zlib1g-dev
   libcli11-dev libspdlog-dev libfmt-dev nlohmann-json3-dev libyaml-cpp-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  # fuzzing (make fuzz): clang with libFuzzer and the sanitizer runtimes
+  clang-14 libclang-rt-14-dev
   # Python side: training, weight conversion, parity references (Debian's interpreter only)
   python3 python3-numpy python3-torch python3-opencv python3-onnx python3-yaml
   # ONNX Runtime test oracle of the nn parity tests (npm onnxruntime-node, installed by CMake when npm exists)

@@ -16,6 +16,7 @@
 
 #include "supervins/common/error.h"
 #include "supervins/loop/loop_closure.h"
+#include "supervins/loop/map_file.h"
 #include "supervins/loop/vocabulary_trainer.h"
 #include "support/test_support.h"
 #include "synthetic_descriptors.h"
@@ -276,6 +277,28 @@ TEST(LoopClosure, MapsOfAnotherExtractorOrBrokenFilesAreRefused) {
   EXPECT_THROW(again.loadMap(dir / "flipped.bin"), InputError);
   // A good map loads.
   EXPECT_NO_THROW(again.loadMap(dir / "map.bin"));
+}
+
+// A map file whose bag of words claims 2^32 - 256 entries (found by fuzz/fuzz_binary_files):
+// refused by the count check before anything is allocated for it, not a 34 GB allocation.
+TEST(LoopClosure, AGarbledWordCountIsRefusedBeforeAllocating) {
+  const auto dir = supervins::test::scratchDir("map_word_count");
+  static const char kBytes[] =
+      "\x53\x56\x49\x4e\x53\x4d\x41\x50\x01\x00\x00\x00\x00\x00\x00\x00\x00\x01\x00\x00\x00\x00\x00\x00"
+      "\xbe\xa9\x7e\xc7\xfc\x7f\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\xa8\x00\x00\x7f\xfc\xc7"
+      "\x7e\xa7\x72\x00\x00\x00\x00\x00\x00\x00\x7b\x22\x32\x5f\x5f\x6d\x65\x74\x61\x64\x61\x74\x61\x5f"
+      "\x5f\x22\x3a\x20\x3b\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00"
+      "\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00"
+      "\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00"
+      "\x00\x00\x00\x00\x00\x00\x00\x00\x00\xff\xff\xff\xff\xff\xff\xff\x22\x3a\x20\x22\x70\x74\x22\x7d"
+      "\x2c\x20\x22\x61\x22\x3a\x20\x7b\x22\x64\x74\x79\xff\x3a\x20\xff\xff\xff\xff\xff\xff\x22\x49";
+  supervins::test::writeText(dir / "garbled.map", std::string(kBytes, sizeof(kBytes) - 1));
+  try {
+    (void)readMap(dir / "garbled.map");
+    FAIL() << "a garbled map was read";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("garbled map file"), std::string::npos) << e.what();
+  }
 }
 
 TEST(LoopClosure, AMapIndexedByAnotherVocabularyIsReindexed) {

@@ -128,8 +128,12 @@ MapContents readMap(const std::filesystem::path& path) {
     r.readArray(kf.descriptors.data(), n * dim, where);
     r.readArray(scalars(kf.points_body), 3 * std::size_t{n}, where);
 
-    BowVector bow(r.read<std::uint32_t>(where));
-    if (bow.size() > n) r.fail(fmt::format("garbled map file: {} has more words than features", where));
+    // The count is checked before anything is allocated for it: a garbled count (up to 2^32)
+    // would otherwise ask for tens of GB (found by fuzz/fuzz_binary_files).
+    const auto words = r.read<std::uint32_t>(where);
+    if (words > n) r.fail(fmt::format("garbled map file: {} has more words than features", where));
+    r.requireRemaining(std::uint64_t{words} * sizeof(BowEntry), fmt::format("{} words of {}", words, where));
+    BowVector bow(words);
     r.readArray(bow.data(), bow.size(), where);
     FeatureVector fv;
     const auto groups = r.read<std::uint32_t>(where);
