@@ -30,6 +30,8 @@ find_package(fmt REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(Threads REQUIRED)
+# SHA-256 of weight files for the run report (libssl-dev).
+find_package(OpenSSL REQUIRED COMPONENTS Crypto)
 
 # Project-wide warning flags, applied through an interface target so that third-party
 # headers (included as SYSTEM) do not trip them.

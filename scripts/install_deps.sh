@@ -12,11 +12,15 @@ PACKAGES=(
   libeigen3-dev libceres-dev libopencv-dev libdnnl-dev zlib1g-dev
   libcli11-dev libspdlog-dev libfmt-dev nlohmann-json3-dev libyaml-cpp-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  # SHA-256 of weight files in the run report (OpenSSL's libcrypto)
+  libssl-dev
   # Python side: training, weight conversion, parity references (Debian's interpreter only)
   python3 python3-numpy python3-torch python3-opencv python3-onnx python3-yaml
   # ONNX Runtime test oracle of the nn parity tests (npm onnxruntime-node, installed by CMake when npm exists)
   nodejs
   libtcmalloc-minimal4
+  # headless rendering checks of the HTML reports (tests skip without it)
+  chromium
   # real photographs for simulator textures and detector training
   plasma-workspace-wallpapers gimp-data mate-backgrounds lomiri-wallpapers ukui-wallpapers
 )
