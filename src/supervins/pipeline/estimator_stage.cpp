@@ -20,7 +20,11 @@ EstimatorStage::EstimatorStage(const EstimatorConfig& config, const PipelineOpti
       use_imu_(config.use_imu),
       td_seconds_(config.td),
       start_(std::chrono::steady_clock::now()),
-      last_progress_(start_) {}
+      last_progress_(start_) {
+  // One record per frame, reserved here: recording a frame never allocates.
+  result_.frames.reserve(total_frames);
+  if (options.track_snapshots) snapshots_.emplace(total_frames);
+}
 
 void EstimatorStage::consume(FrontendOutput&& output) {
   for (const ImuSample& sample : output.imu) {
@@ -32,14 +36,22 @@ void EstimatorStage::consume(FrontendOutput&& output) {
     if (!result_.first_frame_t) result_.first_frame_t = output.t;
     result_.timings.image_load.add(output.image_load_ms);
     result_.timings.front_end.add(output.track_ms);
+    FrameRecord& record = result_.frames.emplace_back();
+    record.t = output.t;
+    record.status = status_;
+    record.features = output.num_features;
+    record.image_load_ms = static_cast<float>(output.image_load_ms);
+    record.frontend_ms = static_cast<float>(output.track_ms);
     noteFrontend(output);
   }
-  if (output.frame) pending_.push_back(PendingFrame{std::move(*output.frame), output.started});
+  if (output.frame)
+    pending_.push_back(PendingFrame{std::move(*output.frame), output.started, result_.frames.size() - 1});
   processReadyFrames(false);
 }
 
 void EstimatorStage::finish() {
   processReadyFrames(true);
+  if (snapshots_) result_.snapshots = snapshots_->snapshots();
   printProgress(true);
 }
 
@@ -63,7 +75,8 @@ void EstimatorStage::process(PendingFrame& pending) {
   if (update_.timings.initialisation_ms > 0.0) timings.initialisation.add(update_.timings.initialisation_ms);
   if (update_.timings.optimisation_ms > 0.0) timings.optimisation.add(update_.timings.optimisation_ms);
   if (update_.timings.marginalisation_ms > 0.0) timings.marginalisation.add(update_.timings.marginalisation_ms);
-  timings.latency.add(secondsBetween(pending.started, std::chrono::steady_clock::now()) * 1e3);
+  const double latency_ms = secondsBetween(pending.started, std::chrono::steady_clock::now()) * 1e3;
+  timings.latency.add(latency_ms);
   td_seconds_ = update_.td;
   last_landmarks_ = update_.num_tracked_landmarks;
   report(update_);
@@ -75,6 +88,15 @@ void EstimatorStage::process(PendingFrame& pending) {
     if (!result_.initialised_t) result_.initialised_t = update_.t;
   }
   result_.final_status = update_.status;
+  FrameRecord& record = result_.frames[pending.record];
+  record.status = update_.status;
+  record.estimated = true;
+  record.keyframe = update_.is_keyframe;
+  record.has_pose = update_.has_pose;
+  record.landmarks = update_.num_tracked_landmarks;
+  record.estimator_ms = static_cast<float>(update_.timings.total_ms);
+  record.latency_ms = static_cast<float>(latency_ms);
+  if (snapshots_) snapshots_->observe(pending.frame, record, pending.record);
   printProgress(false);
 }
 

@@ -5,6 +5,7 @@
 
 #include <chrono>
 #include <deque>
+#include <optional>
 
 #include "supervins/estimator/sliding_window_estimator.h"
 #include "supervins/pipeline/frontend_stage.h"
@@ -28,6 +29,7 @@ class EstimatorStage {
   struct PendingFrame {
     FeatureFrame frame;
     std::chrono::steady_clock::time_point started;
+    std::size_t record = 0;  ///< its index in result_.frames
   };
 
   void processReadyFrames(bool flush);
@@ -49,6 +51,7 @@ class EstimatorStage {
   int last_landmarks_ = 0;
   bool frontend_starved_ = false;
   RunResult result_;
+  std::optional<TrackSnapshotSelector> snapshots_;
 
   std::chrono::steady_clock::time_point start_;
   std::chrono::steady_clock::time_point last_progress_;

@@ -20,7 +20,9 @@
 #include "supervins/config/vins_config.h"
 #include "supervins/estimator/estimator_update.h"
 #include "supervins/io/euroc_dataset.h"
+#include "supervins/pipeline/frame_record.h"
 #include "supervins/pipeline/timing_series.h"
+#include "supervins/pipeline/track_snapshots.h"
 
 namespace supervins {
 
@@ -43,6 +45,9 @@ struct PipelineOptions {
   /// Called in the estimator's thread after every estimator update (loop closure watches the
   /// window through it); must be quick. Empty: nothing is called.
   std::function<void(const EstimatorUpdate&)> on_estimator_update;
+  /// Keep the tracks of a few frames (evenly spaced and the worst moments) for the run report
+  /// (track_snapshots.h). Off: nothing is kept.
+  bool track_snapshots = false;
 };
 
 /// Something worth telling the user, at camera time t.
@@ -75,6 +80,10 @@ struct RunResult {
   int frontend_losses = 0;                   ///< times the front end fell below min_features_warning
   EstimatorStatus final_status = EstimatorStatus::kInitialising;
   std::vector<RunEvent> events;
+  /// One per tracked camera frame, in order (frame_record.h).
+  std::vector<FrameRecord> frames;
+  /// With PipelineOptions::track_snapshots: the frames picked for the report, in time order.
+  std::vector<TrackSnapshot> snapshots;
   StageTimings timings;
   double wall_seconds = 0.0;
   bool stereo = false;
