@@ -1,12 +1,21 @@
 // `supervins eval`: ATE and RPE of an estimated trajectory against ground truth, as a table,
-// JSON and a self-contained HTML report.
+// JSON and a self-contained HTML report. With several --est (and their --label): all of them
+// against the same ground truth, on one comparison page (comparison_report.h).
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
+#include <filesystem>
+#include <stdexcept>
+#include <utility>
+
 #include "commands/commands.h"
+#include "supervins/common/error.h"
+#include "supervins/eval/comparison_report.h"
 #include "supervins/eval/evaluation_json.h"
 #include "supervins/eval/html_report.h"
+#include "supervins/io/output_path.h"
 #include "supervins/io/trajectory_io.h"
 
 namespace supervins::app {
@@ -25,6 +34,11 @@ struct EvalArguments {
   bool pair_by_index = false;
   std::string json;
   std::string report;
+  // Several estimates (runComparison).
+  std::vector<std::string> estimates;  ///< every --est; `estimate` is the first
+  std::vector<std::string> labels;
+  std::vector<double> rpe_lengths;
+  std::string html;
 };
 
 void runEval(const EvalArguments& args) {
@@ -54,6 +68,71 @@ void runEval(const EvalArguments& args) {
   }
 }
 
+// The options of runEval for several estimates (pair by index when any file is KITTI's).
+eval::EvaluationOptions comparisonOptions(const EvalArguments& args) {
+  eval::EvaluationOptions options;
+  options.alignment = eval::parseAlignmentKind(args.alignment);
+  options.association.max_dt = fromSeconds(args.max_dt_s);
+  options.association.offset = fromSeconds(args.offset_s);
+  options.pair_by_index = args.pair_by_index || detectTrajectoryFormat(args.ground_truth) == TrajectoryFormat::kKitti;
+  for (const std::string& e : args.estimates)
+    options.pair_by_index = options.pair_by_index || detectTrajectoryFormat(e) == TrajectoryFormat::kKitti;
+  options.rpe.delta = args.rpe_delta;
+  options.rpe.unit = args.rpe_unit == "m" ? eval::RpeUnit::kMeters : eval::RpeUnit::kFrames;
+  options.rpe.pairs_from_ground_truth = args.rpe_pairs_from == "gt";
+  return options;
+}
+
+// A label per estimate: the given ones, or each file's name without its extension (with its
+// folder when two files share a name).
+std::vector<std::string> estimateLabels(const EvalArguments& args) {
+  if (!args.labels.empty()) return args.labels;
+  std::vector<std::string> labels;
+  for (const std::string& e : args.estimates) labels.push_back(std::filesystem::path(e).stem().string());
+  for (std::size_t i = 0; i < labels.size(); ++i) {
+    if (std::count(labels.begin(), labels.end(), labels[i]) < 2) continue;
+    for (std::size_t k = 0; k < labels.size(); ++k)
+      if (labels[k] == labels[i]) labels[k] = args.estimates[k];
+  }
+  return labels;
+}
+
+// Command-line problems of the several-estimates form, found before any file is read; exit 2.
+void checkComparisonArguments(const EvalArguments& args) {
+  if (!args.labels.empty() && args.labels.size() != args.estimates.size())
+    throw CLI::ValidationError(
+        "--label", fmt::format("{} --label for {} --est: give one label per estimate, in the same order, or none",
+                               args.labels.size(), args.estimates.size()));
+  for (std::size_t i = 0; i < args.labels.size(); ++i) {
+    if (args.labels[i].empty()) throw CLI::ValidationError("--label", fmt::format("label {} is empty", i + 1));
+    for (std::size_t k = 0; k < i; ++k)
+      if (args.labels[k] == args.labels[i])
+        throw CLI::ValidationError("--label", fmt::format("'{}' is given twice: labels name the estimates on the "
+                                                          "page and must differ",
+                                                          args.labels[i]));
+  }
+}
+
+void runComparison(const EvalArguments& args) {
+  const Trajectory ground_truth = readTrajectory(args.ground_truth);
+  const std::vector<std::string> labels = estimateLabels(args);
+  std::vector<eval::LabelledTrajectory> estimates;
+  for (std::size_t i = 0; i < args.estimates.size(); ++i)
+    estimates.push_back({labels[i], args.estimates[i], readTrajectory(args.estimates[i])});
+  const eval::Comparison comparison =
+      eval::compareTrajectories(args.ground_truth, ground_truth, estimates, comparisonOptions(args), args.rpe_lengths);
+  fmt::print("{}", eval::formatComparisonTable(comparison));
+  if (!args.json.empty()) {
+    eval::writeComparisonJson(args.json, comparison);
+    fmt::print("wrote {}\n", args.json);
+  }
+  for (const std::string& page : {args.html, args.report}) {
+    if (page.empty()) continue;
+    eval::writeComparisonHtml(page, comparison);
+    fmt::print("wrote {}\n", page);
+  }
+}
+
 }  // namespace
 
 void registerEvalCommand(CLI::App& app) {
@@ -62,9 +141,20 @@ void registerEvalCommand(CLI::App& app) {
   cmd->add_option("--gt", args->ground_truth, "Ground truth: TUM text, EuRoC CSV or KITTI poses")
       ->required()
       ->check(CLI::ExistingFile);
-  cmd->add_option("--est", args->estimate, "Estimate: TUM text, EuRoC CSV or KITTI poses")
+  cmd->add_option("--est", args->estimates,
+                  "Estimate: TUM text, EuRoC CSV or KITTI poses; repeat it to compare several on one page")
       ->required()
       ->check(CLI::ExistingFile);
+  cmd->add_option("--label", args->labels,
+                  "Name of each --est on the comparison page, in the same order (default: the file names)");
+  cmd->add_option("--rpe-lengths", args->rpe_lengths,
+                  "Sub-trajectory lengths [m] of the comparison's relative-error boxplots, comma-separated "
+                  "(default: 10, 20, 30, 40, 50 % of the path length)")
+      ->delimiter(',')
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--html", args->html,
+                  "Write the comparison page (all estimates on the same axes, a table each, boxplots over "
+                  "sub-trajectory lengths); --report does the same when there are several --est");
   cmd->add_option("--align", args->alignment, "Alignment before ATE: posyaw (4-DoF, right for VIO), se3, sim3, none")
       ->check(CLI::IsMember({"se3", "sim3", "posyaw", "none"}))
       ->capture_default_str();
@@ -86,7 +176,26 @@ void registerEvalCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--json", args->json, "Write the results as JSON");
   cmd->add_option("--report", args->report, "Write a self-contained HTML report with plots");
-  cmd->callback([args] { runEval(*args); });
+  cmd->callback([args] {
+    checkComparisonArguments(*args);
+    // Every output is checked before the work, so that a typo fails at once.
+    for (const auto& [path, option] :
+         {std::pair{args->json, "--json"}, std::pair{args->report, "--report"}, std::pair{args->html, "--html"}})
+      if (!path.empty()) checkOutputWritable(path, option);
+    const bool one_estimate =
+        args->estimates.size() == 1 && args->labels.empty() && args->html.empty() && args->rpe_lengths.empty();
+    if (one_estimate) {
+      args->estimate = args->estimates.front();
+      try {
+        runEval(*args);
+      } catch (const std::invalid_argument& e) {
+        // Name the estimate (e.g. one that does not overlap the ground truth in time).
+        throw InputError(args->estimate, 0, fmt::format("evaluating against {}: {}", args->ground_truth, e.what()));
+      }
+    } else {
+      runComparison(*args);
+    }
+  });
 }
 
 }  // namespace supervins::app
