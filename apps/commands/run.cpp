@@ -8,6 +8,7 @@
 #include "commands/commands.h"
 #include "commands/dataset_config.h"
 #include "commands/run_loop.h"
+#include "commands/run_report_page.h"
 #include "supervins/config/vins_config.h"
 #include "supervins/io/atomic_file.h"
 #include "supervins/io/euroc_dataset.h"
@@ -32,10 +33,14 @@ struct RunArguments {
   std::size_t max_frames = 0;
   double progress_s = 2.0;
   LoopArguments loop;
+  RunReportArguments report;
 };
 
 void runOdometry(const RunArguments& args) {
   const EurocDataset dataset(args.dataset);
+  // Checked before the run: its path can be written, its ground truth read.
+  std::optional<RunReportPage> report;
+  if (args.report.enabled()) report.emplace(args.report, dataset);
 
   const VinsConfig config = readDatasetVinsConfig(dataset, args.config, args.mono, args.stereo);
 
@@ -44,6 +49,7 @@ void runOdometry(const RunArguments& args) {
   options.deterministic = args.deterministic;
   options.max_frames = args.max_frames;
   options.progress_interval_s = args.progress_s;
+  options.track_snapshots = report.has_value();
   // Deterministic runs keep OpenCV to the calling thread as well: its parallel loops give the
   // same numbers, but one thread makes the run's timing comparable and free of scheduling.
   if (args.deterministic) cv::setNumThreads(1);
@@ -65,6 +71,8 @@ void runOdometry(const RunArguments& args) {
     writeFileAtomically(args.stats, [&](std::ostream& os) { os << runResultToJson(result).dump(2) << "\n"; });
     fmt::print("wrote {}\n", args.stats);
   }
+  // Also when the estimator never initialised: the page shows why.
+  if (report) report->write(result, dataset, config, args.deterministic, loop_stage.get(), args.loop, args.out);
   if (result.trajectory.empty())
     throw std::runtime_error(
         fmt::format("the estimator never initialised in {} frames; no trajectory written", result.frames_tracked));
@@ -98,6 +106,7 @@ void registerRunCommand(CLI::App& app) {
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   addLoopOptions(*cmd, args->loop);
+  addRunReportOptions(*cmd, args->report);
   cmd->callback([args] { runOdometry(*args); });
 }
 

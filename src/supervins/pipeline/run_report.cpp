@@ -20,11 +20,17 @@ std::array<std::pair<const char*, const TimingSeries*>, 8> stages(const StageTim
            {"latency", &t.latency}}};
 }
 
+}  // namespace
+
 double processedHz(const RunResult& r) {
   return r.wall_seconds > 0.0 ? static_cast<double>(r.frames_tracked) / r.wall_seconds : 0.0;
 }
 
-}  // namespace
+std::vector<std::pair<std::string, TimingSummary>> stageTimingSummaries(const RunResult& result) {
+  std::vector<std::pair<std::string, TimingSummary>> out;
+  for (const auto& [name, series] : stages(result.timings)) out.emplace_back(name, series->summary());
+  return out;
+}
 
 std::string formatRunReport(const RunResult& r) {
   std::string out;
