@@ -6,9 +6,10 @@ include(GoogleTest)
 # message when the folder is absent.
 set(SUPERVINS_SHARED_DIR "${PROJECT_SOURCE_DIR}/../shared" CACHE PATH "Folder with third-party test data")
 
-add_library(supervins_test_support STATIC support/test_support.cpp)
+add_library(supervins_test_support STATIC support/test_support.cpp support/headless_browser.cpp)
 target_include_directories(supervins_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(supervins_test_support PUBLIC GTest::gtest supervins::common PRIVATE supervins_warnings)
+target_link_libraries(supervins_test_support PUBLIC GTest::gtest supervins::common nlohmann_json::nlohmann_json
+  PRIVATE supervins_warnings)
 target_compile_definitions(supervins_test_support PRIVATE
   SUPERVINS_SHARED_DIR="${SUPERVINS_SHARED_DIR}"
   SUPERVINS_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
