@@ -77,13 +77,15 @@ sim-suite: configure
 # end (end to end)"): the suite above (generated first when missing) plus the real V1_01 clip,
 # klt, superpoint, hybrid (and xfeat when ../shared has its weights), mono and stereo, 3 runs.
 # Resumable: runs whose result JSON is complete are skipped, and the table is made from every
-# result in $(BUILD)/bench-suite, so the suite can be run in chunks. SUITE_ARGS passes options,
+# result in $(BUILD)/bench-suite, so the suite can be run in chunks; the table goes to table.md and one HTML
+# page of the suite (ratios to KLT coloured) to suite.html there. SUITE_ARGS passes options,
 # e.g. SUITE_ARGS="--only V101_dark --modes mono", SUITE_ARGS=--rerun (run everything again), SUITE_ARGS=--table-only.
 SUITE_ARGS ?=
 .PHONY: bench-suite
 bench-suite: sim-suite
 	/usr/bin/python3 bench/run_suite.py --supervins $(BUILD)/bin/supervins --suite $(SUITE_FILE) \
-	    --sequences $(SIM_SUITE_OUT) --out $(BENCH_SUITE_OUT) --markdown $(BENCH_SUITE_OUT)/table.md $(SUITE_ARGS)
+	    --sequences $(SIM_SUITE_OUT) --out $(BENCH_SUITE_OUT) --markdown $(BENCH_SUITE_OUT)/table.md \
+	    --html $(BENCH_SUITE_OUT)/suite.html $(SUITE_ARGS)
 
 # End-to-end benchmark of the classical (KLT) front end with the estimator (docs/benchmarks.md,
 # "Classical front end + estimator (end to end)"): every suite sequence above (generated first

@@ -14,8 +14,8 @@ normal).
 
 It reuses bench/run_klt_suite.py's helpers (suite loading, motion onset, eval, per-run summary).
 Writes one JSON per run (OUT/<sequence>/<frontend>/<mode>/runK.result.json, written last and
-atomically, with "complete": true), all runs in OUT/results.json, and the Markdown table (stdout
-and --markdown).
+atomically, with "complete": true), all runs in OUT/results.json, the Markdown table (stdout
+and --markdown) and, with --html, one HTML page of the whole suite (bench/suite_html.py).
 
 Resumable, in pieces: a run whose result JSON exists and is complete is skipped (--rerun runs it
 again); --only / --frontends / --modes / --runs pick any subset (--only also applies to the real
@@ -40,6 +40,7 @@ import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import run_klt_suite as klt  # noqa: E402  (the estimator engineer's helpers, reused as they are)
+import suite_html  # noqa: E402
 
 REPO = klt.REPO
 # Issue 7's targets: learned ATE / KLT ATE on the degraded presets, and on normal.
@@ -243,6 +244,22 @@ def check(summaries):
     return problems
 
 
+def check_writable(parser, path):
+    """Exits 2 naming `path` unless a file can be created in its (nearest existing) folder."""
+    folder = os.path.dirname(os.path.abspath(path))
+    while not os.path.exists(folder):
+        folder = os.path.dirname(folder)
+    probe = os.path.join(folder, f".{os.path.basename(path)}.write-check-{os.getpid()}")
+    try:
+        if os.path.isdir(path):
+            raise OSError("it is a folder")
+        with open(probe, "w"):
+            pass
+        os.remove(probe)
+    except OSError as e:
+        parser.error(f"{path} cannot be written: {e}")
+
+
 def split_list(values):
     out = []
     for v in values:
@@ -287,6 +304,8 @@ def main():
                                                      "V1_01_easy.csv"))
     p.add_argument("--shared-weights", default=os.path.join(REPO, "..", "shared", "weights", "xfeat_lightglue_onnx"))
     p.add_argument("--markdown", help="also write the table here")
+    p.add_argument("--html", help="also write the suite as one HTML page here (per sequence and front end, the "
+                                  "ratio to KLT coloured)")
     p.add_argument("--check", action="store_true", help="exit 1 when an issue-7 target is missed")
     args = p.parse_args()
     if args.runs < 1:
@@ -315,6 +334,9 @@ def main():
             p.error(f"--only: '{name}' is not in {args.suite} (nor {REAL_CLIP})")
 
     os.makedirs(args.out, exist_ok=True)
+    for page in (args.markdown, args.html):
+        if page:  # checked before the runs, not after hours of them
+            check_writable(p, page)
     # What each sequence is (for the table), including sequences only present in OUT.
     info = {s["name"]: s for s in suite}
     info[REAL_CLIP] = {"name": REAL_CLIP, "preset": "real", "duration_s": 4.7}
@@ -397,6 +419,9 @@ def main():
         os.makedirs(os.path.dirname(os.path.abspath(args.markdown)), exist_ok=True)
         with open(args.markdown, "w") as f:
             f.write(table + "\n")
+    if args.html:
+        suite_html.write(args.html, summaries, lambda s: ratio(s, summaries), TARGET_RATIO, command)
+        print(f"wrote {args.html}", file=sys.stderr)
     write_json_atomically(os.path.join(args.out, "results.json"), {"summaries": summaries, "runs": all_runs})
     if args.check:
         problems = check(summaries)

@@ -7,3 +7,13 @@ if(EXISTS /usr/bin/python3)
            COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/bench/test_realism_check.py)
   set_tests_properties(bench_realism_check PROPERTIES LABELS "bench;realism" TIMEOUT 60)
 endif()
+# test_suite_html.py: the bench suite's HTML page (bench/suite_html.py, run_suite.py --html) from
+# hand-made summaries and result files (a second); with --chromium the page in headless Chromium
+# (skipped, exit 77, when Chromium is absent).
+if(EXISTS /usr/bin/python3)
+  add_test(NAME bench_suite_html COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/bench/test_suite_html.py)
+  set_tests_properties(bench_suite_html PROPERTIES LABELS "bench;report" TIMEOUT 60)
+  add_test(NAME bench_suite_html_chromium
+           COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/bench/test_suite_html.py --chromium)
+  set_tests_properties(bench_suite_html_chromium PROPERTIES LABELS "bench;report" TIMEOUT 240 SKIP_RETURN_CODE 77)
+endif()
