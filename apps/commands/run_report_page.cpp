@@ -49,7 +49,7 @@ std::string commandLine() {
 ReportedFile reportedFile(std::string role, const std::filesystem::path& path) {
   ReportedFile f;
   f.role = std::move(role);
-  f.path = path.string();
+  f.path = path.lexically_normal().string();
   try {
     f.fingerprint = fingerprintFile(path);
   } catch (const std::exception& e) {

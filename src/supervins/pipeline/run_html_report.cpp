@@ -116,19 +116,19 @@ std::string whatRan(const RunResult& r, const RunReportContext& c) {
     weights += "</table>";
   }
   html += htmlRow("weights", weights);
-  html += htmlRow("build", fmt::format("commit {}, {} build, {}, configured {}", code(c.build.git_describe),
-                                       escapeXml(c.build.build_type), escapeXml(c.build.compiler),
-                                       escapeXml(c.build.configured_utc)));
+  html += htmlRow("build", fmt::format("commit {}, {} build, {}", code(c.build.git_describe),
+                                       escapeXml(c.build.build_type), escapeXml(c.build.compiler)));
   html +=
       htmlRow("machine", fmt::format("{}, {} logical cores, {:.1f} GiB, {}{}", escapeXml(c.machine.cpu_model),
                                      c.machine.logical_cores, c.machine.memory_gib, escapeXml(c.machine.system),
                                      c.machine.cpu_flags.empty() ? "" : " (" + escapeXml(c.machine.cpu_flags) + ")"));
   html += "</table>\n";
 
-  html +=
-      "<details id=\"config-details\" open><summary>Effective configuration (what the run used, under the "
+  html += fmt::format(
+      "<details id=\"config-details\"><summary>Effective configuration: {} values (what the run used, under the "
       "config file's keys)</summary>\n<table id=\"config-values\"><tr><th class=\"l\">group</th>"
-      "<th class=\"l\">key</th><th class=\"l\">value</th></tr>\n";
+      "<th class=\"l\">key</th><th class=\"l\">value</th></tr>\n",
+      c.config_values.size());
   for (const ConfigValue& v : c.config_values)
     html += fmt::format("<tr><td class=\"l\">{}</td><td class=\"l\">{}</td><td class=\"l\">{}</td></tr>\n",
                         escapeXml(v.group), code(v.key), escapeXml(v.value));
