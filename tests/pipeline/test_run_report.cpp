@@ -15,6 +15,7 @@
 #include "supervins/common/build_info.h"
 #include "supervins/eval/trajectory_evaluation.h"
 #include "supervins/io/trajectory_io.h"
+#include "supervins/pipeline/run_html_report.h"
 #include "supervins/pipeline/track_images.h"
 #include "supervins/pipeline/track_snapshots.h"
 #include "supervins/sim/sim_config.h"
@@ -26,6 +27,12 @@ namespace supervins {
 namespace {
 
 namespace fs = std::filesystem;
+
+std::size_t countOf(const std::string& text, const std::string& needle) {
+  std::size_t n = 0;
+  for (std::size_t pos = text.find(needle); pos != std::string::npos; pos = text.find(needle, pos + 1)) ++n;
+  return n;
+}
 
 // Frame k holds features k .. k + 19 (each feature lives 20 frames), at u = 10 * id + k (it moves
 // 1 px a frame), v = id; frame 12 has only its first 5 features.
@@ -104,6 +111,82 @@ TEST(TrackImages, Base64AsRfc4648) {
   EXPECT_EQ(encode("fo"), "Zm8=");
   EXPECT_EQ(encode("foo"), "Zm9v");
   EXPECT_EQ(encode("foobar"), "Zm9vYmFy");
+}
+
+// A 10 s circle at 20 Hz, tracking lost from 4 to 5 s and re-initialised, two loop closures.
+RunResult handMadeRun() {
+  RunResult r;
+  r.frontend = "klt";
+  r.stereo = true;
+  for (int k = 0; k <= 200; ++k) {
+    FrameRecord f;
+    f.t = fromSeconds(100.0 + 0.05 * k);
+    f.estimated = true;
+    f.status = k < 10 ? EstimatorStatus::kInitialising
+                      : (k >= 80 && k < 100 ? EstimatorStatus::kReinitialising : EstimatorStatus::kTracking);
+    f.has_pose = k >= 10;
+    f.features = 120;
+    f.landmarks = 80;
+    r.frames.push_back(f);
+    if (!f.has_pose) continue;
+    StampedPose p;
+    p.t = f.t;
+    p.p = {2.0 * std::cos(0.05 * k), 2.0 * std::sin(0.05 * k), 1.0};
+    r.trajectory.push_back(p);
+  }
+  r.frames_tracked = r.frames_estimated = r.frames.size();
+  r.first_frame_t = r.frames.front().t;
+  r.initialised_t = r.trajectory.front().t;
+  r.failures = 1;
+  r.reinitialisations = 1;
+  r.final_status = EstimatorStatus::kTracking;
+  r.events = {{fromSeconds(104.0), "tracking lost, re-initialising: too few landmarks", true},
+              {fromSeconds(105.0), "re-initialised", false}};
+  return r;
+}
+
+TEST(RunHtmlReport, MarksTrackingLossesAndLoopClosuresAndSaysWhyThereIsNoComparison) {
+  const RunResult run = handMadeRun();
+  RunReportContext c;
+  c.command_line = "supervins run --report r.html";
+  c.ground_truth = run.trajectory;
+  c.ground_truth_source = "gt.tum";
+  c.loop_enabled = true;
+  c.loop_summary = "loop closure: 2 loops accepted";
+  for (const double t : {107.0, 109.0}) {
+    loop::LoopEvent e;
+    e.query_t = fromSeconds(t);
+    e.candidate_t = fromSeconds(101.0);
+    e.inliers = 40;
+    e.matches = 60;
+    c.loop_events.push_back(e);
+  }
+  c.loop_corrected = run.trajectory;
+  const std::string html = renderRunHtmlReport(run, c);
+  // The status timeline tells the four states apart, and the events are listed at their times.
+  for (const char* state : {"initialising", "tracking", "lost, re-initialising", "tracking (re-initialised)"})
+    EXPECT_NE(html.find(fmt::format(">{}</text>", state)), std::string::npos) << state;
+  EXPECT_NE(html.find("<tr><td>4.00</td><td class=\"l\"><b style=\"color:#d62728\">tracking lost, re-initialising: too "
+                      "few landmarks</b>"),
+            std::string::npos);
+  EXPECT_NE(html.find("<tr><td>7.00</td><td class=\"l\">loop closure with the keyframe at t = 1.00 s: 40 inliers of 60 "
+                      "matches</td></tr>"),
+            std::string::npos);
+  // On both trajectory views: the two loop closures and the one loss as markers.
+  EXPECT_EQ(countOf(html, ">loop closures (2)</text>"), 2u);
+  EXPECT_EQ(countOf(html, "r=\"5\" fill=\"#9467bd\"/>"), 2u * 2u);  // (the legend's circle has r 4)
+  // In the legends of the 2 views (a marker) and of the 5 time plots (the event's line).
+  EXPECT_EQ(countOf(html, ">tracking lost</text>"), 2u + 5u);
+  EXPECT_NE(html.find("loop-corrected ATE translation [m]"), std::string::npos);
+  EXPECT_NE(html.find("<p id=\"loop-summary\">loop closure: 2 loops accepted</p>"), std::string::npos);
+
+  // A ground truth of another time: the page says so instead of a table.
+  RunReportContext elsewhere = c;
+  for (StampedPose& p : *elsewhere.ground_truth) p.t += fromSeconds(500.0);
+  const std::string other = renderRunHtmlReport(run, elsewhere);
+  EXPECT_NE(other.find("could not be compared with the ground truth <code>gt.tum</code>"), std::string::npos);
+  EXPECT_EQ(other.find("id=\"ate-table\""), std::string::npos);
+  EXPECT_NE(other.find("id=\"plot-top\""), std::string::npos);  // the estimate is still drawn
 }
 
 std::vector<unsigned char> decodeBase64(const std::string& text) {

@@ -367,7 +367,7 @@ std::string statusSection(const RunResult& r, const RunReportContext& c, Timesta
     html += fmt::format("<tr><td>{}</td><td class=\"l\">{}</td></tr>\n", seconds(toSeconds(t - t0)), what);
   if (rows.empty()) html += "<tr><td>&ndash;</td><td class=\"l\">no events</td></tr>\n";
   html += "</table>\n";
-  html += c.loop_enabled ? "<p id=\"loop-summary\">Loop closure: " + escapeXml(c.loop_summary) + "</p>\n"
+  html += c.loop_enabled ? "<p id=\"loop-summary\">" + escapeXml(c.loop_summary) + "</p>\n"
                          : "<p id=\"loop-summary\">Loop closure was off (it runs with --out-loop, --loop-events, "
                            "--load-map or --save-map).</p>\n";
   html += "</section>\n";
