@@ -98,7 +98,7 @@ def _ratio_plot(mode, sequences, cells, ratio_of, targets, frontends):
            f'<text x="{w / 2}" y="22" text-anchor="middle" font-size="15" font-weight="bold">'
            f'ATE ratio to KLT, {mode} (log scale)</text>',
            f'<rect x="{left}" y="{top}" width="{pw}" height="{ph}" fill="none" stroke="#333"/>']
-    for r in (0.25, 0.5, 0.7, 1.0, 1.1, 2.0, 4.0, 8.0, 16.0):
+    for r in (0.25, 0.5, 0.7, 1.0, 2.0, 4.0, 8.0, 16.0):  # 1.1 (a target) would print over 1
         if lo <= r <= hi:
             y = py(r)
             stroke = "#888" if r == 1.0 else "#e4e4e4"

@@ -305,6 +305,10 @@ TEST(RunReport, ThePageOfARunShowsWhatRanHowItWentAndItsFrames) {
       readEurocTrajectory(sequence / "mav0" / "state_groundtruth_estimate0" / "data.csv"), readTum(dir / "t.tum"), {});
   const std::string html = test::readText(page);
   EXPECT_TRUE(pageShowsTheRun(html, stats, ate.ate_translation.rmse));
+  // Recording for the page changes nothing in the run: the same trajectory without --report.
+  const auto plain = test::runCommand(runCommandLine(sequence, dir / "plain.tum"));
+  ASSERT_EQ(plain.exit_code, 0) << plain.output;
+  EXPECT_TRUE(test::readText(dir / "plain.tum") == test::readText(dir / "t.tum")) << "plain.tum and t.tum differ";
 
   SUPERVINS_REQUIRE_CHROMIUM(chromium);
   const test::BrowserReport report = test::loadInHeadlessChromium(chromium, page, dir);
