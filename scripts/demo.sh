@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # The README's demo, end to end: simulate a short sequence (stereo camera + IMU with exact ground
-# truth), run the visual-inertial estimator on it with its HTML report (what ran, timings,
-# tracking over time, status, the trajectory against the ground truth, frames with their tracks),
-# and score the trajectory (evaluation JSON and page). A few minutes on 2 cores.
+# truth), run the visual-inertial estimator with loop closure on it with its HTML report (what
+# ran, timings, tracking over time, status, the trajectory against the ground truth with the loop
+# closures, frames with their tracks), and score the trajectory (evaluation JSON and page). A few
+# minutes on 2 cores.
 #   scripts/demo.sh [BUILD]
 # Environment: FRONTEND (superpoint | hybrid | klt, default superpoint: the learned front end with
 # the project's shipped weights in models/; hybrid: the same networks with KLT carrying the tracks,
@@ -30,7 +31,8 @@ esac
 mkdir -p "$out"
 "$bin" sim --preset normal --duration "$DURATION" --out "$out/sequence" --overwrite
 "$bin" run --dataset "$out/sequence" --config "$config" --"$MODE" \
-  --frontend "$FRONTEND" --out "$out/trajectory.tum" --stats "$out/run.json" --report "$out/report.html"
+  --frontend "$FRONTEND" --out "$out/trajectory.tum" --stats "$out/run.json" --report "$out/report.html" \
+  --out-loop "$out/trajectory_loop.tum"
 "$bin" eval --gt "$out/sequence/mav0/state_groundtruth_estimate0/data.csv" --est "$out/trajectory.tum" \
   --align posyaw --json "$out/evaluation.json" --report "$out/evaluation.html"
 echo "demo: open $out/report.html (the run; the evaluation alone: $out/evaluation.html)"
