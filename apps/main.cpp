@@ -1,5 +1,7 @@
 // `supervins`: the project's single command. Exit codes: 0 success, 1 bad input or a failed
-// run (the message names the file/line/key), 2 a wrong command line.
+// run (the message names the file/line/key), 2 a wrong command line, 3 a run that finished and
+// wrote its outputs but whose result must not be trusted (ended lost, lost too long, never
+// initialised; `run --max-lost-share`).
 
 #include <cstdio>
 #include <exception>
@@ -9,6 +11,7 @@
 #include <CLI/CLI.hpp>
 
 #include "commands/commands.h"
+#include "supervins/common/build_info.h"
 #include "supervins/common/retain_freed_memory.h"
 
 int main(int argc, char** argv) {
@@ -18,7 +21,7 @@ int main(int argc, char** argv) {
   CLI::App app{"SuperVINS in C++: visual-inertial odometry and SLAM for hard imaging conditions"};
   app.name("supervins");
   app.require_subcommand(1);
-  app.set_version_flag("--version", "supervins 0.1.0");
+  app.set_version_flag("--version", fmt::format("supervins 0.1.0 (commit {})", supervins::buildInfo().git_describe));
   std::string log_level = "info";
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error or off")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "off"}));
@@ -47,6 +50,9 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     fmt::print(stderr, "supervins: {} (see supervins --help)\n", e.what());
     return 2;
+  } catch (const supervins::app::UnreliableRun& e) {
+    fmt::print(stderr, "supervins: unreliable result: {}\n", e.what());
+    return supervins::app::kExitUnreliableRun;
   } catch (const std::exception& e) {
     fmt::print(stderr, "supervins: error: {}\n", e.what());
     return 1;

@@ -11,11 +11,12 @@
 #include <utility>
 
 #include "commands/commands.h"
+#include "commands/option_checks.h"
 #include "supervins/common/error.h"
 #include "supervins/eval/comparison_report.h"
 #include "supervins/eval/evaluation_json.h"
 #include "supervins/eval/html_report.h"
-#include "supervins/io/output_path.h"
+#include "supervins/io/pose_status.h"
 #include "supervins/io/trajectory_io.h"
 
 namespace supervins::app {
@@ -34,6 +35,7 @@ struct EvalArguments {
   bool pair_by_index = false;
   std::string json;
   std::string report;
+  bool include_lost = false;
   // Several estimates (runComparison).
   std::vector<std::string> estimates;  ///< every --est; `estimate` is the first
   std::vector<std::string> labels;
@@ -41,9 +43,26 @@ struct EvalArguments {
   std::string html;
 };
 
+/// The estimate, with the lost (dead-reckoned) poses of its status file when asked for.
+Trajectory readEstimate(const EvalArguments& args) {
+  if (!args.include_lost) return readTrajectory(args.estimate);
+  const std::filesystem::path status = poseStatusPath(args.estimate);
+  if (!std::filesystem::exists(status))
+    throw InputError(status.string(), 0, "--include-lost needs the status file `supervins run` writes beside --est");
+  Trajectory all;
+  std::size_t lost = 0;
+  for (const PoseWithStatus& s : readPoseStatus(status)) {
+    all.push_back(s.pose);
+    lost += s.tracking ? 0 : 1;
+  }
+  fmt::print("{}: {} poses, {} of them lost (dead reckoning while re-initialising)\n", status.string(), all.size(),
+             lost);
+  return all;
+}
+
 void runEval(const EvalArguments& args) {
   const Trajectory ground_truth = readTrajectory(args.ground_truth);
-  const Trajectory estimate = readTrajectory(args.estimate);
+  const Trajectory estimate = readEstimate(args);
   eval::EvaluationOptions options;
   options.alignment = eval::parseAlignmentKind(args.alignment);
   options.association.max_dt = fromSeconds(args.max_dt_s);
@@ -54,6 +73,8 @@ void runEval(const EvalArguments& args) {
   options.rpe.delta = args.rpe_delta;
   options.rpe.unit = args.rpe_unit == "m" ? eval::RpeUnit::kMeters : eval::RpeUnit::kFrames;
   options.rpe.pairs_from_ground_truth = args.rpe_pairs_from == "gt";
+  options.ground_truth_name = args.ground_truth;
+  options.estimate_name = args.estimate;
 
   const eval::EvaluationResult result = eval::evaluateTrajectory(ground_truth, estimate, options);
   const eval::EvaluationLabels labels{args.ground_truth, args.estimate};
@@ -80,6 +101,7 @@ eval::EvaluationOptions comparisonOptions(const EvalArguments& args) {
   options.rpe.delta = args.rpe_delta;
   options.rpe.unit = args.rpe_unit == "m" ? eval::RpeUnit::kMeters : eval::RpeUnit::kFrames;
   options.rpe.pairs_from_ground_truth = args.rpe_pairs_from == "gt";
+  options.ground_truth_name = args.ground_truth;  // compareTrajectories names each estimate
   return options;
 }
 
@@ -117,8 +139,11 @@ void runComparison(const EvalArguments& args) {
   const Trajectory ground_truth = readTrajectory(args.ground_truth);
   const std::vector<std::string> labels = estimateLabels(args);
   std::vector<eval::LabelledTrajectory> estimates;
-  for (std::size_t i = 0; i < args.estimates.size(); ++i)
-    estimates.push_back({labels[i], args.estimates[i], readTrajectory(args.estimates[i])});
+  for (std::size_t i = 0; i < args.estimates.size(); ++i) {
+    EvalArguments one = args;  // readEstimate reads `estimate` (and its status file with --include-lost)
+    one.estimate = args.estimates[i];
+    estimates.push_back({labels[i], args.estimates[i], readEstimate(one)});
+  }
   const eval::Comparison comparison =
       eval::compareTrajectories(args.ground_truth, ground_truth, estimates, comparisonOptions(args), args.rpe_lengths);
   fmt::print("{}", eval::formatComparisonTable(comparison));
@@ -151,21 +176,26 @@ void registerEvalCommand(CLI::App& app) {
                   "Sub-trajectory lengths [m] of the comparison's relative-error boxplots, comma-separated "
                   "(default: 10, 20, 30, 40, 50 % of the path length)")
       ->delimiter(',')
-      ->check(CLI::PositiveNumber);
+      ->check(CLI::PositiveNumber & numberWithin(0.0, 1e6, "m"));
   cmd->add_option("--html", args->html,
                   "Write the comparison page (all estimates on the same axes, a table each, boxplots over "
-                  "sub-trajectory lengths); --report does the same when there are several --est");
+                  "sub-trajectory lengths); --report does the same when there are several --est")
+      ->check(writableOutputFile());
   cmd->add_option("--align", args->alignment, "Alignment before ATE: posyaw (4-DoF, right for VIO), se3, sim3, none")
       ->check(CLI::IsMember({"se3", "sim3", "posyaw", "none"}))
       ->capture_default_str();
+  // Pairs farther apart than 1 s are not the same moment of a flight; beyond ~292 years the
+  // nanosecond time stamps overflow (--max-dt 1e308 did). 1e6 s (11.6 days) covers any clock
+  // offset between two recordings of one run.
   cmd->add_option("--max-dt", args->max_dt_s, "Largest time difference of an associated pair [s]")
-      ->check(CLI::PositiveNumber)
+      ->check(numberWithin(1e-6, 1.0, "s"))
       ->capture_default_str();
   cmd->add_option("--offset", args->offset_s, "Added to the estimate's time stamps before association [s]")
+      ->check(numberWithin(-1e6, 1e6, "s"))
       ->capture_default_str();
   cmd->add_flag("--pair-by-index", args->pair_by_index, "Pair poses by index (automatic for KITTI files)");
   cmd->add_option("--rpe-delta", args->rpe_delta, "RPE pair distance")
-      ->check(CLI::PositiveNumber)
+      ->check(CLI::PositiveNumber & numberWithin(0.0, 1e6))
       ->capture_default_str();
   cmd->add_option("--rpe-unit", args->rpe_unit, "RPE distance unit: m (path length) or frames")
       ->check(CLI::IsMember({"m", "frames"}))
@@ -174,24 +204,19 @@ void registerEvalCommand(CLI::App& app) {
                   "Choose RPE pairs on the estimate's path (evo's default) or the ground truth's")
       ->check(CLI::IsMember({"estimate", "gt"}))
       ->capture_default_str();
-  cmd->add_option("--json", args->json, "Write the results as JSON");
-  cmd->add_option("--report", args->report, "Write a self-contained HTML report with plots");
+  cmd->add_flag("--include-lost", args->include_lost,
+                "Evaluate every pose of the run, the lost (dead-reckoned) ones too, from the status file "
+                "`supervins run` writes beside the trajectory (<est>.status.csv)");
+  cmd->add_option("--json", args->json, "Write the results as JSON")->check(writableOutputFile());
+  cmd->add_option("--report", args->report, "Write a self-contained HTML report with plots")
+      ->check(writableOutputFile());
   cmd->callback([args] {
     checkComparisonArguments(*args);
-    // Every output is checked before the work, so that a typo fails at once.
-    for (const auto& [path, option] :
-         {std::pair{args->json, "--json"}, std::pair{args->report, "--report"}, std::pair{args->html, "--html"}})
-      if (!path.empty()) checkOutputWritable(path, option);
     const bool one_estimate =
         args->estimates.size() == 1 && args->labels.empty() && args->html.empty() && args->rpe_lengths.empty();
     if (one_estimate) {
       args->estimate = args->estimates.front();
-      try {
-        runEval(*args);
-      } catch (const std::invalid_argument& e) {
-        // Name the estimate (e.g. one that does not overlap the ground truth in time).
-        throw InputError(args->estimate, 0, fmt::format("evaluating against {}: {}", args->ground_truth, e.what()));
-      }
+      runEval(*args);
     } else {
       runComparison(*args);
     }

@@ -7,11 +7,13 @@
 
 #include "commands/commands.h"
 #include "commands/dataset_config.h"
+#include "commands/option_checks.h"
 #include "commands/run_loop.h"
 #include "commands/run_report_page.h"
 #include "supervins/config/vins_config.h"
 #include "supervins/io/atomic_file.h"
 #include "supervins/io/euroc_dataset.h"
+#include "supervins/io/pose_status.h"
 #include "supervins/io/trajectory_io.h"
 #include "supervins/pipeline/run_report.h"
 #include "supervins/pipeline/tracker_factory.h"
@@ -32,13 +34,40 @@ struct RunArguments {
   std::string stats;
   std::size_t max_frames = 0;
   double progress_s = 2.0;
+  double max_lost_share = 0.1;
   LoopArguments loop;
   RunReportArguments report;
 };
 
+/// The poses the estimator stands behind (tracking); the dead-reckoned ones of a lost spell
+/// are in the status file only.
+Trajectory trackedPoses(const RunResult& result) {
+  Trajectory out;
+  out.reserve(result.trajectory.size());
+  for (std::size_t i = 0; i < result.trajectory.size(); ++i) {
+    if (result.trajectory_status[i] == EstimatorStatus::kTracking) out.push_back(result.trajectory[i]);
+  }
+  return out;
+}
+
+/// Why the run's result must not be trusted; empty when it can be.
+std::string unreliability(const RunResult& result, double max_lost_share) {
+  if (!result.initialised_t) return fmt::format("the estimator never initialised in {} frames", result.frames_tracked);
+  if (result.final_status != EstimatorStatus::kTracking)
+    return fmt::format("the run ended lost ({}): its last {:.2f} s are dead reckoning", toString(result.final_status),
+                       result.lost_seconds);
+  if (lostShare(result) > max_lost_share)
+    return fmt::format("lost for {:.2f} s, {:.0f} % of the {:.2f} s since the first initialisation (more than "
+                       "--max-lost-share {:.0f} %)",
+                       result.lost_seconds, 100.0 * lostShare(result), result.seconds_since_initialised,
+                       100.0 * max_lost_share);
+  return {};
+}
+
 void runOdometry(const RunArguments& args) {
+  checkLoopOutputs(args.loop);
   const EurocDataset dataset(args.dataset);
-  // Checked before the run: its path can be written, its ground truth read.
+  // Its ground truth is read before the run (its path is checked as the command line is parsed).
   std::optional<RunReportPage> report;
   if (args.report.enabled()) report.emplace(args.report, dataset);
 
@@ -71,14 +100,22 @@ void runOdometry(const RunArguments& args) {
     writeFileAtomically(args.stats, [&](std::ostream& os) { os << runResultToJson(result).dump(2) << "\n"; });
     fmt::print("wrote {}\n", args.stats);
   }
-  // Also when the estimator never initialised: the page shows why.
-  if (report) report->write(result, dataset, config, args.deterministic, loop_stage.get(), args.loop, args.out);
-  if (result.trajectory.empty())
-    throw std::runtime_error(
-        fmt::format("the estimator never initialised in {} frames; no trajectory written", result.frames_tracked));
-  writeTum(args.out, result.trajectory);
-  fmt::print("wrote {} ({} poses)\n", args.out, result.trajectory.size());
-  if (loop_stage) writeLoopOutputs(*loop_stage, result, args.loop);
+  const std::string verdict = unreliability(result, args.max_lost_share);
+  const Trajectory tracked = trackedPoses(result);
+  // Also when the run is unreliable or never initialised: the page shows why.
+  if (report)
+    report->write(result, tracked, dataset, config, args.deterministic, loop_stage.get(), args.loop, args.out);
+  if (result.trajectory.empty()) throw UnreliableRun(verdict + "; no trajectory written");
+  writeTum(args.out, tracked);
+  const std::filesystem::path status_path = poseStatusPath(args.out);
+  std::vector<PoseWithStatus> statuses(result.trajectory.size());
+  for (std::size_t i = 0; i < statuses.size(); ++i)
+    statuses[i] = {result.trajectory[i], result.trajectory_status[i] == EstimatorStatus::kTracking};
+  writePoseStatus(status_path, statuses);
+  fmt::print("wrote {} ({} tracked poses; {} with every pose's status)\n", args.out, tracked.size(),
+             status_path.string());
+  if (loop_stage) writeLoopOutputs(*loop_stage, result, tracked, args.loop);
+  if (!verdict.empty()) throw UnreliableRun(verdict);
 }
 
 }  // namespace
@@ -90,7 +127,9 @@ void registerRunCommand(CLI::App& app) {
   cmd->add_option("--config", args->config, "VINS-Fusion / SuperVINS config file (see config/)")
       ->required()
       ->check(CLI::ExistingFile);
-  cmd->add_option("--out", args->out, "Trajectory to write (TUM: t x y z qx qy qz qw, body = IMU frame)")->required();
+  cmd->add_option("--out", args->out, "Trajectory to write (TUM: t x y z qx qy qz qw, body = IMU frame)")
+      ->required()
+      ->check(writableOutputFile());
   cmd->add_option("--frontend", args->frontend, "Front end")
       ->check(CLI::IsMember(featureTrackerNames()))
       ->capture_default_str();
@@ -99,11 +138,17 @@ void registerRunCommand(CLI::App& app) {
   mono->excludes(stereo);
   cmd->add_flag("--deterministic", args->deterministic,
                 "One thread, stages in order: the same trajectory on every run (tests)");
-  cmd->add_option("--stats", args->stats, "Also write the run summary and per-stage timings as JSON");
+  cmd->add_option("--stats", args->stats, "Also write the run summary and per-stage timings as JSON")
+      ->check(writableOutputFile());
   cmd->add_option("--max-frames", args->max_frames, "Stop after this many camera frames (0 = all)")
       ->check(CLI::NonNegativeNumber);
   cmd->add_option("--progress", args->progress_s, "Seconds between progress lines (0 = none)")
       ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  cmd->add_option("--max-lost-share", args->max_lost_share,
+                  "Exit with code 3 when the run was lost (re-initialising) for more than this share of the time "
+                  "since it first initialised; also when it ends lost or never initialises")
+      ->check(numberWithin(0.0, 1.0))
       ->capture_default_str();
   addLoopOptions(*cmd, args->loop);
   addRunReportOptions(*cmd, args->report);

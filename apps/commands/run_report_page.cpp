@@ -7,10 +7,10 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include "commands/option_checks.h"
 #include "supervins/common/build_info.h"
 #include "supervins/common/machine_info.h"
 #include "supervins/config/config_summary.h"
-#include "supervins/io/output_path.h"
 #include "supervins/io/trajectory_io.h"
 #include "supervins/pipeline/run_html_report.h"
 #include "supervins/pipeline/track_images.h"
@@ -82,7 +82,8 @@ std::vector<ReportedFile> weightFiles(const std::string& frontend, const VinsCon
 void addRunReportOptions(CLI::App& cmd, RunReportArguments& args) {
   auto* report = cmd.add_option("--report", args.path,
                                 "Write an HTML report of the run (what ran, timings, tracking over time, status, "
-                                "trajectory against the ground truth, frames with their tracks)");
+                                "trajectory against the ground truth, frames with their tracks)")
+                     ->check(writableOutputFile());
   cmd.add_option("--gt", args.ground_truth,
                  "Ground truth for --report (TUM, EuRoC CSV; default: the dataset's "
                  "state_groundtruth_estimate0/data.csv when present)")
@@ -91,7 +92,6 @@ void addRunReportOptions(CLI::App& cmd, RunReportArguments& args) {
 }
 
 RunReportPage::RunReportPage(const RunReportArguments& args, const EurocDataset& dataset) : path_(args.path) {
-  checkOutputWritable(path_, "--report");
   std::filesystem::path gt = args.ground_truth;
   if (gt.empty()) {
     const auto own = dataset.root() / "state_groundtruth_estimate0" / "data.csv";
@@ -103,8 +103,8 @@ RunReportPage::RunReportPage(const RunReportArguments& args, const EurocDataset&
   }
 }
 
-void RunReportPage::write(const RunResult& result, const EurocDataset& dataset, const VinsConfig& config,
-                          bool deterministic, LoopStage* loop, const LoopArguments& loop_args,
+void RunReportPage::write(const RunResult& result, const Trajectory& tracked, const EurocDataset& dataset,
+                          const VinsConfig& config, bool deterministic, LoopStage* loop, const LoopArguments& loop_args,
                           const std::string& trajectory_path) const {
   RunReportContext c;
   c.command_line = commandLine();
@@ -119,13 +119,14 @@ void RunReportPage::write(const RunResult& result, const EurocDataset& dataset, 
   c.build = buildInfo();
   c.machine = machineInfo();
   c.trajectory_path = trajectory_path;
+  c.tracked = tracked;
   c.ground_truth = ground_truth_;
   c.ground_truth_source = ground_truth_source_;
   if (loop != nullptr) {
     c.loop_enabled = true;
     c.loop_events = loop->events();
     c.loop_summary = loop->summary();
-    if (!result.trajectory.empty()) c.loop_corrected = loop->correctedTrajectory(result.trajectory);
+    if (!tracked.empty()) c.loop_corrected = loop->correctedTrajectory(tracked);
   }
   c.snapshot_images = renderSnapshotImages(dataset, config.cameras.front(), result.snapshots);
   writeRunHtmlReport(path_, result, c);

@@ -27,14 +27,16 @@ void addRunReportOptions(CLI::App& cmd, RunReportArguments& args);
 
 class RunReportPage {
  public:
-  /// Before the run: throws InputError when the page cannot be written or the ground truth
-  /// cannot be read, so that neither fails after the work.
+  /// Before the run: reads the ground truth (throws InputError naming the file), so that it does
+  /// not fail after the work. The page's path is checked as --report is parsed.
   RunReportPage(const RunReportArguments& args, const EurocDataset& dataset);
 
-  /// After the run: writes the page and prints its path. `loop` is the loop stage when loop
-  /// closure ran (finished).
-  void write(const RunResult& result, const EurocDataset& dataset, const VinsConfig& config, bool deterministic,
-             LoopStage* loop, const LoopArguments& loop_args, const std::string& trajectory_path) const;
+  /// After the run: writes the page and prints its path. `tracked` are the poses written to
+  /// --out (the estimator's tracking ones); `loop` is the loop stage when loop closure ran
+  /// (finished).
+  void write(const RunResult& result, const Trajectory& tracked, const EurocDataset& dataset, const VinsConfig& config,
+             bool deterministic, LoopStage* loop, const LoopArguments& loop_args,
+             const std::string& trajectory_path) const;
 
  private:
   std::string path_;

@@ -2,6 +2,7 @@
 // sub-trajectory errors and boxplot numbers on cases worked out by hand, the comparison page with
 // three estimates (its numbers, and in headless Chromium its sections and plots), and the bad
 // inputs (mismatched --est/--label, an estimate that does not overlap, an unwritable page path).
+// (With one --est, eval's own tests cover the non-overlapping estimate and the output paths.)
 
 #include <gtest/gtest.h>
 
@@ -206,17 +207,13 @@ TEST_F(CompareCommand, AnEstimateThatDoesNotOverlapIsNamed) {
                                   (dir_ / "est0.tum").string() + " --est " + (dir_ / "late.tum").string() +
                                   " --label good --label shifted --html " + (dir_ / "x.html").string());
   EXPECT_EQ(r.exit_code, 1) << r.output;
-  EXPECT_NE(r.output.find("late.tum"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("'shifted' does not overlap the ground truth"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("estimate 'shifted' (" + (dir_ / "late.tum").string() + ")"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("the time ranges do not overlap"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("'good'"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(dir_ / "x.html"));
-  // One estimate, as before, but the message names it.
-  const auto one =
-      test::runCommand(eval() + " --gt " + (dir_ / "gt.tum").string() + " --est " + (dir_ / "late.tum").string());
-  EXPECT_EQ(one.exit_code, 1) << one.output;
-  EXPECT_NE(one.output.find("late.tum: evaluating against"), std::string::npos) << one.output;
 }
 
-TEST_F(CompareCommand, AnUnwritablePagePathFailsBeforeTheWork) {
+TEST_F(CompareCommand, AnUnwritablePagePathExitsTwoBeforeTheWork) {
   test::writeText(dir_ / "a_file", "not a folder");
   for (const std::string option : {"--html", "--report", "--json"}) {
     SCOPED_TRACE(option);
@@ -226,17 +223,17 @@ TEST_F(CompareCommand, AnUnwritablePagePathFailsBeforeTheWork) {
     const fs::path other = dir_ / ("other_for_" + option.substr(2));
     const auto r = test::runCommand(eval() + estimatesArgs() + " " + option + " " + bad.string() + " " + other_option +
                                     " " + other.string());
-    EXPECT_EQ(r.exit_code, 1) << r.output;
+    EXPECT_EQ(r.exit_code, 2) << r.output;
+    EXPECT_NE(r.output.find(option), std::string::npos) << r.output;
     EXPECT_NE(r.output.find(bad.string()), std::string::npos) << r.output;
-    EXPECT_NE(r.output.find(option + " cannot be written"), std::string::npos) << r.output;
     // Checked before the work: no table printed, no other output written.
     EXPECT_EQ(r.output.find("summary against"), std::string::npos) << r.output;
     EXPECT_FALSE(fs::exists(other));
   }
   // A folder is not a page either.
   const auto r = test::runCommand(eval() + estimatesArgs() + " --html " + dir_.string());
-  EXPECT_EQ(r.exit_code, 1) << r.output;
-  EXPECT_NE(r.output.find("it is a folder"), std::string::npos) << r.output;
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("is a folder"), std::string::npos) << r.output;
 }
 
 }  // namespace

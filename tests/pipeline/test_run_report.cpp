@@ -1,7 +1,7 @@
 // `supervins run --report` (pipeline/run_html_report.h): the choice of the report's frames
 // (track_snapshots.h) on hand-made frames, and the page of a real run on a short simulated
 // sequence: its sections, plots, frames and numbers, loaded in headless Chromium; bad input (an
-// unwritable page path, checked before the run; --gt without --report).
+// unwritable page path, refused before the run; --gt without --report).
 
 #include <gtest/gtest.h>
 
@@ -12,7 +12,6 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 
-#include "supervins/common/build_info.h"
 #include "supervins/eval/trajectory_evaluation.h"
 #include "supervins/io/trajectory_io.h"
 #include "supervins/pipeline/run_html_report.h"
@@ -231,7 +230,8 @@ std::string runCommandLine(const fs::path& sequence, const fs::path& out) {
 }
 
 // What the page must say and hold, checked against the run's own outputs.
-::testing::AssertionResult pageShowsTheRun(const std::string& html, const nlohmann::json& stats, double ate_rmse) {
+::testing::AssertionResult pageShowsTheRun(const std::string& html, const nlohmann::json& stats, double ate_rmse,
+                                           const std::string& commit) {
   test::CheckList checks;
   for (const char* id : {"section-run", "section-summary", "section-trajectory", "section-tracking", "section-status",
                          "section-frames", "run-info", "config-values", "timings", "ate-table", "events"})
@@ -248,8 +248,8 @@ std::string runCommandLine(const fs::path& sequence, const fs::path& out) {
   checks.expect(html.find("--deterministic") != std::string::npos, "the command line is not there");
   checks.expect(html.find("<code>max_cnt</code></td><td class=\"l\">150</td>") != std::string::npos,
                 "the effective max_cnt (150) is not listed");
-  checks.expect(html.find("commit <code>" + buildInfo().git_describe + "</code>") != std::string::npos,
-                "the commit " + buildInfo().git_describe + " is not there");
+  checks.expect(html.find("commit <code>" + commit + "</code>") != std::string::npos,
+                "the commit " + commit + " (supervins --version) is not there");
   checks.expect(html.find("logical cores") != std::string::npos, "the machine is not described");
   // The numbers are the run's.
   const std::string tracked = fmt::format("{} frames tracked", stats["frames_tracked"].get<int>());
@@ -280,12 +280,13 @@ TEST(RunReport, ThePageOfARunShowsWhatRanHowItWentAndItsFrames) {
   const fs::path sequence = shortSequence();
   const fs::path dir = test::scratchDir("report");
 
-  // An unwritable page fails before the run: nothing ran, no trajectory.
+  // An unwritable page is a wrong command line, refused before the run: nothing ran, no trajectory.
   test::writeText(dir / "a_file", "not a folder");
   const auto bad =
       test::runCommand(runCommandLine(sequence, dir / "t.tum") + " --report " + (dir / "a_file" / "r.html").string());
-  EXPECT_EQ(bad.exit_code, 1) << bad.output;
-  EXPECT_NE(bad.output.find("--report cannot be written"), std::string::npos) << bad.output;
+  EXPECT_EQ(bad.exit_code, 2) << bad.output;
+  EXPECT_NE(bad.output.find("--report"), std::string::npos) << bad.output;
+  EXPECT_NE(bad.output.find((dir / "a_file" / "r.html").string()), std::string::npos) << bad.output;
   EXPECT_EQ(bad.output.find("frames tracked"), std::string::npos) << "it ran first:\n" << bad.output;
   EXPECT_FALSE(fs::exists(dir / "t.tum"));
   // --gt belongs to --report.
@@ -304,7 +305,12 @@ TEST(RunReport, ThePageOfARunShowsWhatRanHowItWentAndItsFrames) {
   const auto ate = eval::evaluateTrajectory(
       readEurocTrajectory(sequence / "mav0" / "state_groundtruth_estimate0" / "data.csv"), readTum(dir / "t.tum"), {});
   const std::string html = test::readText(page);
-  EXPECT_TRUE(pageShowsTheRun(html, stats, ate.ate_translation.rmse));
+  // The binary's own commit ("supervins 0.1.0 (commit 1a2b3c4)"): the test may be built at another.
+  const auto version = test::runCommand(test::supervinsBinary().string() + " --version");
+  const auto open = version.output.find("(commit ");
+  ASSERT_NE(open, std::string::npos) << version.output;
+  const std::string commit = version.output.substr(open + 8, version.output.find(')', open) - open - 8);
+  EXPECT_TRUE(pageShowsTheRun(html, stats, ate.ate_translation.rmse, commit));
   // Recording for the page changes nothing in the run: the same trajectory without --report.
   const auto plain = test::runCommand(runCommandLine(sequence, dir / "plain.tum"));
   ASSERT_EQ(plain.exit_code, 0) << plain.output;

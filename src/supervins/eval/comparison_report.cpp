@@ -106,12 +106,14 @@ Comparison compareTrajectories(const std::string& ground_truth_path, const Traje
     e.path = estimate.path;
     if (estimate.poses.empty())
       throw InputError(estimate.path, 0, fmt::format("estimate '{}' holds no poses", estimate.label));
+    EvaluationOptions own = options;
+    own.estimate_name = fmt::format("estimate '{}' ({})", estimate.label, estimate.path);
+    own.ground_truth_name = ground_truth_path;
     try {
-      e.result = evaluateTrajectory(ground_truth, estimate.poses, options);
+      e.result = evaluateTrajectory(ground_truth, estimate.poses, own);
     } catch (const std::invalid_argument& error) {
-      throw InputError(estimate.path, 0,
-                       fmt::format("estimate '{}' does not overlap the ground truth {}: {}", estimate.label,
-                                   ground_truth_path, error.what()));
+      // The message names the estimate (label and file) and says what to check.
+      throw InputError(error.what());
     }
     e.covered_s = spanSeconds(e.result.ground_truth);
     c.entries.push_back(std::move(e));

@@ -43,7 +43,8 @@ struct Comparison {
 
 /// Evaluates each estimate. `lengths_m` empty: rpg_trajectory_evaluation's 10..50 % of the
 /// shortest associated ground-truth path of the estimates. Throws InputError naming the
-/// estimate (label and file) that does not overlap the ground truth in time.
+/// estimate (label and file) that does not overlap the ground truth in time (or whose ATE is not
+/// finite).
 Comparison compareTrajectories(const std::string& ground_truth_path, const Trajectory& ground_truth,
                                const std::vector<LabelledTrajectory>& estimates, const EvaluationOptions& options,
                                std::vector<double> lengths_m = {});

@@ -158,9 +158,17 @@ std::string summary(const RunResult& r) {
   } else {
     html += "<b>Never initialised</b>; ";
   }
-  html += fmt::format(
-      "tracking lost {} times, re-initialised {} times, front end starved {} times; final state <b>{}</b>.</p>\n",
-      r.failures, r.reinitialisations, r.frontend_losses, toString(r.final_status));
+  html +=
+      fmt::format("tracking lost {} times, re-initialised {} times, front end starved {} times; final state <b>{}</b>.",
+                  r.failures, r.reinitialisations, r.frontend_losses, toString(r.final_status));
+  std::size_t dead_reckoned = 0;
+  for (const EstimatorStatus s : r.trajectory_status) dead_reckoned += s == EstimatorStatus::kTracking ? 0 : 1;
+  if (r.lost_seconds > 0.0 || dead_reckoned > 0)
+    html += fmt::format(
+        " Lost for <b>{:.2f} s</b>, {:.0f} % of the {:.2f} s since the first initialisation; {} of the {} poses are "
+        "dead reckoning (in the status file beside --out, not in --out).",
+        r.lost_seconds, 100.0 * lostShare(r), r.seconds_since_initialised, dead_reckoned, r.trajectory.size());
+  html += "</p>\n";
   html +=
       "<table id=\"timings\"><tr><th class=\"l\">stage</th><th>frames</th><th>mean ms</th><th>median ms</th>"
       "<th>p95 ms</th><th>max ms</th></tr>\n";
@@ -180,16 +188,32 @@ struct TrajectoryScores {
   std::string loop_error;
 };
 
+// The poses written to --out, which the page evaluates and draws as the estimate.
+const Trajectory& writtenPoses(const RunResult& r, const RunReportContext& c) {
+  return c.tracked.empty() ? r.trajectory : c.tracked;
+}
+
+// The dead-reckoned poses of the lost spells (not in --out; the status file has them).
+Trajectory lostPoses(const RunResult& r) {
+  Trajectory lost;
+  for (std::size_t i = 0; i < r.trajectory.size() && i < r.trajectory_status.size(); ++i)
+    if (r.trajectory_status[i] != EstimatorStatus::kTracking) lost.push_back(r.trajectory[i]);
+  return lost;
+}
+
 TrajectoryScores scoreTrajectories(const RunResult& r, const RunReportContext& c) {
   TrajectoryScores scores;
-  if (!c.ground_truth || r.trajectory.empty()) return scores;
-  const eval::EvaluationOptions options;  // posyaw, RPE over 1 m: what `supervins eval` does by default
+  if (!c.ground_truth || writtenPoses(r, c).empty()) return scores;
+  eval::EvaluationOptions options;  // posyaw, RPE over 1 m: what `supervins eval` does by default
+  options.ground_truth_name = c.ground_truth_source;
+  options.estimate_name = "the run's trajectory";
   try {
-    scores.vio = eval::evaluateTrajectory(*c.ground_truth, r.trajectory, options);
+    scores.vio = eval::evaluateTrajectory(*c.ground_truth, writtenPoses(r, c), options);
   } catch (const std::exception& e) {
     scores.vio_error = e.what();
   }
   if (c.loop_corrected && !c.loop_corrected->empty()) {
+    options.estimate_name = "the loop-corrected trajectory";
     try {
       scores.loop = eval::evaluateTrajectory(*c.ground_truth, *c.loop_corrected, options);
     } catch (const std::exception& e) {
@@ -202,11 +226,13 @@ TrajectoryScores scoreTrajectories(const RunResult& r, const RunReportContext& c
 std::string trajectorySection(const RunResult& r, const RunReportContext& c, const TrajectoryScores& scores,
                               TimestampNs t0) {
   std::string html = "<section id=\"section-trajectory\"><h2>Trajectory</h2>\n";
-  if (r.trajectory.empty()) {
+  if (writtenPoses(r, c).empty()) {
     html += "<p class=\"warn\">The estimator never initialised: there is no trajectory.</p>\n</section>\n";
     return html;
   }
-  const Trajectory* vio = &r.trajectory;
+  const Trajectory* vio = &writtenPoses(r, c);
+  // Lost spells, drawn in the estimate's frame (aligned with its alignment when there is one).
+  Trajectory lost = lostPoses(r);
   const Trajectory* loop = c.loop_corrected ? &*c.loop_corrected : nullptr;
   if (!c.ground_truth) {
     html +=
@@ -218,6 +244,7 @@ std::string trajectorySection(const RunResult& r, const RunReportContext& c, con
   } else {
     const eval::EvaluationResult& v = *scores.vio;
     vio = &v.estimate_aligned;
+    for (StampedPose& p : lost) p.p = v.alignment.apply(p.p);
     if (scores.loop) loop = &scores.loop->estimate_aligned;
     html += fmt::format(
         "<p>Against {}: {} of {} poses associated, path length {:.2f} m; aligned by position and yaw (4-DoF, what "
@@ -273,6 +300,15 @@ std::string trajectorySection(const RunResult& r, const RunReportContext& c, con
       y.push_back(p.p[b]);
     }
     if (!x.empty()) plot.addMarkers(x, y, "#ff7f0e", "tracking lost", 4.0);
+    if (!lost.empty()) {
+      std::vector<double> lx, ly;
+      for (const StampedPose& p : lost) {
+        lx.push_back(p.p[a]);
+        ly.push_back(p.p[b]);
+      }
+      plot.addMarkers(lx, ly, "#ff7f0e", fmt::format("dead reckoning while lost ({} poses, not in --out)", lost.size()),
+                      1.5);
+    }
     html += plot.render();
   }
   if (aligned) {

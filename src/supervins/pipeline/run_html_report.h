@@ -43,6 +43,10 @@ struct RunReportContext {
   BuildInfo build;
   MachineInfo machine;
   std::string trajectory_path;
+  /// The poses written to --out: the estimator's tracking ones (RunResult::trajectory also holds
+  /// the dead-reckoned poses of a lost spell, RunResult::trajectory_status). Empty: all of
+  /// RunResult::trajectory.
+  Trajectory tracked;
 
   /// Ground truth (T_world_body) and where it came from; absent: the page says so.
   std::optional<Trajectory> ground_truth;
