@@ -11,6 +11,7 @@
 #include <CLI/CLI.hpp>
 
 #include "commands/commands.h"
+#include "supervins/common/build_info.h"
 #include "supervins/common/retain_freed_memory.h"
 
 int main(int argc, char** argv) {
@@ -20,7 +21,7 @@ int main(int argc, char** argv) {
   CLI::App app{"SuperVINS in C++: visual-inertial odometry and SLAM for hard imaging conditions"};
   app.name("supervins");
   app.require_subcommand(1);
-  app.set_version_flag("--version", "supervins 0.1.0");
+  app.set_version_flag("--version", fmt::format("supervins 0.1.0 (commit {})", supervins::buildInfo().git_describe));
   std::string log_level = "info";
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error or off")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "off"}));

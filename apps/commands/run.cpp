@@ -9,6 +9,7 @@
 #include "commands/dataset_config.h"
 #include "commands/option_checks.h"
 #include "commands/run_loop.h"
+#include "commands/run_report_page.h"
 #include "supervins/config/vins_config.h"
 #include "supervins/io/atomic_file.h"
 #include "supervins/io/euroc_dataset.h"
@@ -35,6 +36,7 @@ struct RunArguments {
   double progress_s = 2.0;
   double max_lost_share = 0.1;
   LoopArguments loop;
+  RunReportArguments report;
 };
 
 /// The poses the estimator stands behind (tracking); the dead-reckoned ones of a lost spell
@@ -65,6 +67,9 @@ std::string unreliability(const RunResult& result, double max_lost_share) {
 void runOdometry(const RunArguments& args) {
   checkLoopOutputs(args.loop);
   const EurocDataset dataset(args.dataset);
+  // Its ground truth is read before the run (its path is checked as the command line is parsed).
+  std::optional<RunReportPage> report;
+  if (args.report.enabled()) report.emplace(args.report, dataset);
 
   const VinsConfig config = readDatasetVinsConfig(dataset, args.config, args.mono, args.stereo);
 
@@ -73,6 +78,7 @@ void runOdometry(const RunArguments& args) {
   options.deterministic = args.deterministic;
   options.max_frames = args.max_frames;
   options.progress_interval_s = args.progress_s;
+  options.track_snapshots = report.has_value();
   // Deterministic runs keep OpenCV to the calling thread as well: its parallel loops give the
   // same numbers, but one thread makes the run's timing comparable and free of scheduling.
   if (args.deterministic) cv::setNumThreads(1);
@@ -95,8 +101,11 @@ void runOdometry(const RunArguments& args) {
     fmt::print("wrote {}\n", args.stats);
   }
   const std::string verdict = unreliability(result, args.max_lost_share);
-  if (result.trajectory.empty()) throw UnreliableRun(verdict + "; no trajectory written");
   const Trajectory tracked = trackedPoses(result);
+  // Also when the run is unreliable or never initialised: the page shows why.
+  if (report)
+    report->write(result, tracked, dataset, config, args.deterministic, loop_stage.get(), args.loop, args.out);
+  if (result.trajectory.empty()) throw UnreliableRun(verdict + "; no trajectory written");
   writeTum(args.out, tracked);
   const std::filesystem::path status_path = poseStatusPath(args.out);
   std::vector<PoseWithStatus> statuses(result.trajectory.size());
@@ -142,6 +151,7 @@ void registerRunCommand(CLI::App& app) {
       ->check(numberWithin(0.0, 1.0))
       ->capture_default_str();
   addLoopOptions(*cmd, args->loop);
+  addRunReportOptions(*cmd, args->report);
   cmd->callback([args] { runOdometry(*args); });
 }
 
