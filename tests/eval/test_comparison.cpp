@@ -172,6 +172,24 @@ TEST_F(CompareCommand, ThreeEstimatesOnOnePage) {
                               {"plot-top", "plot-side", "plot-ate-time", "plot-rpe-translation", "plot-rpe-rotation"}));
 }
 
+// One --est: eval's page as before (its content is test_report.cpp's), and it renders cleanly.
+TEST_F(CompareCommand, TheSingleEstimatePageRendersInChromium) {
+  const fs::path page = dir_ / "one.html";
+  const auto r = test::runCommand(eval() + " --gt " + (dir_ / "gt.tum").string() + " --est " +
+                                  (dir_ / "est1.tum").string() + " --report " + page.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(r.output.find("summary against"), std::string::npos) << r.output;  // not the comparison
+  SUPERVINS_REQUIRE_CHROMIUM(chromium);
+  const test::BrowserReport report = test::loadInHeadlessChromium(chromium, page, dir_);
+  EXPECT_TRUE(test::loadedCleanlyWith(report, {}, {}));
+  const nlohmann::json svgs = report.page.value("svgs", nlohmann::json::array());
+  ASSERT_EQ(svgs.size(), 4u) << report.page.dump();
+  for (const auto& svg : svgs) {
+    EXPECT_GT(svg["width"].get<double>(), 100.0) << svg.dump();
+    EXPECT_GT(svg["shapes"].get<int>(), 12) << svg.dump();
+  }
+}
+
 TEST_F(CompareCommand, FixedSubTrajectoryLengthsAndDefaultLabels) {
   const auto r = test::runCommand(eval() + estimatesArgs() + " --rpe-lengths 2,5 --json " + (dir_ / "c.json").string());
   ASSERT_EQ(r.exit_code, 0) << r.output;

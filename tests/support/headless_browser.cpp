@@ -157,6 +157,11 @@ BrowserReport loadInHeadlessChromium(const fs::path& chromium, const fs::path& p
     return checks.result();
   }
   for (const std::string& line : report.console) checks.expect(false, "chromium: " + line);
+  for (const char* key : {"errors", "external", "images", "ids", "svgs"})
+    if (!report.page.contains(key)) {
+      checks.expect(false, std::string("the checking script's report has no '") + key + "'");
+      return checks.result();
+    }
   for (const auto& e : report.page["errors"]) checks.expect(false, "page: " + e.get<std::string>());
   for (const auto& u : report.page["external"])
     checks.expect(false, "refers outside the file: " + u.get<std::string>());
