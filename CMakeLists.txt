@@ -12,6 +12,19 @@ endif()
 option(SUPERVINS_WERROR "Treat compiler warnings as errors" ON)
 option(SUPERVINS_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(SUPERVINS_BUILD_BENCH "Build the Google Benchmark micro-benchmarks" ON)
+option(SUPERVINS_SANITIZE "Build everything with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+option(SUPERVINS_FUZZ "Build the libFuzzer targets of fuzz/ with ASan + UBSan (clang only; make fuzz)" OFF)
+if(SUPERVINS_SANITIZE OR SUPERVINS_FUZZ)
+  # Any undefined behaviour stops the program, so that a test or the fuzzer cannot miss it.
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(SUPERVINS_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "SUPERVINS_FUZZ needs clang (libFuzzer): configure with -DCMAKE_CXX_COMPILER=clang++-14")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
 
 # Third-party libraries, all from Debian packages (scripts/install_deps.sh).
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
@@ -30,6 +43,8 @@ find_package(fmt REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(Threads REQUIRED)
+# SHA-256 of weight files for the run report (libssl-dev).
+find_package(OpenSSL REQUIRED COMPONENTS Crypto)
 include(cmake/Ros1.cmake)  # optional: SUPERVINS_WITH_ROS
 
 # Project-wide warning flags, applied through an interface target so that third-party
@@ -69,4 +84,7 @@ if(SUPERVINS_BUILD_TESTS)
 endif()
 if(SUPERVINS_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(SUPERVINS_FUZZ)
+  add_subdirectory(fuzz)
 endif()

@@ -77,13 +77,15 @@ sim-suite: configure
 # end (end to end)"): the suite above (generated first when missing) plus the real V1_01 clip,
 # klt, superpoint, hybrid (and xfeat when ../shared has its weights), mono and stereo, 3 runs.
 # Resumable: runs whose result JSON is complete are skipped, and the table is made from every
-# result in $(BUILD)/bench-suite, so the suite can be run in chunks. SUITE_ARGS passes options,
+# result in $(BUILD)/bench-suite, so the suite can be run in chunks; the table goes to table.md and one HTML
+# page of the suite (ratios to KLT coloured) to suite.html there. SUITE_ARGS passes options,
 # e.g. SUITE_ARGS="--only V101_dark --modes mono", SUITE_ARGS=--rerun (run everything again), SUITE_ARGS=--table-only.
 SUITE_ARGS ?=
 .PHONY: bench-suite
 bench-suite: sim-suite
 	/usr/bin/python3 bench/run_suite.py --supervins $(BUILD)/bin/supervins --suite $(SUITE_FILE) \
-	    --sequences $(SIM_SUITE_OUT) --out $(BENCH_SUITE_OUT) --markdown $(BENCH_SUITE_OUT)/table.md $(SUITE_ARGS)
+	    --sequences $(SIM_SUITE_OUT) --out $(BENCH_SUITE_OUT) --markdown $(BENCH_SUITE_OUT)/table.md \
+	    --html $(BENCH_SUITE_OUT)/suite.html $(SUITE_ARGS)
 
 # End-to-end benchmark of the classical (KLT) front end with the estimator (docs/benchmarks.md,
 # "Classical front end + estimator (end to end)"): every suite sequence above (generated first
@@ -155,3 +157,17 @@ bench-faults: configure
 	cmake --build $(BUILD) --target supervins -j$(JOBS)
 	/usr/bin/python3 bench/fault_injection.py --supervins $(BUILD)/bin/supervins --out $(BUILD)/bench-faults \
 	    --json $(BUILD)/bench-faults/results.json --markdown $(BUILD)/bench-faults/table.md $(FAULT_ARGS)
+
+# Fuzzing (issue 17): libFuzzer targets for every parser, built with clang-14 + ASan + UBSan in
+# build-fuzz/, each run for FUZZ_RUNS executions (or FUZZ_SECONDS); results in
+# build-fuzz/fuzz-results/ (docs/benchmarks.md, "Fuzzing and sanitizers").
+.PHONY: fuzz
+FUZZ_RUNS ?= 1000000
+FUZZ_SECONDS ?= 3600
+fuzz:
+	cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++-14 \
+	    -DSUPERVINS_FUZZ=ON -DSUPERVINS_WERROR=OFF -DSUPERVINS_BUILD_TESTS=OFF -DSUPERVINS_BUILD_BENCH=OFF
+	cmake --build build-fuzz -j$(JOBS) --target fuzz_trajectory fuzz_euroc_dataset fuzz_yaml_configs fuzz_binary_files
+	/usr/bin/python3 bench/run_fuzz.py --build build-fuzz --out build-fuzz/fuzz-results --runs $(FUZZ_RUNS) \
+	    --seconds $(FUZZ_SECONDS) --json build-fuzz/fuzz-results/results.json \
+	    --markdown build-fuzz/fuzz-results/table.md

@@ -8,7 +8,9 @@
 #include "commands/commands.h"
 #include "commands/dataset_config.h"
 #include "commands/dataset_source_options.h"
+#include "commands/option_checks.h"
 #include "commands/run_loop.h"
+#include "commands/run_report_page.h"
 #include "supervins/config/vins_config.h"
 #include "supervins/io/atomic_file.h"
 #include "supervins/io/euroc_dataset.h"
@@ -35,6 +37,7 @@ struct RunArguments {
   double progress_s = 2.0;
   double max_lost_share = 0.1;
   LoopArguments loop;
+  RunReportArguments report;
 };
 
 /// The poses the estimator stands behind (tracking); the dead-reckoned ones of a lost spell
@@ -63,8 +66,12 @@ std::string unreliability(const RunResult& result, double max_lost_share) {
 }
 
 void runOdometry(const RunArguments& args) {
+  checkLoopOutputs(args.loop);
   const std::unique_ptr<DatasetSource> source = openDatasetSource(args.source, args.config, args.mono, args.stereo);
   const DatasetSource& dataset = *source;
+  // Its ground truth is read before the run (its path is checked as the command line is parsed).
+  std::optional<RunReportPage> report;
+  if (args.report.enabled()) report.emplace(args.report, dataset);
 
   const VinsConfig config = readDatasetVinsConfig(dataset, args.config, args.mono, args.stereo);
 
@@ -73,6 +80,7 @@ void runOdometry(const RunArguments& args) {
   options.deterministic = args.deterministic;
   options.max_frames = args.max_frames;
   options.progress_interval_s = args.progress_s;
+  options.track_snapshots = report.has_value();
   // Deterministic runs keep OpenCV to the calling thread as well: its parallel loops give the
   // same numbers, but one thread makes the run's timing comparable and free of scheduling.
   if (args.deterministic) cv::setNumThreads(1);
@@ -95,8 +103,11 @@ void runOdometry(const RunArguments& args) {
     fmt::print("wrote {}\n", args.stats);
   }
   const std::string verdict = unreliability(result, args.max_lost_share);
-  if (result.trajectory.empty()) throw UnreliableRun(verdict + "; no trajectory written");
   const Trajectory tracked = trackedPoses(result);
+  // Also when the run is unreliable or never initialised: the page shows why.
+  if (report)
+    report->write(result, tracked, dataset, config, args.deterministic, loop_stage.get(), args.loop, args.out);
+  if (result.trajectory.empty()) throw UnreliableRun(verdict + "; no trajectory written");
   writeTum(args.out, tracked);
   const std::filesystem::path status_path = poseStatusPath(args.out);
   std::vector<PoseWithStatus> statuses(result.trajectory.size());
@@ -118,7 +129,9 @@ void registerRunCommand(CLI::App& app) {
   cmd->add_option("--config", args->config, "VINS-Fusion / SuperVINS config file (see config/)")
       ->required()
       ->check(CLI::ExistingFile);
-  cmd->add_option("--out", args->out, "Trajectory to write (TUM: t x y z qx qy qz qw, body = IMU frame)")->required();
+  cmd->add_option("--out", args->out, "Trajectory to write (TUM: t x y z qx qy qz qw, body = IMU frame)")
+      ->required()
+      ->check(writableOutputFile());
   cmd->add_option("--frontend", args->frontend, "Front end")
       ->check(CLI::IsMember(featureTrackerNames()))
       ->capture_default_str();
@@ -127,7 +140,8 @@ void registerRunCommand(CLI::App& app) {
   mono->excludes(stereo);
   cmd->add_flag("--deterministic", args->deterministic,
                 "One thread, stages in order: the same trajectory on every run (tests)");
-  cmd->add_option("--stats", args->stats, "Also write the run summary and per-stage timings as JSON");
+  cmd->add_option("--stats", args->stats, "Also write the run summary and per-stage timings as JSON")
+      ->check(writableOutputFile());
   cmd->add_option("--max-frames", args->max_frames, "Stop after this many camera frames (0 = all)")
       ->check(CLI::NonNegativeNumber);
   cmd->add_option("--progress", args->progress_s, "Seconds between progress lines (0 = none)")
@@ -136,9 +150,10 @@ void registerRunCommand(CLI::App& app) {
   cmd->add_option("--max-lost-share", args->max_lost_share,
                   "Exit with code 3 when the run was lost (re-initialising) for more than this share of the time "
                   "since it first initialised; also when it ends lost or never initialises")
-      ->check(CLI::Range(0.0, 1.0))
+      ->check(numberWithin(0.0, 1.0))
       ->capture_default_str();
   addLoopOptions(*cmd, args->loop);
+  addRunReportOptions(*cmd, args->report);
   cmd->callback([args] {
     requireDatasetSource(args->source);
     runOdometry(*args);

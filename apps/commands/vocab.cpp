@@ -14,6 +14,7 @@
 
 #include "commands/commands.h"
 #include "commands/dataset_source_options.h"
+#include "commands/option_checks.h"
 #include "supervins/common/error.h"
 #include "supervins/io/euroc_dataset.h"
 #include "supervins/loop/descriptor_extractor.h"
@@ -163,7 +164,9 @@ void registerVocabCommand(CLI::App& app) {
       ->add_option("--image0-topic", args->image0_topic, "The bags' image topic (default: EuRoC's /cam0/image_raw)")
       ->needs(bag);
   (void)images;
-  train_cmd->add_option("--out", args->out, "Vocabulary file to write (binary)")->required();
+  train_cmd->add_option("--out", args->out, "Vocabulary file to write (binary)")
+      ->required()
+      ->check(writableOutputFile());
   train_cmd->add_option("--text", args->text_out, "Also write the readable text format here");
   train_cmd->add_option("--k", args->branching, "Branching factor")->capture_default_str()->check(CLI::Range(2, 255));
   train_cmd->add_option("--levels", args->levels, "Depth of the tree")->capture_default_str()->check(CLI::Range(1, 16));

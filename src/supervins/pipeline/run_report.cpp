@@ -26,11 +26,17 @@ std::size_t lostPoses(const RunResult& r) {
   return n;
 }
 
+}  // namespace
+
 double processedHz(const RunResult& r) {
   return r.wall_seconds > 0.0 ? static_cast<double>(r.frames_tracked) / r.wall_seconds : 0.0;
 }
 
-}  // namespace
+std::vector<std::pair<std::string, TimingSummary>> stageTimingSummaries(const RunResult& result) {
+  std::vector<std::pair<std::string, TimingSummary>> out;
+  for (const auto& [name, series] : stages(result.timings)) out.emplace_back(name, series->summary());
+  return out;
+}
 
 double lostShare(const RunResult& r) {
   return r.seconds_since_initialised > 0.0 ? r.lost_seconds / r.seconds_since_initialised : 0.0;
