@@ -70,6 +70,14 @@ TEST(BagCommand, AConvertedSimulatedSequenceRunsAsTheFolderMonoAndStereo) {
         << mode << "_folder.tum and " << mode << "_bag.tum differ";
   }
 
+  // The run report of a bag run: the bag's ground-truth topic scores it, its frames are drawn.
+  const auto report = run("--bag " + bag.string(), shippedConfig("sim_stereo_imu.yaml"), dir / "report.tum",
+                          "--max-frames 60 --report " + (dir / "report.html").string());
+  ASSERT_EQ(report.exit_code, 0) << report.output;
+  const std::string page = test::readText(dir / "report.html");
+  EXPECT_NE(page.find("ATE translation"), std::string::npos);
+  EXPECT_NE(page.find("data:image/jpeg;base64,"), std::string::npos);
+
   // The bag carries the ground truth: a sweep on it needs no --gt.
   const auto sweep = test::runCommand(
       fmt::format("{} sweep --bag {} --config {} --frontend klt --stereo --deterministic --max-frames 40 --radii 30 "
