@@ -224,3 +224,26 @@ TEST(BagCommand, DatasetInfoListsABagsTopicsWithoutAConfig) {
 
 }  // namespace
 }  // namespace supervins
+
+namespace supervins {
+namespace {
+
+TEST(BagCommand, VocabTrainReadsABagsImages) {
+  const fs::path dir = test::scratchDir("vocab");
+  {
+    rosbag::Bag bag((dir / "cam.bag").string(), rosbag::bagmode::Write);  // images only, no IMU
+    for (int k = 0; k < 6; ++k) {
+      const std::int64_t t = std::int64_t{1'000'000'000} + k * std::int64_t{50'000'000};
+      bag.write("/camera/image", test::rosTime(t), test::imageMessage(t, test::testImage(320, 240, k), "mono8"));
+    }
+  }
+  const auto r = test::runCommand(
+      fmt::format("{} vocab train --bag {} --image0-topic /camera/image --out {} --k 4 --levels 2 --extractor sift",
+                  supervins(), (dir / "cam.bag").string(), (dir / "v.bin").string()));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("vocab: 6 images"), std::string::npos) << r.output;
+  EXPECT_TRUE(fs::exists(dir / "v.bin"));
+}
+
+}  // namespace
+}  // namespace supervins
