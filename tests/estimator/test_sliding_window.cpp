@@ -174,6 +174,23 @@ TEST(SlidingWindowEstimator, MonoInertialTwentySecondsWithNoise) {
   EXPECT_EQ(r.failures, 0);
 }
 
+// `run --deterministic` and the node's unlimited mode: no wall-clock budget may remain, or the
+// iteration count (and the trajectory) depends on the machine's load. The monocular SfM's 0.2 s
+// was missed once: folder and bag runs of one sequence differed under load 6.
+TEST(SlidingWindowEstimator, WithoutTimeBudgetsLiftsEveryWallClockBudget) {
+  EstimatorConfig c;
+  c.solver_threads = 2;
+  const EstimatorConfig u = c.withoutTimeBudgets();
+  EXPECT_GE(u.max_solver_time, 100.0);
+  EXPECT_GE(u.init.max_ba_seconds, 100.0);
+  EXPECT_GE(u.init.sfm_ba_seconds, 100.0);
+  EXPECT_EQ(u.solver_threads, 1);
+  EXPECT_NO_THROW(u.validate());
+  // Everything else is the configuration's own.
+  EXPECT_EQ(u.max_num_iterations, c.max_num_iterations);
+  EXPECT_EQ(u.init.max_ba_iterations, c.init.max_ba_iterations);
+}
+
 TEST(SlidingWindowEstimator, RejectsBadInput) {
   const test::SyntheticVio vio(test::SyntheticVioOptions{.duration = 1.0});
   SlidingWindowEstimator estimator(configFor(vio, false, ImuNoise{}));

@@ -109,6 +109,7 @@ void EstimatorConfig::validate(const std::string& source) const {
   requireNonNegative(source, "init.min_seconds_between_tries", init.min_seconds_between_tries);
   if (init.max_ba_iterations < 1) throw ConfigError(source, "init.max_ba_iterations", "must be at least 1");
   requirePositive(source, "init.max_ba_seconds", init.max_ba_seconds);
+  requirePositive(source, "init.sfm_ba_seconds", init.sfm_ba_seconds);
   requireNonNegative(source, "init.min_keyframe_interval", init.min_keyframe_interval);
   requireNonNegative(source, "init.min_window_span", init.min_window_span);
   requirePositive(source, "init.accel_bias_prior_sigma", init.accel_bias_prior_sigma);
@@ -130,6 +131,16 @@ void EstimatorConfig::validate(const std::string& source) const {
     throw ConfigError(source, "imu_max_gap_periods",
                       fmt::format("must be between 2 and 1000 sample periods, got {}", imu_faults.max_gap_periods));
   requireNonNegative(source, "imu_max_bridged_gap", imu_faults.max_bridged_gap_s);
+}
+
+EstimatorConfig EstimatorConfig::withoutTimeBudgets() const {
+  EstimatorConfig c = *this;
+  constexpr double kNoTimeLimit = 1e3;  // [s] far beyond any iteration cap's run time
+  c.max_solver_time = kNoTimeLimit;
+  c.init.max_ba_seconds = kNoTimeLimit;
+  c.init.sfm_ba_seconds = kNoTimeLimit;
+  c.solver_threads = 1;
+  return c;
 }
 
 }  // namespace supervins

@@ -58,6 +58,9 @@ struct EstimatorInitConfig {
   /// scale that is 20-50 % off needs more).
   int max_ba_iterations = 30;
   double max_ba_seconds = 0.3;
+  /// Time budget [s] of the monocular SfM's bundle adjustment over the window (VINS: 0.2 s,
+  /// with SfmOptions' iteration cap of 50).
+  double sfm_ba_seconds = 0.2;
   /// Standard deviations of the prior put on the biases when the window is initialised, until
   /// marginalisation carries real information: without it the accelerometer bias is nearly
   /// unobservable over a short first window and trades off against scale and gravity.
@@ -191,6 +194,11 @@ struct EstimatorConfig {
 
   /// Throws ConfigError(source, key, what) for the first unusable value.
   void validate(const std::string& source = "estimator config") const;
+
+  /// This configuration with every wall-clock budget (window solve, first solve after an
+  /// initialisation, monocular SfM) lifted and one solver thread: runs bounded by iteration
+  /// caps only give the same estimate whatever the machine's load (`run --deterministic`).
+  EstimatorConfig withoutTimeBudgets() const;
 };
 
 }  // namespace supervins

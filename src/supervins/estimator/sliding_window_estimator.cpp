@@ -645,6 +645,7 @@ struct SlidingWindowEstimator::Impl {
     SfmOptions sfm_options;
     sfm_options.ransac_threshold = config.init.relative_pose_threshold_px / config.focal_length;
     sfm_options.min_inliers = config.init.min_relative_pose_inliers;
+    sfm_options.max_ba_seconds = config.init.sfm_ba_seconds;
     int reference = -1;
     Matrix3d R_rel;
     Vector3d t_rel;

@@ -47,14 +47,9 @@ TrackerCameras trackerCameras(const VinsConfig& config, bool stereo) {
 }
 
 EstimatorConfig liveEstimatorConfig(const EstimatorConfig& config, bool unlimited) {
-  EstimatorConfig c = config;
+  // Unlimited as a --deterministic run: iteration caps only, one solver thread.
+  EstimatorConfig c = unlimited ? config.withoutTimeBudgets() : config;
   c.report_window = true;  // landmarks for the node, keyframes for loop closure
-  if (unlimited) {  // as a --deterministic run: iteration caps only, one solver thread
-    constexpr double kNoTimeLimit = 1e3;
-    c.max_solver_time = kNoTimeLimit;
-    c.init.max_ba_seconds = kNoTimeLimit;
-    c.solver_threads = 1;
-  }
   return c;
 }
 

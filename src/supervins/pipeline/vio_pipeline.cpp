@@ -29,13 +29,7 @@ TrackerCameras trackerCameras(const VinsConfig& config, bool stereo) {
 // Wall-clock solve budgets make the number of solver iterations depend on the machine's load,
 // and with it the trajectory. A deterministic run is bounded by iteration counts only.
 EstimatorConfig estimatorConfigFor(const EstimatorConfig& config, const PipelineOptions& options) {
-  if (!options.deterministic) return config;
-  EstimatorConfig c = config;
-  constexpr double kNoTimeLimit = 1e3;  // [s] far beyond any iteration cap's run time
-  c.max_solver_time = kNoTimeLimit;
-  c.init.max_ba_seconds = kNoTimeLimit;
-  c.solver_threads = 1;
-  return c;
+  return options.deterministic ? config.withoutTimeBudgets() : config;
 }
 
 void runInOneThread(FrontendStage& frontend, EstimatorStage& estimator) {
