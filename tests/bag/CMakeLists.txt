@@ -17,5 +17,7 @@ add_test(NAME BagNode.PlaysABagIntoTheNodeAt1xAnd5x
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/node_test.py --supervins $<TARGET_FILE:supervins>
           --package-path ${PROJECT_BINARY_DIR}/ros --source-dir ${PROJECT_SOURCE_DIR}
           --scratch ${PROJECT_BINARY_DIR}/test_scratch/BagNode)
-set_tests_properties(BagNode.PlaysABagIntoTheNodeAt1xAnd5x PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900)
+# RUN_SERIAL: a real-time test (1x must keep up); under ctest -j2 beside other tests on a
+# 2-core machine the node fell to 12 % of the frames.
+set_tests_properties(BagNode.PlaysABagIntoTheNodeAt1xAnd5x PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900 RUN_SERIAL TRUE)
 add_dependencies(test_bag supervins_node)
