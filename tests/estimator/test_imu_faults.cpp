@@ -45,6 +45,8 @@ test::SyntheticVioOptions optionsFor(bool stereo) {
 
 /// A fault applied to the IMU stream: returns false to drop the sample, may change it.
 using ImuFault = std::function<bool(double t_rel, ImuSample& sample)>;
+/// A fault applied to the front end's output: may change the frame (e.g. empty it).
+using FrameFault = std::function<void(double t_rel, FeatureFrame& frame)>;
 
 struct FaultRun {
   std::vector<Vector3d> est, truth;  // tracked frames
@@ -70,7 +72,8 @@ struct FaultRun {
   }
 };
 
-FaultRun run(const test::SyntheticVio& vio, const EstimatorConfig& config, const ImuFault& fault) {
+FaultRun run(const test::SyntheticVio& vio, const EstimatorConfig& config, const ImuFault& fault,
+             const FrameFault& frame_fault = {}) {
   SlidingWindowEstimator estimator(config);
   FaultRun r;
   std::size_t next_imu = 0;
@@ -90,9 +93,10 @@ FaultRun run(const test::SyntheticVio& vio, const EstimatorConfig& config, const
     }
   };
   auto process = [&](std::size_t i) {
-    const FeatureFrame& frame = vio.frames[i];
-    const EstimatorUpdate u = estimator.addFeatureFrame(frame);
+    FeatureFrame frame = vio.frames[i];
     const double t_rel = toSeconds(frame.t - t0);
+    if (frame_fault) frame_fault(t_rel, frame);
+    const EstimatorUpdate u = estimator.addFeatureFrame(frame);
     if (u.status == EstimatorStatus::kReinitialising && previous != EstimatorStatus::kReinitialising) ++r.failures;
     previous = u.status;
     r.status.push_back(u.status);
@@ -265,6 +269,43 @@ TEST_P(ImuFaults, LateImuIsWaitedFor) {
   EXPECT_GE(r.first_pose_t, 5.0);
   EXPECT_GE(r.faults.frames_without_imu, 95);  // 20 Hz for 5 s, less the frames just before 5 s
   EXPECT_EQ(r.failures, 0);
+  EXPECT_EQ(r.final_status, EstimatorStatus::kTracking);
+  EXPECT_LT(r.ate, std::max(2.0 * clean.ate, clean.ate + 0.01));
+}
+
+/// The camera sees nothing from `begin` for `length` seconds (black, saturated or covered: the
+/// front end gives empty frames); the tracks found afterwards are new ones, as a real front end's.
+FrameFault blackoutAt(double begin, double length) {
+  return [=](double t, FeatureFrame& frame) {
+    if (t >= begin && t < begin + length) {
+      frame.observations.clear();
+    } else if (t >= begin + length) {
+      for (FeatureObservation& o : frame.observations) o.id += 1'000'000;
+    }
+  };
+}
+
+// (A longer black-out is a failure and a re-initialisation: SlidingWindowEstimator.*RecoversFromABlackout.)
+
+// Half a second without any feature while tracking is ridden out on the IMU: no failure, every
+// frame keeps a tracked pose, and the accuracy stays near the clean run's (before: a failure after
+// 10 frames without tracks and a monocular re-initialisation 2.25 s after the images came back,
+// the fault benchmark's black_frames/saturated_frames rows).
+TEST_P(ImuFaults, HalfSecondVisualBlackoutIsRiddenOutOnTheImu) {
+  const bool stereo = GetParam();
+  const test::SyntheticVio& vio = sequence(stereo);
+  const FaultRun& clean = cleanRun(stereo);
+  const FaultRun r = run(vio, configFor(vio, stereo), {}, blackoutAt(6.0, 0.5));
+  print(stereo ? "stereo, 0.5 s black-out" : "mono, 0.5 s black-out", r, &clean);
+  EXPECT_EQ(r.failures, 0);
+  int frames_in_blackout = 0;
+  for (std::size_t i = 0; i < r.status.size(); ++i) {
+    if (r.status_t[i] >= clean.first_pose_t + 0.1) {
+      EXPECT_EQ(r.status[i], EstimatorStatus::kTracking) << "t = " << r.status_t[i];
+    }
+    if (r.status_t[i] >= 6.0 && r.status_t[i] < 6.5) ++frames_in_blackout;
+  }
+  EXPECT_GE(frames_in_blackout, 9);
   EXPECT_EQ(r.final_status, EstimatorStatus::kTracking);
   EXPECT_LT(r.ate, std::max(2.0 * clean.ate, clean.ate + 0.01));
 }

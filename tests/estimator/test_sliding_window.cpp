@@ -312,8 +312,10 @@ RecoveryResult runWithBlackout(bool stereo, double duration, double blackout_beg
 }
 
 TEST(SlidingWindowEstimator, MonoRecoversFromABlackoutWithAContinuousTrajectory) {
-  const RecoveryResult r = runWithBlackout(false, 14.0, 6.0, 7.0);
-  // Dead reckoning covers ~1 s of darkness plus ~2.3 s of re-initialisation. With the biases
+  // 1.5 s of darkness: beyond failure.max_seconds_without_tracks (1 s; shorter black-outs are
+  // ridden out on the IMU, ImuFaults.HalfSecondVisualBlackoutIsRiddenOutOnTheImu).
+  const RecoveryResult r = runWithBlackout(false, 14.0, 6.0, 7.5);
+  // Dead reckoning covers ~0.5 s of darkness after the failure plus ~2.3 s of re-initialisation. With the biases
   // known to ~0.02 m/s^2 and the tilt to ~0.1 deg (what the window reaches before the failure,
   // see the 20 s tests), 3.3 s of IMU integration drift by 1/2 (0.02 + 9.81 * 0.0017) * 3.3^2
   // ~ 0.2 m, plus velocity error x time (0.02 m/s x 3.3 s); 0.4 m bounds that with margin.
@@ -321,7 +323,7 @@ TEST(SlidingWindowEstimator, MonoRecoversFromABlackoutWithAContinuousTrajectory)
 }
 
 TEST(SlidingWindowEstimator, StereoRecoversFromABlackoutWithAContinuousTrajectory) {
-  const RecoveryResult r = runWithBlackout(true, 12.0, 6.0, 7.0);
+  const RecoveryResult r = runWithBlackout(true, 12.0, 6.0, 7.5);  // beyond the 1 s without tracks
   // ~1.5 s of dead reckoning: ~0.05 m by the same budget; 0.2 m bounds it.
   EXPECT_TRUE(recoveredWithin(r, 0.2));
 }

@@ -115,6 +115,7 @@ void EstimatorConfig::validate(const std::string& source) const {
   requirePositive(source, "init.accel_bias_prior_sigma", init.accel_bias_prior_sigma);
   requirePositive(source, "init.gyro_bias_prior_sigma", init.gyro_bias_prior_sigma);
   if (failure.min_tracked_features < 0) throw ConfigError(source, "failure.min_tracked_features", "must be >= 0");
+  requireNonNegative(source, "failure.max_seconds_without_tracks", failure.max_seconds_without_tracks);
   if (failure.max_frames_without_tracks < 0) {
     throw ConfigError(source, "failure.max_frames_without_tracks", "must be >= 0");
   }

@@ -72,8 +72,16 @@ struct EstimatorFailureConfig {
   /// Fewer tracked (triangulated) features than this in the newest frame counts as a failure
   /// (VINS-Fusion logs this case at 2 but does not act on it).
   int min_tracked_features = 4;
-  /// Number of consecutive frames the feature count may stay below `min_tracked_features`
-  /// before the estimator declares a failure; the IMU carries the state meanwhile.
+  /// With the IMU: how long the feature count may stay below `min_tracked_features` before the
+  /// estimator declares a failure [s]. Meanwhile the IMU factors carry the window's states (a
+  /// camera blacked out, saturated or covered for a moment), and the features detected when the
+  /// images come back are triangulated from those states, so a short outage costs no
+  /// re-initialisation. 1 s: with the window's bias estimates a MEMS IMU's position error after
+  /// 1 s is a few cm (0.5 * 0.05 m/s^2 * 1 s^2), and a 0.5 s black-out in the fault benchmark
+  /// costs nothing (docs/robustness.md); a monocular re-initialisation takes ~2 s.
+  double max_seconds_without_tracks = 1.0;
+  /// Without the IMU (`imu: 0`): number of consecutive frames the feature count may stay below
+  /// `min_tracked_features` before the estimator declares a failure (nothing carries the state).
   int max_frames_without_tracks = 10;
   /// Accelerometer bias norm above which the solution is considered diverged [m/s^2] (VINS: 2.5).
   double max_accel_bias = 2.5;
@@ -88,7 +96,10 @@ struct EstimatorFailureConfig {
   /// While re-initialising, the output is the last good state carried by the IMU alone for at
   /// most this long [s] (a MEMS IMU's position error grows with t^2: ~0.2 m after 2 s at a
   /// 0.1 m/s^2 bias); after that the position is held. Either way those poses are flagged lost.
-  double max_dead_reckoning_s = 2.0;
+  /// 3 s covers a monocular re-initialisation (a window spanning init.min_window_span, 1.8 s,
+  /// after the images are back: 2.25 s after the failure in the tests), so that the new window
+  /// is anchored to where the body got to rather than to a held pose it has left.
+  double max_dead_reckoning_s = 3.0;
   /// A state faster than this [m/s] is not plausible (a diverged solve or broken IMU data): it
   /// is a failure, and a dead-reckoned state this fast is not used to anchor the next window.
   double max_speed = 50.0;

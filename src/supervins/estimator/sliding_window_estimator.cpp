@@ -163,6 +163,7 @@ struct SlidingWindowEstimator::Impl {
   TimestampNs last_init_try = 0;
   bool tried_init = false;
   int frames_without_tracks = 0;
+  TimestampNs no_tracks_since = 0;  // the first frame of the current run of frames without tracks
   std::string event;
 
   // Scratch buffers reused across frames.
@@ -747,10 +748,19 @@ struct SlidingWindowEstimator::Impl {
   std::string detectFailure(int k) {
     const auto& f = config.failure;
     const int tracked = features.trackedLandmarksIn(k);
-    frames_without_tracks = tracked < f.min_tracked_features ? frames_without_tracks + 1 : 0;
-    if (frames_without_tracks > f.max_frames_without_tracks) {
-      return fmt::format("only {} tracked landmarks for {} frames (need {})", tracked, frames_without_tracks,
-                         f.min_tracked_features);
+    if (tracked >= f.min_tracked_features) {
+      frames_without_tracks = 0;
+    } else if (frames_without_tracks++ == 0) {
+      no_tracks_since = t[k];
+    }
+    // With the IMU the window's states ride through a visual outage on the IMU factors alone
+    // for up to max_seconds_without_tracks; without it nothing carries them.
+    const bool too_long = config.use_imu
+                              ? frames_without_tracks > 0 && toSeconds(t[k] - no_tracks_since) > f.max_seconds_without_tracks
+                              : frames_without_tracks > f.max_frames_without_tracks;
+    if (too_long) {
+      return fmt::format("only {} tracked landmarks for {} frames, {:.2f} s (need {})", tracked,
+                         frames_without_tracks, toSeconds(t[k] - no_tracks_since), f.min_tracked_features);
     }
     if (config.use_imu) {
       if (Ba[k].norm() > f.max_accel_bias) {
