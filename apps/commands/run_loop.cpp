@@ -35,6 +35,33 @@ void addLoopOptions(CLI::App& cmd, LoopArguments& args) {
   cmd.add_option("--loop-features", args.extractor.max_features, "Keypoints per keyframe for loop closure")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
+  cmd.add_option("--loop-queries", args.loop_queries,
+                 "Every loop keyframe's database query (best place, score, outcome) as CSV (bench/loop_recall.py)")
+      ->check(writableOutputFile());
+  cmd.add_option("--loop-min-distance", args.thinning.min_distance_m,
+                 "Keyframe thinning: metres from the last loop keyframe before the next one (or --loop-min-angle)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  cmd.add_option("--loop-min-angle", args.thinning.min_angle_deg,
+                 "Keyframe thinning: degrees turned from the last loop keyframe before the next one")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  cmd.add_option("--loop-min-interval", args.thinning.min_interval_s,
+                 "Keyframe thinning: seconds after the last loop keyframe before the next one (0 with the other two: "
+                 "every keyframe)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  cmd.add_option("--loop-min-inliers", args.min_inliers, "PnP inliers a loop needs")
+      ->check(CLI::Range(6, 1000))
+      ->capture_default_str();
+  cmd.add_option("--loop-ratio", args.ratio, "Lowe's ratio of the putative matches (best < ratio x second best)")
+      ->check(CLI::Range(0.5, 1.0))
+      ->capture_default_str();
+  cmd.add_option("--loop-match", args.match,
+                 "Putative matches for verification: points (the candidate's 3D points against all query features), "
+                 "direct-index (within vocabulary nodes, DBoW) or all (every pair)")
+      ->check(CLI::IsMember({"points", "direct-index", "all"}))
+      ->capture_default_str();
   cmd.add_option("--load-map", args.load_map, "Map to relocalise into (written by --save-map)")
       ->check(CLI::ExistingFile);
   cmd.add_option("--save-map", args.save_map, "Write the pose graph and keyframe database here at the end")
@@ -58,6 +85,12 @@ std::unique_ptr<LoopStage> makeLoopStage(const DatasetSource& dataset, const Vin
   options.extractor = args.extractor;
   options.load_map = args.load_map;
   options.deterministic = deterministic;
+  options.thinning = args.thinning;
+  options.loop.record_queries = !args.loop_queries.empty();
+  options.loop.verifier.min_inliers = args.min_inliers;
+  options.loop.matcher.ratio = args.ratio;
+  options.loop.matcher.only_candidate_points = args.match == "points";
+  options.loop.matcher.use_direct_index = args.match == "direct-index";
   auto stage = std::make_unique<LoopStage>(dataset, config, options);
   spdlog::info("loop closure: vocabulary {}, {} descriptors", args.vocabulary, stage->kind().describe());
   return stage;
@@ -85,6 +118,11 @@ void writeLoopOutputs(LoopStage& stage, const RunResult& result, const Trajector
   if (!events.empty()) {
     loop::writeLoopEvents(events, list);
     fmt::print("wrote {} ({} loop events)\n", events.string(), list.size());
+  }
+  if (!args.loop_queries.empty()) {
+    const auto records = stage.queryRecords();
+    loop::writeLoopQueries(args.loop_queries, records);
+    fmt::print("wrote {} ({} loop queries)\n", args.loop_queries, records.size());
   }
   if (!args.save_map.empty()) {
     stage.saveMap(args.save_map);

@@ -24,7 +24,13 @@ struct LoopArguments {
   std::string loop_events;
   std::string load_map;
   std::string save_map;
-  bool enabled() const { return !out_loop.empty() || !loop_events.empty() || !load_map.empty() || !save_map.empty(); }
+  std::string loop_queries;  ///< every keyframe's query record as CSV (the recall benchmark)
+  loop::KeyframeThinningConfig thinning;
+  int min_inliers = loop::GeometricVerifierConfig{}.min_inliers;
+  float ratio = loop::NearestNeighbourMatcherConfig{}.ratio;
+  std::string match = "points";  ///< putative matches: points, direct-index or all (--loop-match)
+  bool enabled() const { return !out_loop.empty() || !loop_events.empty() || !load_map.empty() || !save_map.empty() || !loop_queries.empty();
+  }
 };
 
 void addLoopOptions(CLI::App& cmd, LoopArguments& args);

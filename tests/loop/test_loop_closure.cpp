@@ -4,7 +4,9 @@
 // synchronous one and never makes the caller wait, and a saved map lets a later run
 // relocalise into it.
 
+#include <algorithm>
 #include <atomic>
+#include <cmath>
 #include <cstdio>
 #include <ctime>
 #include <filesystem>
@@ -15,6 +17,7 @@
 #include <gtest/gtest.h>
 
 #include "supervins/common/error.h"
+#include "supervins/loop/keyframe_thinning.h"
 #include "supervins/loop/loop_closure.h"
 #include "supervins/loop/map_file.h"
 #include "supervins/loop/vocabulary_trainer.h"
@@ -140,6 +143,121 @@ TEST(LoopClosure, NoRevisitNoLoop) {
   EXPECT_EQ(loop.stats().accepted, 0u);
   // Without a loop the correction is the identity.
   EXPECT_TRUE(loop.correct(run.vio.back().isometry()).isApprox(run.vio.back().isometry(), 1e-12));
+}
+
+// The same kind of texture somewhere else: scene A's landmarks turned half a circle about the
+// cylinder's axis, their descriptors shuffled among neighbours (groups of 40 consecutive in
+// azimuth, ~10 deg of wall). A view of it holds nearly the bag of words of the matching view of A
+// (same words, same counts), but arranged differently: bag of words alone would call it A.
+synthetic::Scene similarTextureElsewhere(const synthetic::Scene& a, std::mt19937_64& rng) {
+  std::vector<int> order(a.landmarks.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);
+  const auto azimuth = [&](int i) { return std::atan2(a.landmarks[i].y(), a.landmarks[i].x()); };
+  std::sort(order.begin(), order.end(), [&](int x, int y) { return azimuth(x) < azimuth(y); });
+  synthetic::Scene b = a;
+  const Eigen::Matrix3d half_turn = Eigen::AngleAxisd(kPi, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  for (auto& p : b.landmarks) p = half_turn * p;
+  constexpr std::size_t kGroup = 40;
+  for (std::size_t start = 0; start < order.size(); start += kGroup) {
+    const std::size_t end = std::min(order.size(), start + kGroup);
+    std::vector<int> shuffled(order.begin() + static_cast<std::ptrdiff_t>(start),
+                              order.begin() + static_cast<std::ptrdiff_t>(end));
+    std::shuffle(shuffled.begin(), shuffled.end(), rng);
+    for (std::size_t k = start; k < end; ++k) b.descriptors.row(order[k]) = a.descriptors.row(shuffled[k - start]);
+  }
+  return b;
+}
+
+TEST(LoopClosure, ATrueRevisitIsAcceptedAndASimilarlyTexturedOtherPlaceIsRefused) {
+  // A short flight that revisits: place A (t = 0-8 s), then the similar texture on the far side
+  // of the cylinder (30-38 s: A's keyframes are old enough to be candidates), then A again
+  // (60-68 s). Keyframes every 0.5 s, the body turning 0.5 deg per keyframe, VIO drifting.
+  std::mt19937_64 rng(77);
+  const synthetic::Scene& scene_a = world().scene;
+  const synthetic::Scene scene_b = similarTextureElsewhere(scene_a, rng);
+  synthetic::ObservationNoise noise;
+  struct Segment {
+    double t0;
+    const synthetic::Scene* scene;
+    double angle0;
+  };
+  const Segment segments[] = {{0.0, &scene_a, 0.0}, {30.0, &scene_b, kPi}, {60.0, &scene_a, 0.0}};
+  LoopClosureConfig config = configFor(false);
+  config.record_queries = true;
+  LoopClosure loop(world().vocabulary, config);
+  Trajectory truth;
+  std::vector<int> segment_of;
+  for (int s = 0; s < 3; ++s) {
+    for (int k = 0; k <= 16; ++k) {
+      const double t = segments[s].t0 + 0.5 * k;
+      const Eigen::Isometry3d T_true =
+          synthetic::circlePose(kCircleRadius, segments[s].angle0 + k * 0.5 * kPi / 180.0);
+      const Eigen::Isometry3d T_vio =
+          synthetic::driftAt(t, 0.05 * kPi / 180.0, Eigen::Vector3d(0.01, -0.005, 0.002)).apply(T_true);
+      const auto stamp = static_cast<TimestampNs>(std::llround(t * 1e9));
+      loop.addKeyframe(synthetic::observe(*segments[s].scene, stamp, T_true, T_vio, {}, noise, rng));
+      truth.push_back(CircleRun::stamped(stamp, T_true));
+      segment_of.push_back(s);
+    }
+  }
+  loop.flush();
+  const std::vector<LoopEvent> events = loop.events();
+  const std::vector<LoopQueryRecord> records = loop.queryRecords();
+  ASSERT_EQ(records.size(), truth.size());
+
+  // The true revisit: A's second pass closes loops with its first pass, and only with it.
+  std::size_t true_loops = 0;
+  for (const LoopEvent& e : events) {
+    EXPECT_EQ(segment_of[e.query], 2) << "loop " << e.query << " -> " << e.candidate << ": the query is not A again";
+    EXPECT_EQ(segment_of[e.candidate], 0) << "loop " << e.query << " -> " << e.candidate << ": not to A's first pass";
+    if (segment_of[e.query] == 2 && segment_of[e.candidate] == 0) ++true_loops;
+  }
+  EXPECT_GE(true_loops, 3u) << loop.stats().candidates << " candidates";
+  expectTrueLoops(events, truth);
+
+  // The false one: the similar texture's keyframes found A by bag of words, verification was
+  // asked, and refused it (so the refusal is verification's doing, not the detector's).
+  std::size_t refused_on_b = 0;
+  for (const LoopQueryRecord& r : records) {
+    if (segment_of[r.query] != 1) continue;
+    EXPECT_NE(r.outcome, LoopQueryRecord::Outcome::kAccepted) << "keyframe " << r.query;
+    if (r.outcome == LoopQueryRecord::Outcome::kRejected && r.detection.has_winner &&
+        segment_of[r.detection.keyframe] == 0)
+      ++refused_on_b;
+  }
+  EXPECT_GE(refused_on_b, 3u) << "the similar texture never reached verification: the test shows nothing";
+}
+
+StampedPose poseAt(double t, const Eigen::Vector3d& p, double yaw_deg) {
+  StampedPose pose;
+  pose.t = static_cast<TimestampNs>(std::llround(t * 1e9));
+  pose.p = p;
+  pose.q = Eigen::Quaterniond(Eigen::AngleAxisd(yaw_deg * kPi / 180.0, Eigen::Vector3d::UnitZ()));
+  return pose;
+}
+
+TEST(KeyframeThinning, KeepsAKeyframeOnlyAfterTheIntervalAndWhenMovedOrTurned) {
+  KeyframeThinningConfig config;
+  config.min_distance_m = 0.2;
+  config.min_angle_deg = 10.0;
+  config.min_interval_s = 0.25;
+  KeyframeThinning thinning(config);
+  EXPECT_TRUE(thinning.keep(poseAt(0.0, {0, 0, 0}, 0)));        // the first
+  EXPECT_FALSE(thinning.keep(poseAt(0.1, {1, 0, 0}, 0)));       // far, but too soon
+  EXPECT_FALSE(thinning.keep(poseAt(0.3, {0.15, 0, 0}, 5)));    // late enough, not moved enough
+  EXPECT_TRUE(thinning.keep(poseAt(0.35, {0.21, 0, 0}, 0)));    // moved 0.21 m
+  EXPECT_FALSE(thinning.keep(poseAt(0.7, {0.3, 0, 0}, 9)));     // 0.09 m and 9 deg from the last kept
+  EXPECT_TRUE(thinning.keep(poseAt(0.8, {0.3, 0, 0}, 11)));     // turned 11 deg
+  // Hovering for a minute adds nothing.
+  int kept = 0;
+  for (int k = 1; k <= 600; ++k) kept += thinning.keep(poseAt(0.8 + 0.1 * k, {0.3, 0.01 * (k % 2), 0}, 11)) ? 1 : 0;
+  EXPECT_EQ(kept, 0);
+  // All zero: every keyframe (the time stamps still increase).
+  KeyframeThinning every(KeyframeThinningConfig{0.0, 0.0, 0.0});
+  for (int k = 0; k < 5; ++k) EXPECT_TRUE(every.keep(poseAt(0.01 * k, {0, 0, 0}, 0))) << k;
+  KeyframeThinningConfig bad;
+  bad.min_angle_deg = -1.0;
+  EXPECT_THROW(KeyframeThinning{bad}, ConfigError);
 }
 
 // CPU time of the calling thread: unlike wall time, not stretched while the thread waits.

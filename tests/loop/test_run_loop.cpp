@@ -8,6 +8,7 @@
 #include <fstream>
 #include <random>
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
@@ -188,8 +189,11 @@ TEST(RunLoop, AVocabularyOfAnotherExtractorExitsWithOne) {
 TEST(RunLoop, ASavedMapOfTheClipRelocalisesASecondRun) {
   SUPERVINS_REQUIRE_SHARED(clip, kClip);
   const auto dir = supervins::test::scratchDir("run_loop_map");
-  const auto first = runCommand(
-      runLine(clip, dir, "--out-loop " + (dir / "loop1.tum").string() + " --save-map " + (dir / "clip.map").string()));
+  // Every keyframe (no thinning): the second run must meet the map's keyframes again, and the
+  // clip moves too little in 2.5 s for the default thinning to leave more than one or two.
+  const std::string every = " --loop-min-distance 0 --loop-min-angle 0 --loop-min-interval 0";
+  const auto first = runCommand(runLine(
+      clip, dir, "--out-loop " + (dir / "loop1.tum").string() + " --save-map " + (dir / "clip.map").string() + every));
   ASSERT_EQ(first.exit_code, 0) << first.output;
   EXPECT_NE(first.output.find("loop closure: "), std::string::npos) << first.output;
   ASSERT_TRUE(fs::exists(dir / "clip.map"));
@@ -200,8 +204,8 @@ TEST(RunLoop, ASavedMapOfTheClipRelocalisesASecondRun) {
   ASSERT_EQ(vio1.size(), loop1.size());
   for (std::size_t i = 0; i < vio1.size(); ++i) ASSERT_LT((vio1[i].p - loop1[i].p).norm(), 1e-9) << i;
 
-  const auto second = runCommand(
-      runLine(clip, dir, "--out-loop " + (dir / "loop2.tum").string() + " --load-map " + (dir / "clip.map").string()));
+  const auto second = runCommand(runLine(
+      clip, dir, "--out-loop " + (dir / "loop2.tum").string() + " --load-map " + (dir / "clip.map").string() + every));
   ASSERT_EQ(second.exit_code, 0) << second.output;
   EXPECT_NE(second.output.find("relocalised in the map"), std::string::npos) << second.output;
   const std::string events = supervins::test::readText(dir / "loop2.loops.csv");
@@ -234,6 +238,30 @@ TEST(RunLoop, TheThreadedStageFinishesAndCorrectsEveryPose) {
   ASSERT_FALSE(vio.empty());
   ASSERT_EQ(corrected.size(), vio.size());
   for (std::size_t i = 0; i < vio.size(); ++i) EXPECT_EQ(corrected[i].t, vio[i].t) << i;
+}
+
+// Keyframe thinning through the command (the rule itself: test_loop_closure.cpp): on the
+// clip, which hardly moves in 2.5 s, distance and angle 0 leave the time floor: kept keyframes
+// are at least --loop-min-interval apart, fewer than the estimator made, and --loop-queries
+// writes one row for each.
+TEST(RunLoop, ThinnedKeyframesAreApartAndEveryQueryIsWritten) {
+  SUPERVINS_REQUIRE_SHARED(clip, kClip);
+  const auto dir = supervins::test::scratchDir("run_loop_thinning");
+  const auto r = runCommand(runLine(clip, dir,
+                                    "--loop-queries " + (dir / "queries.csv").string() +
+                                        " --loop-min-distance 0 --loop-min-angle 0 --loop-min-interval 0.3"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("thinned out"), std::string::npos) << r.output;
+  std::ifstream in(dir / "queries.csv");
+  std::string line;
+  ASSERT_TRUE(std::getline(in, line));
+  ASSERT_EQ(line.rfind("query,query_t,queried,best,best_t,", 0), 0u) << line;
+  std::vector<double> times;
+  while (std::getline(in, line)) times.push_back(std::stod(line.substr(line.find(',') + 1)));
+  ASSERT_GE(times.size(), 3u) << r.output;
+  EXPECT_NE(r.output.find(fmt::format("loop closure: {} keyframes", times.size())), std::string::npos) << r.output;
+  for (std::size_t k = 1; k < times.size(); ++k)
+    EXPECT_GE(times[k] - times[k - 1], 0.3 - 1e-9) << "keyframes " << k - 1 << ", " << k;
 }
 
 }  // namespace

@@ -51,6 +51,16 @@ void NearestNeighbourMatcher::match(const LoopKeyframe& query, const FeatureVect
                                     const LoopKeyframe& candidate, const FeatureVector& candidate_direct,
                                     std::vector<KeyframeMatch>& matches) {
   matches.clear();
+  if (config_.only_candidate_points) {
+    all_query_.resize(query.size());
+    std::iota(all_query_.begin(), all_query_.end(), 0u);
+    all_candidate_.clear();
+    for (std::uint32_t j = 0; j < candidate.size(); ++j)
+      if (candidate.hasPoint(j)) all_candidate_.push_back(j);
+    matchGroup(query, all_query_.data(), all_query_.size(), candidate, all_candidate_.data(), all_candidate_.size(),
+               matches);
+    return;
+  }
   if (!config_.use_direct_index) {
     all_query_.resize(query.size());
     all_candidate_.resize(candidate.size());

@@ -30,6 +30,13 @@ struct NearestNeighbourMatcherConfig {
   /// Compare only features that fell in the same vocabulary node (the direct index, as DBoW
   /// does): ~k^level fewer comparisons. Off: all pairs.
   bool use_direct_index = true;
+  /// Match only the candidate's features that carry a 3D point (the only ones PnP can use)
+  /// against all of the query's, brute force: the ratio test still looks at every query
+  /// feature, but a point is no longer lost because its descriptor fell into another
+  /// vocabulary node than its match, or because an extracted keypoint without a point won the
+  /// mutual check. Overrides use_direct_index. (VINS-Fusion matches its points against all of
+  /// the other keyframe's descriptors the same way.)
+  bool only_candidate_points = true;
 };
 
 /// Mutual nearest neighbours in descriptor space that pass the ratio test.

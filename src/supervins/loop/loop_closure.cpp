@@ -208,6 +208,14 @@ void LoopClosure::process(const LoopKeyframeInput& input) {
   const double previous_score = index > session_start_ ? l1Score(bow, database_.bow(index - 1)) : 0.0;
   const std::optional<LoopCandidate> candidate =
       detector_.detect(database_, bow, previous_score, index, eligibleBefore(input.t));
+  LoopQueryRecord record;
+  record.query = index;
+  record.query_t = input.t;
+  record.detection = detector_.lastQuery();
+  if (record.detection.has_winner) {
+    record.best_t = keyframes_[record.detection.keyframe].t;
+    record.best_session = keyframes_[record.detection.keyframe].session;
+  }
   database_.add(std::move(bow), std::move(direct));
   keyframes_.push_back(std::move(keyframe));
   const LoopKeyframe& query = keyframes_.back();
@@ -223,6 +231,9 @@ void LoopClosure::process(const LoopKeyframeInput& input) {
       ++stats_.candidates;
     }
     const VerificationOutcome outcome = verifier_.verify(query, old, matches_, R_query, R_old);
+    record.matches = outcome.matches;
+    record.inliers = outcome.inliers;
+    record.outcome = LoopQueryRecord::Outcome::kRejected;
     if (!outcome.loop) {
       spdlog::debug("loop: candidate {} (t={:.3f}) for keyframe {} (t={:.3f}) rejected, {} putative matches: {}",
                     candidate->keyframe, toSeconds(old.t), index, toSeconds(query.t), matches_.size(),
@@ -256,8 +267,10 @@ void LoopClosure::process(const LoopKeyframeInput& input) {
           graph_.addLoopEdge(candidate->keyframe, index, event.T_candidate_query);
           events_.push_back(event);
           ++stats_.accepted;
+          record.outcome = LoopQueryRecord::Outcome::kAccepted;
         } else {
           ++stats_.implausible;
+          record.outcome = LoopQueryRecord::Outcome::kImplausible;
         }
       }
       if (implausible) {
@@ -273,6 +286,7 @@ void LoopClosure::process(const LoopKeyframeInput& input) {
   }
   std::lock_guard lock(graph_mutex_);
   stats_.detection_ms_total += millisecondsSince(start);
+  if (config_.record_queries) query_records_.push_back(record);
 }
 
 FourDofTransform LoopClosure::correction() const {
@@ -298,6 +312,11 @@ Trajectory LoopClosure::keyframeTrajectory() const {
 std::vector<LoopEvent> LoopClosure::events() const {
   std::lock_guard lock(graph_mutex_);
   return events_;
+}
+
+std::vector<LoopQueryRecord> LoopClosure::queryRecords() const {
+  std::lock_guard lock(graph_mutex_);
+  return query_records_;
 }
 
 LoopClosureStats LoopClosure::stats() const {

@@ -43,6 +43,8 @@ struct LoopClosureConfig {
   NearestNeighbourMatcherConfig matcher;  ///< used when no matcher is given
   GeometricVerifierConfig verifier;
   PoseGraphConfig pose_graph;
+  /// Keep a LoopQueryRecord per keyframe (the recall benchmark; ~100 bytes each).
+  bool record_queries = false;
   /// Detection and optimisation in their own threads (a run); off: synchronous (tests).
   bool asynchronous = true;
   /// Keyframes waiting for detection before addKeyframe blocks (it never should: keyframes
@@ -63,6 +65,25 @@ struct LoopEvent {
   int matches = 0;
   int inliers = 0;
   Eigen::Isometry3d T_candidate_query = Eigen::Isometry3d::Identity();
+};
+
+/// One keyframe's database query and what became of it (the recall benchmark reads these: every
+/// query's best place and score, not only the accepted loops).
+struct LoopQueryRecord {
+  enum class Outcome {
+    kNoCandidate,  ///< nothing passed the bag-of-words stage (or temporal consistency)
+    kRejected,     ///< geometric verification refused the candidate
+    kImplausible,  ///< verified, but more than drift can explain
+    kAccepted,     ///< a loop edge
+  };
+  KeyframeIndex query = 0;
+  TimestampNs query_t = 0;
+  LoopQueryResult detection;  ///< the detector's best place (detection.keyframe) and score
+  TimestampNs best_t = 0;     ///< time of detection.keyframe (when detection.has_winner)
+  int best_session = 1;
+  Outcome outcome = Outcome::kNoCandidate;
+  int matches = 0;  ///< verification's putative matches with a 3D point (candidates only)
+  int inliers = 0;
 };
 
 struct LoopClosureStats {
@@ -99,6 +120,8 @@ class LoopClosure {
   /// Corrected poses of this run's keyframes.
   Trajectory keyframeTrajectory() const;
   std::vector<LoopEvent> events() const;
+  /// Every keyframe's query record, in order (query_records_ kept only when record_queries).
+  std::vector<LoopQueryRecord> queryRecords() const;
   LoopClosureStats stats() const;
   /// Whether this run has been placed in the loaded map.
   bool relocalised() const;
@@ -139,6 +162,7 @@ class LoopClosure {
   PoseGraph graph_;
   std::uint64_t graph_generation_ = 0;  ///< bumped by relocalisation: stale optimisations are dropped
   std::vector<LoopEvent> events_;
+  std::vector<LoopQueryRecord> query_records_;
   LoopClosureStats stats_;
 
   // Queue and worker coordination.

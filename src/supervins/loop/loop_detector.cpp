@@ -8,12 +8,15 @@ std::optional<LoopCandidate> LoopDetector::detect(KeyframeDatabase& database, co
                                                   double previous_score, KeyframeIndex query_index,
                                                   KeyframeIndex eligible_before) {
   const bool follows_last = consistent_ > 0 && query_index == last_query_ + 1;
+  last_result_ = LoopQueryResult{};
+  last_result_.previous_score = previous_score;
   const auto lose = [&]() -> std::optional<LoopCandidate> {
     consistent_ = 0;
     return std::nullopt;
   };
   if (previous_score < config_.min_previous_score || eligible_before == 0) return lose();
 
+  last_result_.queried = true;
   database.query(query, eligible_before, config_.min_normalised_score * previous_score, matches_);
   if (matches_.empty()) return lose();
 
@@ -46,6 +49,11 @@ std::optional<LoopCandidate> LoopDetector::detect(KeyframeDatabase& database, co
   const auto gap = static_cast<KeyframeIndex>(config_.max_island_distance);
   const bool overlaps = follows_last && winner->first <= last_last_ + gap && last_first_ <= winner->last + gap;
   consistent_ = overlaps ? consistent_ + 1 : 1;
+  last_result_.has_winner = true;
+  last_result_.keyframe = winner->best.keyframe;
+  last_result_.score = winner->best.score;
+  last_result_.normalised_score = winner->best.score / previous_score;
+  last_result_.consistent_queries = consistent_;
   last_query_ = query_index;
   last_first_ = winner->first;
   last_last_ = winner->last;

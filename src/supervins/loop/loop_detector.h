@@ -42,6 +42,19 @@ struct LoopCandidate {
   int consistent_queries = 0;  ///< how many consecutive queries agreed on the place
 };
 
+/// What the last query found, whether or not it became a candidate (for the recall benchmark's
+/// precision-recall curve of the scores: every query's best place, its score, and whether the
+/// temporal check let it through).
+struct LoopQueryResult {
+  bool queried = false;      ///< false: skipped (previous score too low, or nothing eligible)
+  bool has_winner = false;   ///< a database match above the normalised threshold
+  KeyframeIndex keyframe = 0;  ///< best keyframe of the winning island
+  double score = 0.0;
+  double normalised_score = 0.0;
+  double previous_score = 0.0;
+  int consistent_queries = 0;
+};
+
 class LoopDetector {
  public:
   explicit LoopDetector(LoopDetectorConfig config = {}) : config_(config) {}
@@ -55,6 +68,8 @@ class LoopDetector {
   /// Forget the temporal history (e.g. after tracking was lost and VIO restarted).
   void reset() { consistent_ = 0; }
   const LoopDetectorConfig& config() const { return config_; }
+  /// The last call's result (also set when it returned no candidate).
+  const LoopQueryResult& lastQuery() const { return last_result_; }
 
  private:
   LoopDetectorConfig config_;
@@ -64,6 +79,7 @@ class LoopDetector {
   KeyframeIndex last_first_ = 0;
   KeyframeIndex last_last_ = 0;
   int consistent_ = 0;
+  LoopQueryResult last_result_;
 };
 
 }  // namespace supervins::loop

@@ -22,4 +22,33 @@ void writeLoopEvents(const std::filesystem::path& path, const std::vector<LoopEv
   });
 }
 
+namespace {
+
+const char* outcomeName(LoopQueryRecord::Outcome outcome) {
+  switch (outcome) {
+    case LoopQueryRecord::Outcome::kNoCandidate: return "none";
+    case LoopQueryRecord::Outcome::kRejected: return "rejected";
+    case LoopQueryRecord::Outcome::kImplausible: return "implausible";
+    case LoopQueryRecord::Outcome::kAccepted: return "accepted";
+  }
+  return "none";
+}
+
+}  // namespace
+
+void writeLoopQueries(const std::filesystem::path& path, const std::vector<LoopQueryRecord>& records) {
+  writeFileAtomically(path, [&](std::ostream& out) {
+    out << "query,query_t,queried,best,best_t,best_session,score,normalised_score,previous_score,consistent,outcome,"
+           "matches,inliers\n";
+    for (const LoopQueryRecord& r : records) {
+      const LoopQueryResult& d = r.detection;
+      fmt::print(out, "{},{},{},{},{},{},{:.6f},{:.6f},{:.6f},{},{},{},{}\n", r.query, formatSeconds(r.query_t),
+                 d.queried ? 1 : 0, d.has_winner ? static_cast<long long>(d.keyframe) : -1LL,
+                 d.has_winner ? formatSeconds(r.best_t) : std::string("nan"), r.best_session, d.score,
+                 d.normalised_score, d.previous_score, d.consistent_queries, outcomeName(r.outcome), r.matches,
+                 r.inliers);
+    }
+  });
+}
+
 }  // namespace supervins::loop

@@ -14,4 +14,10 @@ namespace supervins::loop {
 /// T_candidate_query as x y z qx qy qz qw. Written atomically.
 void writeLoopEvents(const std::filesystem::path& path, const std::vector<LoopEvent>& events);
 
+/// One row per keyframe query (LoopClosureConfig::record_queries): query, query_t, queried (0/1),
+/// best (keyframe index of the best place, -1 when none), best_t (s), best_session, score,
+/// normalised_score, previous_score, consistent (queries in a row agreeing), outcome
+/// (none/rejected/implausible/accepted), matches, inliers. Written atomically.
+void writeLoopQueries(const std::filesystem::path& path, const std::vector<LoopQueryRecord>& records);
+
 }  // namespace supervins::loop

@@ -1,6 +1,7 @@
 #include "supervins/pipeline/loop_stage.h"
 
 #include <algorithm>
+#include <chrono>
 #include <limits>
 
 #include <fmt/format.h>
@@ -23,7 +24,10 @@ std::shared_ptr<const loop::Vocabulary> loadVocabulary(const std::filesystem::pa
 }  // namespace
 
 LoopStage::LoopStage(const DatasetSource& dataset, const VinsConfig& config, LoopStageOptions options)
-    : dataset_(dataset), cam0_calibration_(config.cameras.at(0)), options_(std::move(options)) {
+    : dataset_(dataset),
+      cam0_calibration_(config.cameras.at(0)),
+      options_(std::move(options)),
+      thinning_(options_.thinning) {
   cam0_ = camera::makeCameraModel(cam0_calibration_);
   T_body_cam_ = config.estimator.T_body_cam.at(0);
   auto vocabulary = loadVocabulary(options_.vocabulary);
@@ -80,6 +84,12 @@ void LoopStage::emitLeaving(const std::vector<WindowKeyframe>& previous, Timesta
 void LoopStage::submit(const WindowKeyframe& keyframe, bool may_drop) {
   if (keyframe.t <= last_submitted_t_) return;
   last_submitted_t_ = keyframe.t;
+  StampedPose pose = keyframe.T_world_body;
+  pose.t = keyframe.t;
+  if (!thinning_.keep(pose)) {
+    ++thinned_;
+    return;
+  }
   if (options_.deterministic) {
     describe(PendingKeyframe{keyframe, T_body_cam_});
     return;
@@ -141,6 +151,7 @@ const CameraFrameRef& LoopStage::frameAt(TimestampNs t) const {
 }
 
 void LoopStage::describe(const PendingKeyframe& pending) {
+  const auto start = std::chrono::steady_clock::now();
   const WindowKeyframe& keyframe = pending.keyframe;
   image_ = dataset_.loadFrameImage(frameAt(keyframe.t), 0, cam0_calibration_);
   extractor_->extract(image_, features_);
@@ -211,6 +222,8 @@ void LoopStage::describe(const PendingKeyframe& pending) {
   }
   in.descriptors =
       Eigen::Map<const loop::DescriptorMatrix>(rows.data(), static_cast<Eigen::Index>(in.pixels.size()), dim);
+  described_ms_total_ += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  ++described_;
   loop_->addKeyframe(in);
   keyframe_vio_.push_back(keyframe.T_world_body);
   keyframe_vio_.back().t = keyframe.t;
@@ -249,10 +262,12 @@ std::string LoopStage::summary() const {
   const loop::LoopClosureStats s = loop_->stats();
   const double per_keyframe = s.keyframes > 0 ? s.detection_ms_total / static_cast<double>(s.keyframes) : 0.0;
   return fmt::format(
-      "loop closure: {} keyframes{}, {} candidates, {} loops accepted, {} implausible rejected, {} pose-graph "
-      "optimisations (last {:.1f} ms), {:.1f} ms detection per keyframe{}{}",
-      s.keyframes, s.map_keyframes > 0 ? fmt::format(" (+{} from the map)", s.map_keyframes) : "", s.candidates,
-      s.accepted, s.implausible, s.optimisations, s.last_optimisation_ms, per_keyframe,
+      "loop closure: {} keyframes{}{}, {} candidates, {} loops accepted, {} implausible rejected, {} pose-graph "
+      "optimisations (last {:.1f} ms), {:.1f} ms extraction + {:.1f} ms detection per keyframe{}{}",
+      s.keyframes, s.map_keyframes > 0 ? fmt::format(" (+{} from the map)", s.map_keyframes) : "",
+      thinned_ > 0 ? fmt::format(" ({} thinned out)", thinned_) : "", s.candidates,
+      s.accepted, s.implausible, s.optimisations, s.last_optimisation_ms,
+      described_ > 0 ? described_ms_total_ / static_cast<double>(described_) : 0.0, per_keyframe,
       dropped_ > 0 ? fmt::format(", {} keyframes skipped (extraction behind)", dropped_) : "",
       options_.load_map.empty() ? "" : (loop_->relocalised() ? ", relocalised in the map" : ", NOT relocalised"));
 }

@@ -33,6 +33,7 @@
 #include "supervins/estimator/estimator_update.h"
 #include "supervins/io/euroc_dataset.h"
 #include "supervins/loop/descriptor_extractor.h"
+#include "supervins/loop/keyframe_thinning.h"
 #include "supervins/loop/loop_closure.h"
 #include "supervins/nn/features.h"
 #include "supervins/pipeline/bounded_queue.h"
@@ -58,6 +59,9 @@ struct LoopStageOptions {
   /// rather than make the VIO wait (the summary counts them). Extraction takes tens of ms and
   /// keyframes come at a few Hz; the queue only absorbs bursts.
   std::size_t queue_capacity = 16;
+  /// Keyframe thinning (loop/keyframe_thinning.h): the pose graph sees a few keyframes per
+  /// second while moving, none while hovering. All zero: every keyframe.
+  loop::KeyframeThinningConfig thinning;
   loop::LoopClosureConfig loop;
 };
 
@@ -84,6 +88,11 @@ class LoopStage {
   loop::LoopClosureStats stats() const { return loop_->stats(); }
   bool relocalised() const { return loop_->relocalised(); }
   void saveMap(const std::filesystem::path& path) { loop_->saveMap(path); }
+  std::vector<loop::LoopQueryRecord> queryRecords() const { return loop_->queryRecords(); }
+  /// Keyframes skipped because extraction was a full queue behind (0 when it keeps up).
+  std::size_t skippedKeyframes() const { return dropped_; }
+  /// Keyframes left out by the thinning (options.thinning), not a failure.
+  std::size_t thinnedKeyframes() const { return thinned_; }
   /// One line: keyframes, candidates, accepted loops, optimisations, time per keyframe.
   std::string summary() const;
   const loop::DescriptorKind& kind() const { return extractor_->kind(); }
@@ -113,6 +122,8 @@ class LoopStage {
   Eigen::Isometry3d T_body_cam_ = Eigen::Isometry3d::Identity();
   TimestampNs last_submitted_t_ = 0;
   std::size_t dropped_ = 0;  ///< keyframes skipped because extraction was a full queue behind
+  std::size_t thinned_ = 0;  ///< keyframes the thinning left out
+  loop::KeyframeThinning thinning_;
   bool finished_ = false;
 
   // Worker state (touched by the worker only, or by the caller when deterministic).
@@ -124,6 +135,8 @@ class LoopStage {
   std::vector<char> taken_;   ///< per keypoint: a landmark stands for it
   std::vector<float> rows_;   ///< the keyframe's descriptors, row-major
   loop::LoopKeyframeInput input_;
+  double described_ms_total_ = 0.0;  ///< loading + extraction + building the input, all keyframes
+  std::size_t described_ = 0;
   /// VIO body poses of the keyframes handed on, in time order (for correctedTrajectory).
   Trajectory keyframe_vio_;
 
