@@ -43,6 +43,22 @@ bench-loop: configure
 	cmake --build $(BUILD) --target bench_loop -j$(JOBS)
 	./$(BUILD)/bin/bench_loop
 
+# Loop recall against ground truth (issue 20; docs/benchmarks.md, "Loop recall (issue 20)"):
+# simulated flights on EuRoC motions with many revisits (generated with their depth into
+# $(BUILD)/loop-recall-sequences/ when missing: ~35 min per 90 s flight on one core), mono and
+# stereo, KLT; recall of the ground-truth revisit places at 100 % precision, the PR curve of the
+# candidate scores (PNG), accepted loops' pose errors, keyframes skipped, ATE VIO vs loop-corrected.
+# LOOP_RECALL_SET=full adds V1_01 dark, V1_02 normal/blur, V2_01 normal/dark and MH_01 normal
+# (80-120 s each); LOOP_RECALL_ARGS passes more options (e.g. "--runs 3 --modes mono").
+LOOP_RECALL_SET ?= small
+.PHONY: bench-loop-recall
+bench-loop-recall: configure
+	cmake --build $(BUILD) --target supervins -j$(JOBS)
+	/usr/bin/python3 bench/loop_recall.py --supervins $(BUILD)/bin/supervins --set $(LOOP_RECALL_SET) --generate \
+	    --sequences $(BUILD)/loop-recall-sequences --out $(BUILD)/bench-loop-recall \
+	    --markdown $(BUILD)/bench-loop-recall/table.md --json $(BUILD)/bench-loop-recall/results.json \
+	    --png $(BUILD)/bench-loop-recall/pr_curves.png $(LOOP_RECALL_ARGS)
+
 # The shipped loop-closure vocabulary, models/vocabulary_superpoint_supervins.bin, from the
 # shipped SuperPoint weights (scripts/train_vocabulary.sh; docs/benchmarks.md, "Loop closure").
 .PHONY: vocabulary
