@@ -57,6 +57,10 @@ void addLoopOptions(CLI::App& cmd, LoopArguments& args) {
   cmd.add_option("--loop-ratio", args.ratio, "Lowe's ratio of the putative matches (best < ratio x second best)")
       ->check(CLI::Range(0.5, 1.0))
       ->capture_default_str();
+  cmd.add_option("--loop-edge-sigma", args.loop_sigma_m,
+                 "Translation sigma of a loop edge in the pose graph [m] (yaw: 10 deg per m of it)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   cmd.add_option("--loop-match", args.match,
                  "Putative matches for verification: points (the candidate's 3D points against all query features), "
                  "direct-index (within vocabulary nodes, DBoW) or all (every pair)")
@@ -89,6 +93,8 @@ std::unique_ptr<LoopStage> makeLoopStage(const DatasetSource& dataset, const Vin
   options.loop.record_queries = !args.loop_queries.empty();
   options.loop.verifier.min_inliers = args.min_inliers;
   options.loop.matcher.ratio = args.ratio;
+  options.loop.pose_graph.loop_translation_sigma_m = args.loop_sigma_m;
+  options.loop.pose_graph.loop_yaw_sigma_deg = args.loop_sigma_m * 10.0;
   options.loop.matcher.only_candidate_points = args.match == "points";
   options.loop.matcher.use_direct_index = args.match == "direct-index";
   auto stage = std::make_unique<LoopStage>(dataset, config, options);
