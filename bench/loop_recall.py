@@ -466,17 +466,20 @@ def plot(results, path):
     cv2.putText(img, "precision", (10, T - 15), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (0, 0, 0), 1)
     cv2.putText(img, "Loop candidates: PR curve of the normalised bag-of-words score", (L + 120, T - 20),
                 cv2.FONT_HERSHEY_SIMPLEX, 0.55, (0, 0, 0), 1)
+    shown = [r for r in results if not r.get("exit_code") and r["pr_curve"]]
+    box_w = 390
+    cv2.rectangle(img, (W - R - box_w - 10, T + 8), (W - R - 8, T + 20 + 18 * len(shown)), (255, 255, 255), -1)
+    cv2.rectangle(img, (W - R - box_w - 10, T + 8), (W - R - 8, T + 20 + 18 * len(shown)), (160, 160, 160), 1)
     k = 0
-    for r in results:
-        if r.get("exit_code") or not r["pr_curve"]:
-            continue
+    for r in shown:
         colour = COLOURS[k % len(COLOURS)][::-1]
         pts = np.array([xy(c[2], c[1]) for c in r["pr_curve"]], np.int32)
         cv2.polylines(img, [pts], False, colour, 2, cv2.LINE_AA)
         label = f"{r['name']} {r['mode']} run {r['run']}: recall@P=1 {100 * r['score_recall_at_full_precision']:.0f} %"
-        y = H - B - 20 - 18 * k
-        cv2.line(img, (L + 10, y - 4), (L + 35, y - 4), colour, 2)
-        cv2.putText(img, label, (L + 42, y), cv2.FONT_HERSHEY_SIMPLEX, 0.42, (0, 0, 0), 1, cv2.LINE_AA)
+        y = T + 26 + 18 * k
+        x = W - R - box_w
+        cv2.line(img, (x, y - 4), (x + 25, y - 4), colour, 2)
+        cv2.putText(img, label, (x + 32, y), cv2.FONT_HERSHEY_SIMPLEX, 0.42, (0, 0, 0), 1, cv2.LINE_AA)
         k += 1
     cv2.imwrite(path, img)
 
