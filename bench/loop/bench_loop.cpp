@@ -206,6 +206,7 @@ void BM_VerifyCandidate(benchmark::State& state) {
   v.transform(candidate.descriptors, bow, &fc, 2);
   NearestNeighbourMatcherConfig mc;
   mc.use_direct_index = direct_index;
+  mc.only_candidate_points = false;  // the two matchers as before issue 20 (their figures in docs)
   NearestNeighbourMatcher matcher(mc);
   const GeometricVerifier verifier;
   std::vector<KeyframeMatch> matches;

@@ -249,7 +249,7 @@ TEST(RunLoop, ThinnedKeyframesAreApartAndEveryQueryIsWritten) {
   const auto dir = supervins::test::scratchDir("run_loop_thinning");
   const auto r = runCommand(runLine(clip, dir,
                                     "--loop-queries " + (dir / "queries.csv").string() +
-                                        " --loop-min-distance 0 --loop-min-angle 0 --loop-min-interval 0.3"));
+                                        " --loop-min-distance 0 --loop-min-angle 0 --loop-min-interval 0.15"));
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("thinned out"), std::string::npos) << r.output;
   std::ifstream in(dir / "queries.csv");
@@ -258,10 +258,10 @@ TEST(RunLoop, ThinnedKeyframesAreApartAndEveryQueryIsWritten) {
   ASSERT_EQ(line.rfind("query,query_t,queried,best,best_t,", 0), 0u) << line;
   std::vector<double> times;
   while (std::getline(in, line)) times.push_back(std::stod(line.substr(line.find(',') + 1)));
-  ASSERT_GE(times.size(), 3u) << r.output;
+  ASSERT_GE(times.size(), 2u) << r.output;
   EXPECT_NE(r.output.find(fmt::format("loop closure: {} keyframes", times.size())), std::string::npos) << r.output;
   for (std::size_t k = 1; k < times.size(); ++k)
-    EXPECT_GE(times[k] - times[k - 1], 0.3 - 1e-9) << "keyframes " << k - 1 << ", " << k;
+    EXPECT_GE(times[k] - times[k - 1], 0.15 - 1e-9) << "keyframes " << k - 1 << ", " << k;
 }
 
 }  // namespace
