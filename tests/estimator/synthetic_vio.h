@@ -6,6 +6,7 @@
 // IMU readings from the analytic derivatives (plus optional bias and white noise).
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <random>
 #include <unordered_map>
@@ -42,6 +43,11 @@ struct SyntheticVioOptions {
   /// Frames in [blackout_begin, blackout_end) [s after the start] carry no features (a covered
   /// lens, a dark room): the front end loses everything and restarts with new tracks.
   double blackout_begin = -1.0, blackout_end = -1.0;
+  /// Speeds the motion up by this factor (frequencies x rate, position amplitudes / rate, so
+  /// the path stays in the room while velocities keep their size and accelerations and angular
+  /// rates grow by rate): a camera-IMU time offset is observable only through how fast the
+  /// motion changes.
+  double motion_rate = 1.0;
   unsigned seed = 1;
   TimestampNs t0 = 1'000'000'000;
 };
@@ -83,6 +89,9 @@ struct SyntheticVio {
     std::normal_distribution<double> normal(0.0, 1.0);
     motion.g = 9.81;
     motion.pos_offset = Eigen::Vector3d(0.0, 0.0, 1.5);
+    motion.pos_freq *= o.motion_rate;
+    motion.pos_amp /= o.motion_rate;
+    motion.rpy_freq *= o.motion_rate;
     // Landmarks on the walls (x, y = +-7 m), floor (z = 0) and ceiling (z = 4).
     for (int i = 0; i < o.num_landmarks; ++i) {
       const double a = u01(rng) * 14.0 - 7.0, b = u01(rng) * 4.0;
@@ -132,7 +141,7 @@ struct SyntheticVio {
     const auto cam_step = static_cast<TimestampNs>(std::llround(1e9 / o.camera_rate));
     std::vector<int> active;  // landmark indices currently tracked
     std::unordered_map<int, FeatureId> id_of;
-    std::unordered_map<int, Eigen::Vector2d> previous_xy;
+    std::array<std::unordered_map<int, Eigen::Vector2d>, 2> previous_xy;  // per camera
     FeatureId next_id = 1;
     std::vector<int> order(landmarks.size());
     for (std::size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);
@@ -163,7 +172,7 @@ struct SyntheticVio {
         if (!project(lm, 0, xy)) continue;
         kept.push_back(lm);
         id_of[lm] = next_id++;  // a re-acquired landmark is a new track, as in a real front end
-        previous_xy.erase(lm);
+        for (auto& previous : previous_xy) previous.erase(lm);
       }
       active = kept;
       FeatureFrame frame;
@@ -176,11 +185,11 @@ struct SyntheticVio {
           ob.camera = cam;
           ob.xy = xy + Eigen::Vector2d(normal(rng), normal(rng)) * (o.pixel_noise / camera.f);
           ob.uv = Eigen::Vector2d(camera.f * ob.xy.x() + camera.cx, camera.f * ob.xy.y() + camera.cy);
-          if (cam == 0) {
-            auto it = previous_xy.find(lm);
-            if (it != previous_xy.end()) ob.velocity = (ob.xy - it->second) * o.camera_rate;
-            previous_xy[lm] = ob.xy;
-          }
+          // Image velocity from the previous frame, in both cameras (as the front ends report
+          // it; the time-offset correction moves each measurement along its own velocity).
+          auto it = previous_xy[cam].find(lm);
+          if (it != previous_xy[cam].end()) ob.velocity = (ob.xy - it->second) * o.camera_rate;
+          previous_xy[cam][lm] = ob.xy;
           frame.observations.push_back(ob);
         }
       }
