@@ -34,6 +34,11 @@ struct FeatureTrack {
   /// Depth along the anchor (first) observation's cam0 ray [m]; valid when `triangulated`.
   double depth = -1.0;
   bool triangulated = false;
+  /// The front end's image velocities (cam0, cam1) at the track's last observation; see addFrame.
+  std::array<Eigen::Vector2d, 2> reported_velocity = {Eigen::Vector2d::Zero(), Eigen::Vector2d::Zero()};
+  /// The front end reported no velocity for the first observation (a new track): it gets one
+  /// from the later observations.
+  bool first_velocity_missing = false;
 
   int anchorFrame() const { return observations.front().frame; }
   int lastFrame() const { return observations.back().frame; }
