@@ -34,6 +34,10 @@ class MarginalizationPrior {
   int tangentDimension() const { return tangent_dim_; }
   const Eigen::MatrixXd& jacobian() const { return J_; }
   const Eigen::VectorXd& residual0() const { return r0_; }
+  /// The values of the blocks the prior was linearised at (x0), in blocks() order.
+  const std::vector<Eigen::VectorXd>& linearizationPoint() const { return x0_; }
+  /// Offset of block k's tangent dimensions in the rows and columns of jacobian().
+  int tangentOffset(std::size_t k) const { return tangent_offsets_[k]; }
   /// The reduced information H* = J^T J and gradient b* = J^T r0 at x0.
   Eigen::MatrixXd information() const { return J_.transpose() * J_; }
   Eigen::VectorXd gradient() const { return J_.transpose() * r0_; }

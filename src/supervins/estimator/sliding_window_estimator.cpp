@@ -1127,4 +1127,31 @@ const EstimatorConfig& SlidingWindowEstimator::config() const {
   return impl_->config;
 }
 
+PriorInspection SlidingWindowEstimator::inspectPrior() const {
+  const Impl& m = *impl_;
+  PriorInspection out;
+  if (m.prior.empty()) return out;
+  out.information = m.prior.information();
+  const auto& blocks = m.prior.blocks();
+  for (std::size_t b = 0; b < blocks.size(); ++b) {
+    PriorInspection::Block info;
+    info.tangent_offset = m.prior.tangentOffset(b);
+    info.tangent_size = tangentSizeOf(m.prior.blockSizes()[b]);
+    info.x0 = m.prior.linearizationPoint()[b];
+    auto is = [&](PriorInspection::Kind kind, int index, const double* block) {
+      if (blocks[b] != block) return;
+      info.kind = kind;
+      info.index = index;
+    };
+    for (int k = 0; k < m.capacity; ++k) {
+      is(PriorInspection::Kind::kPose, k, m.para_pose[k].data());
+      is(PriorInspection::Kind::kSpeedBias, k, m.para_speed_bias[k].data());
+    }
+    for (int c = 0; c < 2; ++c) is(PriorInspection::Kind::kExtrinsic, c, m.para_ex[c].data());
+    is(PriorInspection::Kind::kTimeOffset, 0, m.para_td.data());
+    out.blocks.push_back(std::move(info));
+  }
+  return out;
+}
+
 }  // namespace supervins

@@ -9,6 +9,9 @@
 // it deterministically; a pipeline puts it behind a queue.
 
 #include <memory>
+#include <vector>
+
+#include <Eigen/Core>
 
 #include "supervins/estimator/estimator_config.h"
 #include "supervins/estimator/estimator_update.h"
@@ -16,6 +19,22 @@
 #include "supervins/io/sensor_data.h"
 
 namespace supervins {
+
+/// The marginalisation prior as it stands, for tests and diagnostics: its information
+/// H* = J^T J (tangent coordinates: a pose block is (dp, dtheta) with right perturbations) and
+/// what each of its blocks is, with the values it was linearised at.
+struct PriorInspection {
+  enum class Kind { kPose, kSpeedBias, kExtrinsic, kTimeOffset, kOther };
+  struct Block {
+    Kind kind = Kind::kOther;
+    int index = -1;          ///< window slot (pose, speed-bias) or camera (extrinsic)
+    int tangent_offset = 0;  ///< first row / column of the block in `information`
+    int tangent_size = 0;
+    Eigen::VectorXd x0;  ///< pose [p, q(x, y, z, w)], speed-bias [v, ba, bg], td [s]
+  };
+  Eigen::MatrixXd information;
+  std::vector<Block> blocks;
+};
 
 class SlidingWindowEstimator {
  public:
@@ -47,6 +66,9 @@ class SlidingWindowEstimator {
   void reset();
 
   const EstimatorConfig& config() const;
+
+  /// The current marginalisation prior (empty `blocks` before the first one).
+  PriorInspection inspectPrior() const;
 
  private:
   struct Impl;
