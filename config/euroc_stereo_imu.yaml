@@ -12,7 +12,7 @@ image_width: 752
 image_height: 480
 
 # Extrinsic parameter between IMU and Camera (p_imu = body_T_cam * p_cam).
-estimate_extrinsic: 0   # 0: trust body_T_cam; 1: refine it online; 2: calibrate the rotation first
+estimate_extrinsic: 0   # 0: trust body_T_cam; 1: refine it online (2 is refused: docs/benchmarks.md)
 
 body_T_cam0: !!opencv-matrix
    rows: 4

@@ -86,8 +86,8 @@ void EstimatorConfig::validate(const std::string& source) const {
   }
   if (estimate_extrinsic == ExtrinsicMode::kCalibrate) {
     throw ConfigError(source, "estimate_extrinsic",
-                      "2 (calibrate the camera-IMU rotation from scratch) is not supported; give body_T_cam as an "
-                      "initial guess and use 1 to refine it online");
+                      "2 (calibrate the camera-IMU rotation from scratch) is not supported (docs/benchmarks.md, "
+                      "'Estimator options'); give body_T_cam as an initial guess and use 1 to refine it online");
   }
   if (keyframe_min_tracked < 0) throw ConfigError(source, "keyframe_min_tracked", "must be >= 0");
   if (keyframe_min_long_tracks < 0) throw ConfigError(source, "keyframe_min_long_tracks", "must be >= 0");

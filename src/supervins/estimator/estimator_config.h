@@ -18,7 +18,7 @@ namespace supervins {
 enum class ExtrinsicMode {
   kFixed = 0,     ///< 0: body_T_cam is exact; never estimated.
   kRefine = 1,    ///< 1: body_T_cam is a good initial guess; optimised online in the window.
-  kCalibrate = 2  ///< 2: no usable guess (not supported yet: validate() rejects it).
+  kCalibrate = 2  ///< 2: no usable guess (refused by validate(): docs/benchmarks.md, "Estimator options").
 };
 
 struct EstimatorInitConfig {
