@@ -15,6 +15,7 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 
+#include "estimator_test_config.h"
 #include "supervins/common/so3.h"
 #include "supervins/estimator/sliding_window_estimator.h"
 #include "supervins/eval/alignment.h"
@@ -29,26 +30,12 @@ using Eigen::Matrix3d;
 using Eigen::Vector3d;
 
 EstimatorConfig configFor(const test::SyntheticVio& vio, bool stereo) {
-  EstimatorConfig c;
-  c.num_cameras = stereo ? 2 : 1;
-  c.T_body_cam = vio.T_body_cam;
-  c.g_norm = vio.motion.g;
-  // Deterministic runs: only the iteration caps bound the solves.
-  c.max_solver_time = 10.0;
-  c.init.max_ba_seconds = 10.0;
-  return c;
+  return test::deterministicConfigFor(vio, stereo);
 }
 
-// The noise of test_sliding_window.cpp's runs: 0.5 px on features, EuRoC's datasheet IMU noise
-// at 200 Hz and constant biases.
 test::SyntheticVioOptions noisyOptions(bool stereo, double duration) {
-  test::SyntheticVioOptions o;
-  o.stereo = stereo;
+  test::SyntheticVioOptions o = test::noisyVioOptions(stereo);
   o.duration = duration;
-  o.pixel_noise = 0.5;
-  o.imu_noise = ImuNoise::fromDensities(2.0e-3, 1.7e-4, 3.0e-3, 2.0e-5, o.imu_rate);
-  o.accel_bias = Vector3d(0.05, -0.08, 0.1);
-  o.gyro_bias = Vector3d(0.003, -0.002, 0.004);
   return o;
 }
 

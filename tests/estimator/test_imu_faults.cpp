@@ -11,6 +11,7 @@
 
 #include <gtest/gtest.h>
 
+#include "estimator_test_config.h"
 #include "supervins/estimator/imu_buffer.h"
 #include "supervins/estimator/sliding_window_estimator.h"
 #include "support/check_list.h"
@@ -23,13 +24,7 @@ namespace {
 using Eigen::Vector3d;
 
 EstimatorConfig configFor(const test::SyntheticVio& vio, bool stereo) {
-  EstimatorConfig c;
-  c.num_cameras = stereo ? 2 : 1;
-  c.T_body_cam = vio.T_body_cam;
-  c.g_norm = vio.motion.g;
-  c.max_solver_time = 10.0;  // deterministic: iteration caps only
-  c.init.max_ba_seconds = 10.0;
-  return c;
+  return test::deterministicConfigFor(vio, stereo);
 }
 
 test::SyntheticVioOptions optionsFor(bool stereo) {

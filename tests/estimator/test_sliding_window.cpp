@@ -9,6 +9,7 @@
 
 #include <gtest/gtest.h>
 
+#include "estimator_test_config.h"
 #include "supervins/common/error.h"
 #include "supervins/common/so3.h"
 #include "supervins/estimator/sliding_window_estimator.h"
@@ -22,15 +23,8 @@ namespace {
 using Eigen::Vector3d;
 
 EstimatorConfig configFor(const test::SyntheticVio& vio, bool stereo, const ImuNoise& noise) {
-  EstimatorConfig c;
-  c.num_cameras = stereo ? 2 : 1;
-  c.T_body_cam = vio.T_body_cam;
-  c.g_norm = vio.motion.g;
+  EstimatorConfig c = test::deterministicConfigFor(vio, stereo);
   c.imu_noise = noise;
-  // Deterministic runs: only the iteration caps bound the solves (the wall-clock budget would
-  // make the result depend on the load of the machine running the test).
-  c.max_solver_time = 10.0;
-  c.init.max_ba_seconds = 10.0;
   return c;
 }
 
@@ -107,16 +101,8 @@ void report(const char* name, const RunResult& r, const test::Alignment& a) {
       r.failures, r.mean_solve_ms, r.max_solve_ms);
 }
 
-// Noise of the synthetic runs: 0.5 px on features (a good KLT on a sharp image) and EuRoC's
-// datasheet IMU noise at 200 Hz; the estimator is told VINS-Fusion's inflated EuRoC values.
 test::SyntheticVioOptions noisyOptionsFor(bool stereo) {
-  test::SyntheticVioOptions o;
-  o.stereo = stereo;
-  o.pixel_noise = 0.5;
-  o.imu_noise = ImuNoise::fromDensities(2.0e-3, 1.7e-4, 3.0e-3, 2.0e-5, o.imu_rate);
-  o.accel_bias = Vector3d(0.05, -0.08, 0.1);
-  o.gyro_bias = Vector3d(0.003, -0.002, 0.004);
-  return o;
+  return test::noisyVioOptions(stereo);
 }
 
 TEST(SlidingWindowEstimator, StereoInertialTracksNoiseFreeSequence) {
