@@ -21,6 +21,7 @@
 #include "supervins/common/error.h"
 #include "supervins/io/dataset_source.h"
 #include "supervins/loop/shipped_models.h"
+#include "supervins/pipeline/tracker_cameras.h"
 #include "supervins/pipeline/estimator_stage.h"
 #include "supervins/pipeline/frontend_stage.h"
 #include "supervins/pipeline/loop_stage.h"
@@ -34,17 +35,6 @@ using Clock = std::chrono::steady_clock;
 
 /// Images waiting for their stereo partner, per camera, at most.
 constexpr std::size_t kMaxWaitingForPartner = 4;
-
-// As vio_pipeline.cpp builds them for a run.
-TrackerCameras trackerCameras(const VinsConfig& config, bool stereo) {
-  TrackerCameras cameras;
-  cameras.cam0 = camera::makeCameraModel(config.cameras[0]);
-  if (stereo) {
-    cameras.cam1 = camera::makeCameraModel(config.cameras[1]);
-    cameras.T_cam0_cam1 = config.estimator.T_body_cam[0].inverse() * config.estimator.T_body_cam[1];
-  }
-  return cameras;
-}
 
 EstimatorConfig liveEstimatorConfig(const EstimatorConfig& config, bool unlimited) {
   // Unlimited as a --deterministic run: iteration caps only, one solver thread.

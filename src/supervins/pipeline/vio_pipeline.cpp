@@ -10,11 +10,10 @@
 #include "supervins/pipeline/bounded_queue.h"
 #include "supervins/pipeline/estimator_stage.h"
 #include "supervins/pipeline/frontend_stage.h"
+#include "supervins/pipeline/tracker_cameras.h"
 #include "supervins/pipeline/tracker_factory.h"
 
 namespace supervins {
-
-namespace {
 
 TrackerCameras trackerCameras(const VinsConfig& config, bool stereo) {
   TrackerCameras cameras;
@@ -25,6 +24,8 @@ TrackerCameras trackerCameras(const VinsConfig& config, bool stereo) {
   }
   return cameras;
 }
+
+namespace {
 
 // Wall-clock solve budgets make the number of solver iterations depend on the machine's load,
 // and with it the trajectory. A deterministic run is bounded by iteration counts only.
