@@ -66,6 +66,10 @@ void addLoopOptions(CLI::App& cmd, LoopArguments& args) {
                  "direct-index (within vocabulary nodes, DBoW) or all (every pair)")
       ->check(CLI::IsMember({"points", "direct-index", "all"}))
       ->capture_default_str();
+  cmd.add_option("--loop-descriptors", args.descriptors,
+                 "How loop keyframes keep their descriptors: int8 (a quarter of float's memory) or float")
+      ->check(CLI::IsMember({"int8", "float"}))
+      ->capture_default_str();
   cmd.add_option("--load-map", args.load_map, "Map to relocalise into (written by --save-map)")
       ->check(CLI::ExistingFile);
   cmd.add_option("--save-map", args.save_map, "Write the pose graph and keyframe database here at the end")
@@ -97,6 +101,8 @@ std::unique_ptr<LoopStage> makeLoopStage(const DatasetSource& dataset, const Vin
   options.loop.pose_graph.loop_yaw_sigma_deg = args.loop_sigma_m * 10.0;
   options.loop.matcher.only_candidate_points = args.match == "points";
   options.loop.matcher.use_direct_index = args.match == "direct-index";
+  options.loop.descriptor_storage =
+      args.descriptors == "float" ? loop::DescriptorStorage::kFloat : loop::DescriptorStorage::kInt8;
   auto stage = std::make_unique<LoopStage>(dataset, config, options);
   spdlog::info("loop closure: vocabulary {}, {} descriptors", args.vocabulary, stage->kind().describe());
   return stage;

@@ -31,6 +31,7 @@ struct LoopArguments {
   /// Loop edges' translation sigma [m]; their yaw sigma keeps the default ratio (0.1 deg per cm).
   double loop_sigma_m = loop::PoseGraphConfig{}.loop_translation_sigma_m;
   std::string match = "points";  ///< putative matches: points, direct-index or all (--loop-match)
+  std::string descriptors = "int8";  ///< how keyframes keep their descriptors: int8 or float (--loop-descriptors)
   bool enabled() const { return !out_loop.empty() || !loop_events.empty() || !load_map.empty() || !save_map.empty() || !loop_queries.empty();
   }
 };

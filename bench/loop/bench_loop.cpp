@@ -183,13 +183,12 @@ void BM_VerifyCandidate(benchmark::State& state) {
   const DescriptorMatrix descriptors = randomDescriptors(n, kDim, rng);
   std::normal_distribution<float> noise(0.0f, 0.02f);
   LoopKeyframe candidate, query;
-  candidate.descriptors = descriptors;
-  query.descriptors = descriptors;
+  DescriptorMatrix query_descriptors = descriptors;
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   const Eigen::Isometry3d T_cq = Eigen::Translation3d(0.3, 0.0, 0.1) * Eigen::AngleAxisd(0.1, Eigen::Vector3d::UnitY());
   for (int i = 0; i < n; ++i) {
-    for (int j = 0; j < kDim; ++j) query.descriptors(i, j) += noise(rng);
-    query.descriptors.row(i).normalize();
+    for (int j = 0; j < kDim; ++j) query_descriptors(i, j) += noise(rng);
+    query_descriptors.row(i).normalize();
     const Eigen::Vector3d p(4.0 * u(rng), 3.0 * u(rng), 8.0 + 2.0 * u(rng));
     candidate.points_body.push_back(p.cast<float>());
     candidate.normalized.emplace_back(p.x() / p.z(), p.y() / p.z());
@@ -202,8 +201,10 @@ void BM_VerifyCandidate(benchmark::State& state) {
   const Vocabulary v = Vocabulary::load(vocabularyFile(5));
   BowVector bow;
   FeatureVector fq, fc;
-  v.transform(query.descriptors, bow, &fq, 2);
-  v.transform(candidate.descriptors, bow, &fc, 2);
+  v.transform(query_descriptors, bow, &fq, 2);
+  v.transform(descriptors, bow, &fc, 2);
+  candidate.descriptors = CompactDescriptors::fromFloat(descriptors, DescriptorStorage::kInt8);
+  query.descriptors = CompactDescriptors::fromFloat(query_descriptors, DescriptorStorage::kInt8);
   NearestNeighbourMatcherConfig mc;
   mc.use_direct_index = direct_index;
   mc.only_candidate_points = false;  // the two matchers as before issue 20 (their figures in docs)

@@ -122,7 +122,7 @@ TEST(LearnedFeatures, LighterGlueMatchesTwoRealKeyframes) {
     LoopKeyframe kf;
     kf.pixels = f.keypoints;
     kf.normalized.resize(f.size());
-    kf.descriptors = descriptorMatrix(f);
+    kf.descriptors = CompactDescriptors::fromFloat(descriptorMatrix(f), DescriptorStorage::kInt8);
     kf.image_size = {gray.cols, gray.rows};
     return kf;
   };

@@ -134,6 +134,34 @@ TEST(LoopClosure, TwoLapsCloseLoopsAndCorrectTheDrift) {
   EXPECT_LT((last.translation() - loop.keyframeTrajectory().back().p).norm(), 1e-6);
 }
 
+// The keyframes' int8 descriptors (the default) close the loops that float ones close, with a
+// quarter of the descriptor memory (issue 17, item 7).
+TEST(LoopClosure, Int8DescriptorsCloseTheLoopsOfFloatOnesInAQuarterOfTheMemory) {
+  const CircleRun run(0.0, 2 * kLapSeconds, 1);
+  struct Outcome {
+    std::size_t loops = 0;
+    double corrected = 0.0;
+    std::size_t bytes = 0;
+  };
+  const auto runWith = [&](DescriptorStorage storage) {
+    LoopClosureConfig config = configFor(false);
+    config.descriptor_storage = storage;
+    LoopClosure loop(world().vocabulary, config);
+    for (const auto& kf : run.keyframes) loop.addKeyframe(kf);
+    loop.flush();
+    expectTrueLoops(loop.events(), run.truth);
+    return Outcome{loop.events().size(), synthetic::positionRmse(loop.keyframeTrajectory(), run.truth),
+                   loop.stats().keyframe_bytes};
+  };
+  const Outcome f = runWith(DescriptorStorage::kFloat);
+  const Outcome q = runWith(DescriptorStorage::kInt8);
+  std::printf("[   info   ] float: %zu loops, %.3f m, %zu keyframe bytes; int8: %zu loops, %.3f m, %zu bytes\n", f.loops,
+              f.corrected, f.bytes, q.loops, q.corrected, q.bytes);
+  EXPECT_GE(static_cast<double>(q.loops), 0.95 * static_cast<double>(f.loops));
+  EXPECT_LT(q.corrected, 1.1 * f.corrected + 0.005);
+  EXPECT_LT(static_cast<double>(q.bytes), 0.5 * static_cast<double>(f.bytes)) << "descriptors dominate a keyframe";
+}
+
 TEST(LoopClosure, NoRevisitNoLoop) {
   // Half a lap: keyframes older than the 20 s window look at walls 120 deg away.
   const CircleRun run(0.0, 0.5 * kLapSeconds, 2);

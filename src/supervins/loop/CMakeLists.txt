@@ -3,7 +3,7 @@
 find_package(ZLIB REQUIRED)
 supervins_module(loop
   SOURCES
-    binary_file.cpp quantized_descriptor.cpp kmeans.cpp bow_vector.cpp training_set.cpp
+    binary_file.cpp quantized_descriptor.cpp compact_descriptors.cpp kmeans.cpp bow_vector.cpp training_set.cpp
     vocabulary.cpp vocabulary_io.cpp vocabulary_trainer.cpp
     keyframe_database.cpp loop_detector.cpp loop_keyframe.cpp keyframe_matcher.cpp geometric_verifier.cpp
     pose_graph.cpp map_file.cpp loop_closure.cpp loop_output.cpp descriptor_extractor.cpp lightglue_keyframe_matcher.cpp

@@ -13,9 +13,8 @@ void NearestNeighbourMatcher::matchGroup(const LoopKeyframe& query, const std::u
   query_best_.assign(nq, Best{inf, inf, -1});
   candidate_best_.assign(nc, Best{inf, inf, -1});
   for (std::size_t i = 0; i < nq; ++i) {
-    const auto qi = query.descriptors.row(q[i]);
     for (std::size_t j = 0; j < nc; ++j) {
-      const float d2 = (qi - candidate.descriptors.row(c[j])).squaredNorm();
+      const float d2 = query.descriptors.squaredDistance(q[i], candidate.descriptors, c[j]);
       Best& bq = query_best_[i];
       if (d2 < bq.d1) {
         bq.d2 = bq.d1;

@@ -20,8 +20,11 @@ void LightGlueKeyframeMatcher::match(const LoopKeyframe& query, const FeatureVec
                                      std::vector<KeyframeMatch>& matches) {
   matches.clear();
   if (query.size() == 0 || candidate.size() == 0) return;
-  network_->match(query.pixels, query.descriptors.data(), query.image_size, candidate.pixels,
-                  candidate.descriptors.data(), candidate.image_size, result_);
+  // The network takes floats: the stored (int8) descriptors dequantised into reused buffers.
+  query.descriptors.toFloat(query_floats_);
+  candidate.descriptors.toFloat(candidate_floats_);
+  network_->match(query.pixels, query_floats_.data(), query.image_size, candidate.pixels, candidate_floats_.data(),
+                  candidate.image_size, result_);
   for (const nn::Match& m : result_.matches) {
     matches.push_back({static_cast<std::uint32_t>(m.index0), static_cast<std::uint32_t>(m.index1)});
   }

@@ -20,6 +20,7 @@ class LightGlueKeyframeMatcher final : public KeyframeMatcher {
  private:
   std::unique_ptr<nn::LightGlue> network_;
   nn::MatchResult result_;  // reused
+  DescriptorMatrix query_floats_, candidate_floats_;  // reused
 };
 
 }  // namespace supervins::loop

@@ -188,14 +188,14 @@ KeyframeIndex LoopClosure::eligibleBefore(TimestampNs t) const {
 void LoopClosure::process(const LoopKeyframeInput& input) {
   const auto start = std::chrono::steady_clock::now();
   std::lock_guard data_lock(data_mutex_);
-  LoopKeyframe keyframe = makeLoopKeyframe(input, vocabulary_->dimension());
+  LoopKeyframe keyframe = makeLoopKeyframe(input, vocabulary_->dimension(), config_.descriptor_storage);
   if (keyframes_.size() > session_start_ && input.t <= keyframes_.back().t) {
     throw InputError(fmt::format("loop keyframe at t = {} is not after the previous one ({})", formatSeconds(input.t),
                                  formatSeconds(keyframes_.back().t)));
   }
   BowVector bow;
   FeatureVector direct;
-  vocabulary_->transform(keyframe.descriptors, bow, &direct, config_.direct_index_level);
+  vocabulary_->transform(input.descriptors, bow, &direct, config_.direct_index_level);
 
   const auto index = static_cast<KeyframeIndex>(keyframes_.size());
   keyframe.index = index;
@@ -219,6 +219,10 @@ void LoopClosure::process(const LoopKeyframeInput& input) {
   database_.add(std::move(bow), std::move(direct));
   keyframes_.push_back(std::move(keyframe));
   const LoopKeyframe& query = keyframes_.back();
+  {
+    std::lock_guard lock(graph_mutex_);
+    stats_.keyframe_bytes += query.memoryBytes();
+  }
 
   if (candidate) {
     const LoopKeyframe& old = keyframes_[candidate->keyframe];
@@ -349,11 +353,15 @@ void LoopClosure::loadMap(const std::filesystem::path& path) {
     // Another vocabulary (or level) indexed it: index the stored descriptors again.
     spdlog::info("loop: map {} was indexed with another vocabulary; re-indexing its {} keyframes", path.string(),
                  map.keyframes.size());
+    DescriptorMatrix floats;
     for (std::size_t k = 0; k < map.keyframes.size(); ++k) {
-      vocabulary_->transform(map.keyframes[k].descriptors, map.bows[k], &map.directs[k], config_.direct_index_level);
+      map.keyframes[k].descriptors.toFloat(floats);
+      vocabulary_->transform(floats, map.bows[k], &map.directs[k], config_.direct_index_level);
     }
   }
   for (std::size_t k = 0; k < map.keyframes.size(); ++k) {
+    CompactDescriptors& d = map.keyframes[k].descriptors;
+    if (d.storage() != config_.descriptor_storage) d = CompactDescriptors::fromFloat(d.toFloat(), config_.descriptor_storage);
     database_.add(std::move(map.bows[k]), std::move(map.directs[k]));
     keyframes_.push_back(std::move(map.keyframes[k]));
   }
@@ -361,6 +369,7 @@ void LoopClosure::loadMap(const std::filesystem::path& path) {
   std::lock_guard lock(graph_mutex_);
   graph_ = PoseGraph::fromParts(config_.pose_graph, std::move(map.nodes), std::move(map.edges));
   stats_.map_keyframes = keyframes_.size();
+  for (const LoopKeyframe& kf : keyframes_) stats_.keyframe_bytes += kf.memoryBytes();
   spdlog::info("loop: loaded map {} with {} keyframes", path.string(), keyframes_.size());
 }
 

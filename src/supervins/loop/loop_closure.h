@@ -43,6 +43,8 @@ struct LoopClosureConfig {
   NearestNeighbourMatcherConfig matcher;  ///< used when no matcher is given
   GeometricVerifierConfig verifier;
   PoseGraphConfig pose_graph;
+  /// How keyframes keep their descriptors: int8 (a quarter of the memory; the default) or float.
+  DescriptorStorage descriptor_storage = DescriptorStorage::kInt8;
   /// Keep a LoopQueryRecord per keyframe (the recall benchmark; ~100 bytes each).
   bool record_queries = false;
   /// Detection and optimisation in their own threads (a run); off: synchronous (tests).
@@ -95,6 +97,8 @@ struct LoopClosureStats {
   std::size_t optimisations = 0;
   double last_optimisation_ms = 0.0;
   double detection_ms_total = 0.0;  ///< transform + query + verification, all keyframes
+  /// Heap held by the keyframes (features, descriptors, 3D points), map keyframes included.
+  std::size_t keyframe_bytes = 0;
 };
 
 class LoopClosure {

@@ -17,11 +17,11 @@ std::size_t LoopKeyframe::pointCount() const {
 
 std::size_t LoopKeyframe::memoryBytes() const {
   return sizeof(*this) + pixels.capacity() * sizeof(Eigen::Vector2f) + normalized.capacity() * sizeof(Eigen::Vector2d) +
-         static_cast<std::size_t>(descriptors.size()) * sizeof(float) +
+         descriptors.memoryBytes() +
          points_body.capacity() * sizeof(Eigen::Vector3f);
 }
 
-LoopKeyframe makeLoopKeyframe(const LoopKeyframeInput& input, int dimension) {
+LoopKeyframe makeLoopKeyframe(const LoopKeyframeInput& input, int dimension, DescriptorStorage storage) {
   const auto fail = [&](const std::string& what) {
     throw InputError(fmt::format("loop keyframe at t = {}: {}", formatSeconds(input.t), what));
   };
@@ -48,9 +48,9 @@ LoopKeyframe makeLoopKeyframe(const LoopKeyframeInput& input, int dimension) {
   kf.pixels = input.pixels;
   kf.normalized = input.normalized;
   if (n > 0) {
-    kf.descriptors = input.descriptors;
+    kf.descriptors = CompactDescriptors::fromFloat(input.descriptors, storage);
   } else {
-    kf.descriptors.resize(0, dimension);
+    kf.descriptors = CompactDescriptors::fromFloat(DescriptorMatrix(0, dimension), storage);
   }
   kf.points_body.resize(n);
   const Eigen::Isometry3d T_body_world = input.T_world_body.inverse();

@@ -13,6 +13,7 @@
 #include <Eigen/Geometry>
 
 #include "supervins/common/time.h"
+#include "supervins/loop/compact_descriptors.h"
 #include "supervins/loop/descriptor_kind.h"
 #include "supervins/loop/keyframe_database.h"
 
@@ -43,7 +44,8 @@ struct LoopKeyframe {
   Eigen::Vector2i image_size = Eigen::Vector2i::Zero();
   std::vector<Eigen::Vector2f> pixels;
   std::vector<Eigen::Vector2d> normalized;
-  DescriptorMatrix descriptors;
+  /// One per feature, int8 unless the run asked for float (compact_descriptors.h).
+  CompactDescriptors descriptors;
   /// In this keyframe's body frame; NaN where unknown.
   std::vector<Eigen::Vector3f> points_body;
 
@@ -54,7 +56,8 @@ struct LoopKeyframe {
 };
 
 /// Checks sizes and values (InputError with what is wrong) and moves the points into the body
-/// frame. `dimension` is the descriptor length in use.
-LoopKeyframe makeLoopKeyframe(const LoopKeyframeInput& input, int dimension);
+/// frame. `dimension` is the descriptor length in use; `storage` how the descriptors are kept.
+LoopKeyframe makeLoopKeyframe(const LoopKeyframeInput& input, int dimension,
+                              DescriptorStorage storage = DescriptorStorage::kInt8);
 
 }  // namespace supervins::loop

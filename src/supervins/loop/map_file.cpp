@@ -1,5 +1,7 @@
 #include "supervins/loop/map_file.h"
 
+#include <cmath>
+
 #include <fmt/format.h>
 
 #include "supervins/common/error.h"
@@ -11,7 +13,10 @@ namespace supervins::loop {
 namespace {
 
 constexpr std::string_view kMagic = "SVINSMAP";
-constexpr std::uint32_t kVersion = 1;
+// Version 2 stores each keyframe's descriptors as float or int8 + scales (compact_descriptors.h);
+// version 1 (always float) is still read.
+constexpr std::uint32_t kVersion = 2;
+constexpr std::uint32_t kOldestVersion = 1;
 // Sanity limits: a count beyond them means a garbled file, not a big map.
 constexpr std::uint64_t kMaxKeyframes = 10'000'000;
 constexpr std::uint32_t kMaxFeatures = 1'000'000;
@@ -64,7 +69,13 @@ void writeMap(const std::filesystem::path& path, const MapContents& map) {
       w.write(static_cast<std::uint32_t>(kf.size()));
       w.writeArray(scalars(kf.pixels), 2 * kf.pixels.size());
       w.writeArray(scalars(kf.normalized), 2 * kf.normalized.size());
-      w.writeArray(kf.descriptors.data(), static_cast<std::size_t>(kf.descriptors.size()));
+      w.write(static_cast<std::uint8_t>(kf.descriptors.storage()));
+      if (kf.descriptors.storage() == DescriptorStorage::kFloat) {
+        w.writeArray(kf.descriptors.floatValues().data(), kf.descriptors.floatValues().size());
+      } else {
+        w.writeArray(kf.descriptors.int8Values().data(), kf.descriptors.int8Values().size());
+        w.writeArray(kf.descriptors.scales().data(), kf.descriptors.scales().size());
+      }
       w.writeArray(scalars(kf.points_body), 3 * kf.points_body.size());
       const BowVector& bow = map.bows[k];
       w.write(static_cast<std::uint32_t>(bow.size()));
@@ -94,8 +105,9 @@ MapContents readMap(const std::filesystem::path& path) {
   BinaryReader r(path, "map");
   if (!r.readMagic(kMagic)) throw InputError(path.string(), 0, "not a SuperVINS map file");
   const auto version = r.read<std::uint32_t>("format version");
-  if (version != kVersion) {
-    r.fail(fmt::format("map format version {} is not supported (this build reads version {})", version, kVersion));
+  if (version < kOldestVersion || version > kVersion) {
+    r.fail(fmt::format("map format version {} is not supported (this build reads versions {} to {})", version,
+                       kOldestVersion, kVersion));
   }
   MapContents map;
   map.kind.extractor = r.readString("extractor name", 64);
@@ -118,14 +130,32 @@ MapContents readMap(const std::filesystem::path& path) {
     kf.image_size.y() = r.read<int>(where);
     const auto n = r.read<std::uint32_t>(where);
     if (n > kMaxFeatures) r.fail(fmt::format("garbled map file: {} has {} features", where, n));
-    r.requireRemaining(std::uint64_t{n} * (8 + 16 + 4 * dim + 12), fmt::format("{} features of {}", n, where));
+    r.requireRemaining(std::uint64_t{n} * (8 + 16 + 12), fmt::format("{} features of {}", n, where));
     kf.pixels.resize(n);
     kf.normalized.resize(n);
-    kf.descriptors.resize(n, map.kind.dimension);
     kf.points_body.resize(n);
     r.readArray(scalars(kf.pixels), 2 * std::size_t{n}, where);
     r.readArray(scalars(kf.normalized), 2 * std::size_t{n}, where);
-    r.readArray(kf.descriptors.data(), n * dim, where);
+    const auto storage = version == 1 ? std::uint8_t{0} : r.read<std::uint8_t>(where);
+    if (storage == static_cast<std::uint8_t>(DescriptorStorage::kFloat)) {
+      r.requireRemaining(std::uint64_t{n} * 4 * dim, fmt::format("{} descriptors of {}", n, where));
+      DescriptorMatrix floats(n, map.kind.dimension);
+      r.readArray(floats.data(), n * dim, where);
+      if (!floats.allFinite()) r.fail(fmt::format("garbled map file: descriptors of {} are not finite", where));
+      kf.descriptors = CompactDescriptors::fromFloat(floats, DescriptorStorage::kFloat);
+    } else if (storage == static_cast<std::uint8_t>(DescriptorStorage::kInt8)) {
+      r.requireRemaining(std::uint64_t{n} * (dim + 4), fmt::format("{} descriptors of {}", n, where));
+      std::vector<std::int8_t> values(n * dim);
+      std::vector<float> scales(n);
+      r.readArray(values.data(), values.size(), where);
+      r.readArray(scales.data(), scales.size(), where);
+      for (float s : scales) {
+        if (!std::isfinite(s) || s < 0.0f) r.fail(fmt::format("garbled map file: descriptor scale of {}", where));
+      }
+      kf.descriptors = CompactDescriptors::fromInt8(std::move(values), std::move(scales), map.kind.dimension);
+    } else {
+      r.fail(fmt::format("garbled map file: descriptor storage {} of {}", storage, where));
+    }
     r.readArray(scalars(kf.points_body), 3 * std::size_t{n}, where);
 
     // The count is checked before anything is allocated for it: a garbled count (up to 2^32)

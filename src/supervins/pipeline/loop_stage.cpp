@@ -263,13 +263,15 @@ std::string LoopStage::summary() const {
   const double per_keyframe = s.keyframes > 0 ? s.detection_ms_total / static_cast<double>(s.keyframes) : 0.0;
   return fmt::format(
       "loop closure: {} keyframes{}{}, {} candidates, {} loops accepted, {} implausible rejected, {} pose-graph "
-      "optimisations (last {:.1f} ms), {:.1f} ms extraction + {:.1f} ms detection per keyframe{}{}",
+      "optimisations (last {:.1f} ms), {:.1f} ms extraction + {:.1f} ms detection per keyframe{}{}, {:.1f} MB of "
+      "keyframes ({} descriptors)",
       s.keyframes, s.map_keyframes > 0 ? fmt::format(" (+{} from the map)", s.map_keyframes) : "",
       thinned_ > 0 ? fmt::format(" ({} thinned out)", thinned_) : "", s.candidates,
       s.accepted, s.implausible, s.optimisations, s.last_optimisation_ms,
       described_ > 0 ? described_ms_total_ / static_cast<double>(described_) : 0.0, per_keyframe,
       dropped_ > 0 ? fmt::format(", {} keyframes skipped (extraction behind)", dropped_) : "",
-      options_.load_map.empty() ? "" : (loop_->relocalised() ? ", relocalised in the map" : ", NOT relocalised"));
+      options_.load_map.empty() ? "" : (loop_->relocalised() ? ", relocalised in the map" : ", NOT relocalised"),
+      static_cast<double>(s.keyframe_bytes) / 1e6, loop::toString(options_.loop.descriptor_storage));
 }
 
 }  // namespace supervins
