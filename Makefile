@@ -59,6 +59,26 @@ bench-loop-recall: configure
 	    --markdown $(BUILD)/bench-loop-recall/table.md --json $(BUILD)/bench-loop-recall/results.json \
 	    --png $(BUILD)/bench-loop-recall/pr_curves.png $(LOOP_RECALL_ARGS)
 
+# Bounded memory over a long run (issue 17, item 7; docs/benchmarks.md, "A 30-minute looping
+# run"): one simulated 20.5 s lap of a circle (loop_trajectories.py lap, ~5 CPU-min to render)
+# tiled into 30 minutes (tile_laps.py: images hard-linked), then a mono KLT run with loop
+# closure watched from outside: RSS, CPU time per frame and loops per sequence minute
+# (samples.csv, minutes.csv, summary.json, long_run.png in $(LONG_RUN_OUT)/run). About an hour
+# on 2 cores. LONG_RUN_ARGS passes more options to long_run.py (e.g. "-- --loop-descriptors float").
+LONG_RUN_OUT ?= $(BUILD)/bench-long-run
+LONG_RUN_ARGS ?=
+.PHONY: bench-long-run
+bench-long-run: configure
+	cmake --build $(BUILD) --target supervins -j$(JOBS)
+	mkdir -p $(LONG_RUN_OUT)
+	test -d $(LONG_RUN_OUT)/lap_sim/mav0 || ( /usr/bin/python3 bench/loop/loop_trajectories.py lap $(LONG_RUN_OUT)/lap.tum 23 && \
+	    ./$(BUILD)/bin/supervins sim --preset normal --seed 12 --trajectory $(LONG_RUN_OUT)/lap.tum --duration 21 \
+	    --out $(LONG_RUN_OUT)/lap_sim )
+	test -d $(LONG_RUN_OUT)/loop30/mav0 || /usr/bin/python3 bench/loop/tile_laps.py --source $(LONG_RUN_OUT)/lap_sim \
+	    --period 20.5 --duration 1800 --out $(LONG_RUN_OUT)/loop30
+	/usr/bin/python3 bench/loop/long_run.py --supervins $(BUILD)/bin/supervins --dataset $(LONG_RUN_OUT)/loop30 \
+	    --config config/sim_mono_imu.yaml --mode mono --out $(LONG_RUN_OUT)/run $(LONG_RUN_ARGS)
+
 # The shipped loop-closure vocabulary, models/vocabulary_superpoint_supervins.bin, from the
 # shipped SuperPoint weights (scripts/train_vocabulary.sh; docs/benchmarks.md, "Loop closure").
 .PHONY: vocabulary

@@ -4,6 +4,9 @@ files at 200 Hz for `supervins sim --trajectory`:
 
   circle: two laps of a circle (radius 1.6 m, one lap per 20.5 s, 0.49 m/s), the camera looking
           outward at the walls: every place is seen again from the same viewpoint a lap later.
+  lap:    the same circle with the vertical oscillation locked to the lap (4 per lap), so that
+          the motion repeats exactly every 20.5 s: the source of the long looping sequence
+          (bench/loop/tile_laps.py, docs/benchmarks.md "A 30-minute looping run").
   line:   a straight flight at 0.5 m/s along the camera's horizontal viewing direction: no place
           is ever seen again.
 
@@ -13,6 +16,7 @@ line, lateral and yaw) oscillation so that the IMU is excited.
 
     /usr/bin/python3 bench/loop/loop_trajectories.py circle circle.tum 31
     /usr/bin/python3 bench/loop/loop_trajectories.py line line.tum 14
+    /usr/bin/python3 bench/loop/loop_trajectories.py lap lap.tum 22
 """
 import sys
 
@@ -57,7 +61,7 @@ def yaw(a):
 
 
 def main():
-    if len(sys.argv) != 4 or sys.argv[1] not in ("circle", "line"):
+    if len(sys.argv) != 4 or sys.argv[1] not in ("circle", "lap", "line"):
         sys.exit(__doc__)
     kind, out_path, duration = sys.argv[1], sys.argv[2], float(sys.argv[3])
     R0 = quat_to_matrix(*Q0)
@@ -70,9 +74,12 @@ def main():
     with open(out_path, "w") as out:
         for i in range(int(duration * 200) + 1):
             t = i / 200.0
-            if kind == "circle":
+            if kind in ("circle", "lap"):
                 angle = 2 * np.pi * t / period
-                p = np.array([radius * np.cos(angle), radius * np.sin(angle), 1.2 + 0.1 * np.sin(1.1 * t)])
+                # lap: 4 vertical periods per lap (1.23 rad/s, close to circle's 1.1) so that
+                # position, velocity and acceleration all repeat after exactly one lap
+                bob = 0.1 * (np.sin(1.1 * t) if kind == "circle" else np.sin(4 * angle))
+                p = np.array([radius * np.cos(angle), radius * np.sin(angle), 1.2 + bob])
                 R = yaw(angle - view_azimuth) @ R0  # the camera looks along the radius, outward
             else:
                 p = (np.array([0, 0, 1.2]) + forward * 0.5 * t + lateral * 0.25 * np.sin(0.9 * t) +

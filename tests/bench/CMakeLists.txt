@@ -17,3 +17,10 @@ if(EXISTS /usr/bin/python3)
            COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/bench/test_suite_html.py --chromium)
   set_tests_properties(bench_suite_html_chromium PROPERTIES LABELS "bench;report" TIMEOUT 240 SKIP_RETURN_CODE 77)
 endif()
+# test_tile_laps.py: bench/loop/tile_laps.py (the 30-minute looping sequence of the long-run
+# benchmark) on a hand-made 1.2 s folder: length, timestamps, hard links, repeated IMU and
+# ground truth, and the refusals (a motion that does not repeat, a source shorter than a lap).
+if(EXISTS /usr/bin/python3)
+  add_test(NAME bench_tile_laps COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/bench/loop/test_tile_laps.py)
+  set_tests_properties(bench_tile_laps PROPERTIES LABELS "bench;loop" TIMEOUT 60)
+endif()
