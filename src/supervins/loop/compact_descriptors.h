@@ -1,11 +1,12 @@
 #pragma once
 // The descriptors a loop keyframe keeps for as long as the run lasts, stored compactly.
 //
-// Why: a keyframe holds up to 600 SuperPoint descriptors of 256 floats, 600 KB; the pose graph
-// keeps ~2 keyframes per second of flight, so over a 30-minute run float descriptors alone
-// would be ~2 GB. As int8 with one float scale per descriptor (quantized_descriptor.h, the
-// vocabulary's own quantisation) they take a quarter of that, and the words a descriptor falls
-// into do not change (the vocabulary quantises its input the same way). Float storage stays
+// Why: a keyframe holds up to 600 descriptors of the loop extractor (the shipped SuperPoint's
+// are 128 floats: 307 KB); the pose graph keeps ~2 keyframes per second of flight, so over a
+// 30-minute run float descriptors alone would be ~1.2 GB. As int8 with one float scale per
+// descriptor (quantized_descriptor.h, the vocabulary's own quantisation) they take a quarter of
+// that, and the words a descriptor falls into do not change (the vocabulary quantises its input
+// the same way). Float storage stays
 // selectable (`--loop-descriptors float`), the reference the int8 recall is measured against
 // (docs/benchmarks.md, "Bounded memory over long runs").
 
