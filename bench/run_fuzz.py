@@ -22,6 +22,7 @@ import struct
 import subprocess
 import sys
 import time
+import zlib
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SHARED = os.path.join(os.path.dirname(REPO), "shared")
@@ -45,6 +46,21 @@ def tiny_safetensors():
                          "b": {"dtype": "I64", "shape": [1], "data_offsets": [16, 24]}}).encode()
     header += b" " * ((8 - len(header) % 8) % 8)
     return struct.pack("<Q", len(header)) + header + struct.pack("<4f", 1, 2, 3, 4) + struct.pack("<q", 7)
+
+
+def tiny_map_v2():
+    """A valid version-2 map (loop/map_file.cpp): one keyframe of two 4-d int8 descriptors."""
+    n, dim = 2, 4
+    identity = struct.pack("<12d", 1, 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0)
+    name = b"synthetic"
+    body = struct.pack("<I", 2) + struct.pack("<I", len(name)) + name + struct.pack("<iIiQ", dim, 0, 2, 1)
+    body += struct.pack("<q", 1_000_000_000) + identity + struct.pack("<iiI", 752, 480, n)
+    body += struct.pack("<4f", 10, 20, 30, 40) + struct.pack("<4d", 0.1, 0.2, 0.3, 0.4)
+    body += struct.pack("<B", 1) + struct.pack("<8b", 127, -3, 5, 0, -127, 1, 2, 3) + struct.pack("<2f", 0.01, 0.02)
+    body += struct.pack("<6f", 0, 0, 1, 0, 0, 2)
+    body += struct.pack("<II", 0, 0) + struct.pack("<I", 0) + struct.pack("<2I", 0, 0)
+    body += identity + struct.pack("<3d", 0, 0, 0) + struct.pack("<d", 0.0) + struct.pack("<Q", 0)
+    return b"SVINSMAP" + body + struct.pack("<I", zlib.crc32(body))
 
 
 def seeds(max_len):
@@ -84,7 +100,8 @@ def seeds(max_len):
             out["fuzz_yaml_configs"].append((3, text))
     # Binary files.
     out["fuzz_binary_files"] += [(0, tiny_safetensors()), (1, b"SVINSVOC\x01\x00\x00\x00"),
-                                 (2, b"supervins-vocabulary 1\n"), (3, b"SVINSMAP\x01\x00\x00\x00")]
+                                 (2, b"supervins-vocabulary 1\n"), (3, b"SVINSMAP\x01\x00\x00\x00"),
+                                 (3, tiny_map_v2())]
     return out
 
 
