@@ -13,7 +13,7 @@ add_custom_target(supervins_build_info
   VERBATIM)
 
 supervins_module(common
-  SOURCES time.cpp text_file.cpp error.cpp yaml_file.cpp bounds.cpp retain_freed_memory.cpp machine_info.cpp
+  SOURCES time.cpp option_table.cpp text_file.cpp error.cpp yaml_file.cpp bounds.cpp retain_freed_memory.cpp machine_info.cpp
           ${SUPERVINS_BUILD_INFO_CPP}
   DEPS Eigen3::Eigen spdlog::spdlog fmt::fmt yaml-cpp)
 add_dependencies(supervins_common supervins_build_info)
