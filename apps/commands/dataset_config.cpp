@@ -17,7 +17,7 @@ VinsConfig readDatasetVinsConfig(const DatasetSource& dataset, const std::string
   }
   VinsConfig config = readVinsConfig(config_path, options);
   for (const auto& line : config.provenance) spdlog::debug("{}", line);
-  for (const auto& key : config.unknown_keys) spdlog::warn("{}: key '{}' is not used (a typo?)", config_path, key);
+  for (const auto& warning : config.warnings) spdlog::warn("{}", warning);
   return config;
 }
 

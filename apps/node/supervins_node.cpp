@@ -170,8 +170,7 @@ class SupervinsNode {
  public:
   SupervinsNode(ros::NodeHandle& nh, ros::NodeHandle& private_nh)
       : settings_(readSettings(private_nh)), config_(readNodeConfig(settings_)) {
-    for (const auto& key : config_.unknown_keys)
-      ROS_WARN("%s: key '%s' is not used (a typo?)", settings_.config.c_str(), key.c_str());
+    for (const auto& warning : config_.warnings) ROS_WARN("%s", warning.c_str());
     ros::NodeHandle vins(nh, "vins_estimator");
     ros::NodeHandle loop(nh, "loop_fusion");
     odometry_pub_ = vins.advertise<nav_msgs::Odometry>("odometry", 100);

@@ -1,12 +1,15 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <regex>
 #include <string>
 #include <vector>
 
 #include "supervins/common/error.h"
 #include "supervins/config/vins_config.h"
+#include "supervins/estimator/estimator_options.h"
 #include "support/test_support.h"
 
 namespace supervins {
@@ -305,15 +308,15 @@ TEST(VinsConfig, ImplausibleValuesNameTheKeyAndTheBound) {
       {"F_threshold", "1e6", "[0, 100]"},
       {"freq", "1e6", "[1, 1000] Hz"},
       {"freq", "0.5", "[1, 1000] Hz"},
-      {"acc_n", "1e3", "at most 10"},
-      {"gyr_n", "0", "at most 1"},
-      {"acc_w", "1e3", "at most 1"},
-      {"gyr_w", "5", "at most 0.1"},
+      {"acc_n", "1e3", "(0, 10]"},
+      {"gyr_n", "0", "(0, 1]"},
+      {"acc_w", "1e3", "(0, 1]"},
+      {"gyr_w", "5", "(0, 0.1]"},
       {"max_num_iterations", "1000000", "[1, 1000]"},
-      {"max_solver_time", "1e9", "at most 1000"},
+      {"max_solver_time", "1e9", "(0, 1000]"},
       {"keyframe_parallax", "1e9", "[0, 1000]"},
       {"solver_threads", "100000", "[1, 256]"},
-      {"window_size", "1000", "between 4 and 100"},
+      {"window_size", "1000", "[4, 100]"},
       {"klt_window", "1001", "[3, 101]"},
       {"flow_back_max_error", "1e9", "(0, 100]"},
       {"stereo_epipolar_threshold", "1e9", "[0, 100]"},
@@ -497,6 +500,114 @@ TEST(VinsConfig, TheShippedExtrinsicsMatchTheEurocSensorFiles) {
     EXPECT_EQ(c.cameras[static_cast<std::size_t>(i)].intrinsics, sensor.intrinsics);
     EXPECT_EQ(c.cameras[static_cast<std::size_t>(i)].distortion, sensor.distortion);
   }
+}
+
+TEST(VinsConfig, EstimatorTunablesAreReachableUnderTheirNamespace) {
+  std::string text = kStereoConfig;
+  text = with(text, "estimator.init.min_parallax_px", "25");
+  text = with(text, "estimator.init.sfm_ba_seconds", "0.5");
+  text = with(text, "estimator.failure.max_seconds_without_tracks", "0.5");
+  text = with(text, "estimator.failure.max_dead_reckoning_s", "2");
+  text = with(text, "estimator.huber_scale", "2");
+  text = with(text, "estimator.feature_sigma_px", "1");
+  text = with(text, "estimator.focal_length", "500");
+  const VinsConfig c = readVinsConfig(writeConfig("estimator_keys", text));
+  EXPECT_EQ(c.estimator.init.min_parallax_px, 25.0);
+  EXPECT_EQ(c.estimator.init.sfm_ba_seconds, 0.5);
+  EXPECT_EQ(c.estimator.failure.max_seconds_without_tracks, 0.5);
+  EXPECT_EQ(c.estimator.failure.max_dead_reckoning_s, 2.0);
+  EXPECT_EQ(c.estimator.huber_scale, 2.0);
+  EXPECT_EQ(c.estimator.feature_sigma_px, 1.0);
+  EXPECT_EQ(c.estimator.focal_length, 500.0);
+  EXPECT_EQ(c.frontend.virtual_focal_px, 500.0);  // one virtual camera for both
+  EXPECT_TRUE(c.unknown_keys.empty());
+  // --deterministic still lifts the budgets the file set.
+  EXPECT_GE(c.estimator.withoutTimeBudgets().init.sfm_ba_seconds, 100.0);
+}
+
+// A value for `v` (a row's default as printed) that its bounds admit and that differs from it.
+std::string anotherValue(const OptionValue& v, const std::string& type, const Bounds& bounds) {
+  if (type == "flag") return v.value == "1" ? "0" : "1";
+  if (type.find('|') != std::string::npos) {
+    std::string rest = type + "|";
+    for (std::size_t at = rest.find('|'); at != std::string::npos; rest = rest.substr(at + 1), at = rest.find('|'))
+      if (rest.substr(0, at) != v.value && rest.substr(0, at) != "2") return rest.substr(0, at);  // 2: refused mode
+    return {};
+  }
+  if (type != "int" && type != "double") return {};
+  const double d = std::stod(v.value);
+  for (const double candidate : {d * 1.5, d * 0.5, d + 1.0, d - 1.0, d + 0.1, d - 0.1}) {
+    const double x = type == "int" ? std::round(candidate) : candidate;
+    if (x != d && bounds.contains(x)) return formatOptionNumber(x);
+  }
+  return {};
+}
+
+TEST(VinsConfig, EveryKeyOfTheTablesIsReadFromTheFile) {
+  // Each row of the estimator's, the front end's and the learned tracker's tables, set in the
+  // file to another admissible value: the effective configuration shows that value, from `file`.
+  struct Row {
+    std::string key, type;
+    Bounds bounds;
+  };
+  std::vector<Row> rows;
+  for (const auto& r : estimatorOptionTable().rows()) rows.push_back({r.key, r.type, r.bounds});
+  for (const auto& r : frontendOptionTable().rows()) rows.push_back({r.key, r.type, r.bounds});
+  const std::vector<OptionValue> defaults = effectiveVinsOptions(readVinsConfig(writeConfig("rows", kStereoConfig)));
+  const auto find = [](const std::vector<OptionValue>& values, const std::string& key) {
+    return std::find_if(values.begin(), values.end(), [&](const OptionValue& v) { return v.key == key; });
+  };
+  std::size_t tried = 0;
+  for (const Row& row : rows) {
+    SCOPED_TRACE(row.key);
+    const auto current = find(defaults, row.key);
+    ASSERT_NE(current, defaults.end()) << "not in the effective configuration";
+    const std::string value = anotherValue(*current, row.type, row.bounds);
+    if (value.empty()) continue;  // strings and paths
+    const VinsConfig c = readVinsConfig(writeConfig("rows", with(kStereoConfig, row.key, value)));
+    const std::vector<OptionValue> values = effectiveVinsOptions(c);
+    const auto set = find(values, row.key);
+    ASSERT_NE(set, values.end());
+    EXPECT_EQ(set->value, value);
+    EXPECT_EQ(set->source, "file");
+    ++tried;
+  }
+  EXPECT_GE(tried, 70u);
+}
+
+TEST(VinsConfig, AnUnknownKeyIsReportedWithTheClosestKnownKey) {
+  std::string text = kStereoConfig;
+  text = with(text, "max_cnnt", "100");
+  text = with(text, "estimator.init.min_paralax_px", "25");
+  text = with(text, "something_else_entirely", "1");
+  const VinsConfig c = readVinsConfig(writeConfig("unknown_keys", text));
+  EXPECT_EQ(c.unknown_keys,
+            (std::vector<std::string>{"max_cnnt", "estimator.init.min_paralax_px", "something_else_entirely"}));
+  const auto warned = [&c](const std::string& what) {
+    return std::any_of(c.warnings.begin(), c.warnings.end(),
+                       [&](const std::string& w) { return w.find(what) != std::string::npos; });
+  };
+  EXPECT_TRUE(warned("key 'max_cnnt' is not used; did you mean 'max_cnt'?"));
+  EXPECT_TRUE(warned("did you mean 'estimator.init.min_parallax_px'?"));
+  EXPECT_TRUE(warned("key 'something_else_entirely' is not used (a typo?)"));
+  // The VINS-Fusion switches that mean nothing here say so.
+  EXPECT_TRUE(warned("'show_track' is accepted and ignored"));
+  EXPECT_TRUE(warned("'multiple_thread' is accepted and ignored"));
+}
+
+TEST(VinsConfig, ABadEstimatorValueNamesTheKeyAndTheBound) {
+  const std::vector<std::array<std::string, 3>> cases = {
+      {"estimator.failure.max_speed", "-1", "must be positive"},
+      {"estimator.init.min_correspondences", "3", "at least 8"},
+      {"estimator.min_track_length", "1", "at least 2"},
+      {"estimator.init.max_ba_seconds", ".inf", "not finite"},
+      {"estimator.keyframe_max_new_ratio", "-0.5", "at least 0"},
+  };
+  for (const auto& [key, value, bound] : cases)
+    EXPECT_TRUE(errorNamesBound(with(kStereoConfig, key, value), key, bound, "bad_estimator")) << key;
+  // Two keys together: min_depth must stay below max_depth.
+  EXPECT_TRUE(errorNames(with(with(kStereoConfig, "estimator.min_depth", "20"), "estimator.max_depth", "10"),
+                         "estimator.max_depth", "depth_order"));
 }
 
 }  // namespace

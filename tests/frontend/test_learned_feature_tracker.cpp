@@ -594,7 +594,7 @@ TEST(LearnedTrackerConfig, ChoiceKeysReadTheirValuesAndNameTheChoicesOnError) {
                   "learned_ransac_model: fundamental\nlearned_stereo_matcher: lightglue\n"
                   "learned_temporal_matcher: klt\nlearned_ransac_method: magsac\nsuperpoint_subpixel: corner\n"
                   "superpoint_subpixel_window: 7\n");
-  const LearnedTrackerConfig ok = readLearnedTrackerConfig(YamlFile(dir / "ok.yaml"), dir);
+  const LearnedTrackerConfig ok = readLearnedTrackerConfig(YamlFile(dir / "ok.yaml"));
   EXPECT_EQ(ok.ransac_model, LearnedRansacModel::kFundamental);
   EXPECT_EQ(ok.stereo_matcher, LearnedStereoMatcher::kLightGlue);
   EXPECT_EQ(ok.temporal_matcher, LearnedTemporalMatcher::kKlt);
@@ -605,7 +605,7 @@ TEST(LearnedTrackerConfig, ChoiceKeysReadTheirValuesAndNameTheChoicesOnError) {
   const auto expectRefused = [&](const std::string& text, const std::string& key, const std::string& choices) {
     test::writeText(dir / "bad.yaml", text);
     try {
-      readLearnedTrackerConfig(YamlFile(dir / "bad.yaml"), dir);
+      readLearnedTrackerConfig(YamlFile(dir / "bad.yaml"));
       FAIL() << text << " was accepted";
     } catch (const ConfigError& e) {
       const std::string what = e.what();
@@ -621,7 +621,7 @@ TEST(LearnedTrackerConfig, ChoiceKeysReadTheirValuesAndNameTheChoicesOnError) {
   expectRefused("learned_ransac_method: lmeds\n", "learned_ransac_method", "must be ransac or magsac, found 'lmeds'");
   expectRefused("superpoint_subpixel: softargmax\n", "superpoint_subpixel",
                 "must be none, quadratic or corner, found 'softargmax'");
-  expectRefused("superpoint_subpixel_window: 4\n", "superpoint_subpixel_window", "must be odd and in [3, 15], found 4");
+  expectRefused("superpoint_subpixel_window: 4\n", "superpoint_subpixel_window", "must be odd and within [3, 15] px, found 4");
   expectRefused("superpoint_subpixel_window: 17\n", "superpoint_subpixel_window", "found 17");
 }
 

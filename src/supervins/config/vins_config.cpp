@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <map>
 #include <set>
+#include <vector>
 
 #include <fmt/format.h>
 
@@ -11,8 +13,10 @@
 #include "supervins/common/error.h"
 #include "supervins/common/yaml_file.h"
 #include "supervins/config/vins_camera_calib.h"
+#include "supervins/estimator/estimator_options.h"
 #include "supervins/imu/imu_noise.h"
 #include "supervins/io/camera_calibration_check.h"
+#include "supervins/io/euroc_sensor_yaml.h"
 
 namespace supervins {
 
@@ -41,95 +45,65 @@ const std::set<std::string>& ignoredVinsKeys() {
   return keys;
 }
 
-const std::set<std::string>& readKeys() {
-  static const std::set<std::string> keys = {"imu",
-                                             "num_of_cam",
-                                             "cam0_calib",
-                                             "cam1_calib",
-                                             "image_width",
-                                             "image_height",
-                                             "body_T_cam0",
-                                             "body_T_cam1",
-                                             "acc_n",
-                                             "gyr_n",
-                                             "acc_w",
-                                             "gyr_w",
-                                             "g_norm",
-                                             "max_cnt",
-                                             "min_dist",
-                                             "F_threshold",
-                                             "flow_back",
-                                             "keyframe_parallax",
-                                             "max_solver_time",
-                                             "max_num_iterations",
-                                             "estimate_extrinsic",
-                                             "estimate_td",
-                                             "td",
-                                             "freq",
-                                             "show_track",
-                                             "multiple_thread",
-                                             "matche_score_threshold",
-                                             "ransacReprojThreshold",
-                                             "extractor_weight_path",
-                                             "matcher_weight_path",
-                                             "window_size",
-                                             "solver_threads",
-                                             "klt_window",
-                                             "klt_levels",
-                                             "flow_back_max_error",
-                                             "shi_tomasi_quality",
-                                             "stereo_epipolar_threshold",
-                                             "equalize",
-                                             "acc_max",
-                                             "gyr_max",
-                                             "imu_max_gap_periods",
-                                             "imu_max_bridged_gap",
-                                             "imu_topic",
-                                             "image0_topic",
-                                             "image1_topic"};
+// Keys the reader handles itself, beside the tables: they depend on more than the file (the run
+// command's --mono / --stereo, a dataset's calibration).
+const std::vector<std::string>& calibrationKeys() {
+  static const std::vector<std::string> keys = {"imu",         "num_of_cam",   "cam0_calib",  "cam1_calib",
+                                                "image_width", "image_height", "body_T_cam0", "body_T_cam1"};
   return keys;
 }
 
-// VINS writes switches as 0/1; YAML spellings true/false are accepted too.
-bool readFlag(const YamlFile& yaml, const std::string& key) {
-  const std::string text = yaml.getString(key);
-  if (text == "1" || text == "true" || text == "True") return true;
-  if (text == "0" || text == "false" || text == "False") return false;
-  yaml.fail(key, fmt::format("expected 0 or 1, found '{}'", text));
+// Keys VINS-Fusion gives a meaning this system does not have: read, checked, then ignored with a
+// warning saying why.
+const std::map<std::string, std::string>& ignoredWithWarning() {
+  static const std::map<std::string, std::string> keys = {
+      {"show_track", "there is no viewer (`supervins run --report` draws the tracks)"},
+      {"multiple_thread", "the run command decides: front end and estimator in two threads, one with --deterministic"}};
+  return keys;
 }
 
-bool readFlag(const YamlFile& yaml, const std::string& key, bool fallback) {
-  return yaml.has(key) ? readFlag(yaml, key) : fallback;
+#define SV_FIELD(member) [](auto& c) -> auto& { return c.member; }
+
+OptionTable<VinsTopics> makeTopicsTable() {
+  OptionTable<VinsTopics> t;
+  t.text("imu_topic", SV_FIELD(imu), "IMU topic of a bag / the node");
+  t.text("image0_topic", SV_FIELD(image0), "cam0 image topic");
+  t.text("image1_topic", SV_FIELD(image1), "cam1 image topic");
+  return t;
 }
 
-Eigen::Isometry3d readExtrinsics(const YamlFile& yaml, const std::string& key) {
-  const Eigen::Matrix4d m = yaml.getMatrix(key, 4, 4);
-  const Eigen::Matrix3d R = m.topLeftCorner<3, 3>();
-  // 1e-3 admits rotations printed with 6-7 significant digits, as config files have them.
-  if ((R.transpose() * R - Eigen::Matrix3d::Identity()).norm() > 1e-3 || R.determinant() < 0.0)
-    yaml.fail(key, "the rotation block is not a rotation matrix");
-  if ((m.row(3) - Eigen::RowVector4d(0, 0, 0, 1)).cwiseAbs().maxCoeff() > 1e-9)
-    yaml.fail(key, "the last row must be [0, 0, 0, 1]");
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.linear() = Eigen::Quaterniond(R).normalized().toRotationMatrix();
-  T.translation() = m.topRightCorner<3, 1>();
-  return T;
+const OptionTable<VinsTopics>& topicsTable() {
+  static const OptionTable<VinsTopics> table = makeTopicsTable();
+  return table;
 }
 
-std::filesystem::path resolve(const std::filesystem::path& config_dir, const std::string& value) {
-  const std::filesystem::path p(value);
-  return p.is_absolute() ? p : config_dir / p;
+OptionTable<VinsConfig> makeVinsTable() {
+  OptionTable<VinsConfig> t;
+  t.include(estimatorOptionTable(), SV_FIELD(estimator));
+  t.include(frontendOptionTable(), SV_FIELD(frontend));
+  // 0 (every frame) or a rate a camera can have.
+  t.number("freq", SV_FIELD(freq), Bounds::closed(kMinCameraRateHz, kMaxCameraRateHz).orZero(), "Hz",
+           "frames per second sent to the estimator (0: every frame)");
+  t.flag("show_track", SV_FIELD(show_track), "VINS' track viewer: accepted and ignored");
+  t.flag("multiple_thread", SV_FIELD(multiple_thread), "VINS' threaded pipeline: accepted and ignored");
+  t.include(topicsTable(), SV_FIELD(topics));
+  return t;
+}
+
+#undef SV_FIELD
+
+const OptionTable<VinsConfig>& vinsTable() {
+  static const OptionTable<VinsConfig> table = makeVinsTable();
+  return table;
 }
 
 void readCamera(const YamlFile& yaml, int index, const VinsConfigOptions& options, VinsConfig& out) {
   const std::string calib_key = fmt::format("cam{}_calib", index);
   const std::string extrinsics_key = fmt::format("body_T_cam{}", index);
   const std::optional<CameraCalibration>& from_dataset = index == 0 ? options.dataset.cam0 : options.dataset.cam1;
-  const std::filesystem::path dir = std::filesystem::path(yaml.path()).parent_path();
-
   CameraCalibration camera;
   if (yaml.has(calib_key)) {
-    const std::filesystem::path file = resolve(dir, yaml.getString(calib_key));
+    const std::filesystem::path file = resolveConfigPath(yaml, yaml.getString(calib_key));
     std::error_code ec;
     if (!std::filesystem::is_regular_file(file, ec))
       yaml.fail(calib_key, fmt::format("calibration file '{}' does not exist", file.string()));
@@ -145,7 +119,8 @@ void readCamera(const YamlFile& yaml, int index, const VinsConfigOptions& option
   }
 
   if (yaml.has(extrinsics_key)) {
-    camera.T_B_S = readExtrinsics(yaml, extrinsics_key);
+    camera.T_B_S = readRigidTransform(yaml, extrinsics_key);
+    out.key_sources[extrinsics_key] = "file";
     out.provenance.push_back(fmt::format("cam{} extrinsics: {} {}", index, yaml.path(), extrinsics_key));
   } else if (from_dataset) {
     // The estimator's body is the IMU; EuRoC's T_BS is relative to the rig's body frame, which
@@ -153,6 +128,7 @@ void readCamera(const YamlFile& yaml, int index, const VinsConfigOptions& option
     const Eigen::Isometry3d T_body_imu =
         options.dataset.imu ? options.dataset.imu->T_B_S : Eigen::Isometry3d::Identity();
     camera.T_B_S = T_body_imu.inverse() * from_dataset->T_B_S;
+    out.key_sources[extrinsics_key] = fmt::format("{} cam{}/sensor.yaml T_BS", options.dataset.source, index);
     out.provenance.push_back(
         fmt::format("cam{} extrinsics: {} cam{}/sensor.yaml T_BS", index, options.dataset.source, index));
   } else {
@@ -179,15 +155,13 @@ void readImuNoise(const YamlFile& yaml, const VinsConfigOptions& options, VinsCo
                                                       c.accelerometer_random_walk, c.gyroscope_random_walk, c.rate_hz);
     out.provenance.push_back(
         fmt::format("IMU noise: {} imu0/sensor.yaml densities at {} Hz", options.dataset.source, c.rate_hz));
+    for (const char* key : keys) out.key_sources[key] = options.dataset.source + " imu0/sensor.yaml";
     return;
   }
   // Either all four from the file or none: a half-specified noise model is a mistake.
+  // The values themselves are the table's rows (estimatorOptionTable).
   for (const char* key : keys)
     if (!yaml.has(key)) yaml.fail(key, "missing");
-  out.estimator.imu_noise.acc_n = yaml.getDouble("acc_n");
-  out.estimator.imu_noise.gyr_n = yaml.getDouble("gyr_n");
-  out.estimator.imu_noise.acc_w = yaml.getDouble("acc_w");
-  out.estimator.imu_noise.gyr_w = yaml.getDouble("gyr_w");
   out.provenance.push_back(fmt::format("IMU noise: {} acc_n gyr_n acc_w gyr_w", yaml.path()));
 }
 
@@ -195,9 +169,7 @@ void readImuNoise(const YamlFile& yaml, const VinsConfigOptions& options, VinsCo
 
 VinsTopics readVinsTopics(const YamlFile& yaml) {
   VinsTopics topics;
-  topics.imu = yaml.getString("imu_topic", topics.imu);
-  topics.image0 = yaml.getString("image0_topic", topics.image0);
-  topics.image1 = yaml.getString("image1_topic", topics.image1);
+  topicsTable().read(yaml, topics);
   if (topics.imu.empty()) yaml.fail("imu_topic", "must not be empty");
   if (topics.image0.empty()) yaml.fail("image0_topic", "must not be empty");
   if (topics.image1.empty()) yaml.fail("image1_topic", "must not be empty");
@@ -210,24 +182,7 @@ VinsTopics readVinsTopics(const std::filesystem::path& path) {
 
 FrontendConfig readFrontendConfig(const YamlFile& yaml) {
   FrontendConfig f;
-  f.max_cnt = yaml.getInt("max_cnt");
-  f.min_dist = yaml.getDouble("min_dist");
-  f.f_threshold = yaml.getDouble("F_threshold");
-  f.flow_back = readFlag(yaml, "flow_back");
-  f.equalize = readFlag(yaml, "equalize", f.equalize);
-  f.klt_window = yaml.getInt("klt_window", f.klt_window);
-  f.klt_levels = yaml.getInt("klt_levels", f.klt_levels);
-  f.flow_back_max_error_px = yaml.getDouble("flow_back_max_error", f.flow_back_max_error_px);
-  f.shi_tomasi_quality = yaml.getDouble("shi_tomasi_quality", f.shi_tomasi_quality);
-  f.stereo_epipolar_threshold_px = yaml.getDouble("stereo_epipolar_threshold", f.stereo_epipolar_threshold_px);
-  f.match_score_threshold = yaml.getDouble("matche_score_threshold", f.match_score_threshold);
-  f.ransac_reproj_threshold = yaml.getDouble("ransacReprojThreshold", f.ransac_reproj_threshold);
-  const std::filesystem::path dir = std::filesystem::path(yaml.path()).parent_path();
-  if (yaml.has("extractor_weight_path"))
-    f.extractor_weight_path = resolve(dir, yaml.getString("extractor_weight_path")).string();
-  if (yaml.has("matcher_weight_path"))
-    f.matcher_weight_path = resolve(dir, yaml.getString("matcher_weight_path")).string();
-  f.learned = readLearnedTrackerConfig(yaml, dir, f.learned);
+  frontendOptionTable().read(yaml, f);
   return f;
 }
 
@@ -241,64 +196,85 @@ VinsConfig readVinsConfig(const std::filesystem::path& path, const VinsConfigOpt
   const int imu = yaml.getInt("imu");
   if (imu != 0 && imu != 1) yaml.fail("imu", fmt::format("must be 0 or 1, found {}", imu));
   e.use_imu = imu == 1;
+  out.key_sources["imu"] = "file";
   e.num_cameras = yaml.getInt("num_of_cam");
   if (e.num_cameras != 1 && e.num_cameras != 2)
     yaml.fail("num_of_cam", fmt::format("must be 1 or 2, found {}", e.num_cameras));
-  if (options.num_cameras) e.num_cameras = *options.num_cameras;
+  out.key_sources["num_of_cam"] = "file";
+  if (options.num_cameras && *options.num_cameras != e.num_cameras) {
+    e.num_cameras = *options.num_cameras;
+    out.key_sources["num_of_cam"] = e.num_cameras == 1 ? "--mono" : "--stereo";
+  }
   for (int i = 0; i < e.num_cameras; ++i) readCamera(yaml, i, options, out);
 
   if (e.use_imu) {
     readImuNoise(yaml, options, out);
-    e.g_norm = yaml.getDouble("g_norm");
-  } else {
-    e.g_norm = yaml.getDouble("g_norm", e.g_norm);
+    if (!yaml.has("g_norm")) yaml.fail("g_norm", "missing");
   }
-
-  f = readFrontendConfig(yaml);
-
-  e.keyframe_parallax = yaml.getDouble("keyframe_parallax");
-  e.max_solver_time = yaml.getDouble("max_solver_time");
-  e.max_num_iterations = yaml.getInt("max_num_iterations");
-  const int extrinsic_mode = yaml.getInt("estimate_extrinsic");
-  if (extrinsic_mode < 0 || extrinsic_mode > 2)
-    yaml.fail("estimate_extrinsic", fmt::format("must be 0, 1 or 2, found {}", extrinsic_mode));
-  e.estimate_extrinsic = static_cast<ExtrinsicMode>(extrinsic_mode);
-  e.estimate_td = readFlag(yaml, "estimate_td");
-  e.td = yaml.getDouble("td");
-  e.window_size = yaml.getInt("window_size", e.window_size);
-  e.solver_threads = yaml.getInt("solver_threads", e.solver_threads);
-  // IMU fault handling (EstimatorImuFaultConfig): sensor range [m/s^2, rad/s] and gap policy [s].
-  e.imu_faults.accel_range = yaml.getDouble("acc_max", e.imu_faults.accel_range);
-  e.imu_faults.gyro_range = yaml.getDouble("gyr_max", e.imu_faults.gyro_range);
-  e.imu_faults.max_gap_periods = yaml.getDouble("imu_max_gap_periods", e.imu_faults.max_gap_periods);
-  e.imu_faults.max_bridged_gap_s = yaml.getDouble("imu_max_bridged_gap", e.imu_faults.max_bridged_gap_s);
+  // A mask radius beyond the image's longer side keeps one feature per image (and a huge one
+  // costs seconds a frame): a typing error, or a value meant for another camera. Checked before
+  // the table's own bound (the largest image there is), which would name the looser bound.
+  if (yaml.has("min_dist")) {
+    const double min_dist = yaml.getDouble("min_dist");
+    for (const CameraCalibration& camera : out.cameras) {
+      const int side = std::max(camera.width, camera.height);
+      if (!(min_dist <= side))
+        yaml.fail("min_dist", fmt::format("must be at most the image's longer side, {} px, found {}", side, min_dist));
+    }
+  }
+  // Every other key: the tables (estimator, front end, learned tracker, the rows above).
+  for (const auto& [key, source] : vinsTable().read(yaml, out)) out.key_sources[key] = source;
   // One virtual focal length for the front end's thresholds and the estimator's pixel units.
   f.virtual_focal_px = e.focal_length;
+  if (out.topics.imu.empty()) yaml.fail("imu_topic", "must not be empty");
+  if (out.topics.image0.empty()) yaml.fail("image0_topic", "must not be empty");
+  if (out.topics.image1.empty()) yaml.fail("image1_topic", "must not be empty");
 
-  out.freq = yaml.getDouble("freq", 0.0);
-  // 0 (every frame) or a rate a camera can have.
-  if (!(out.freq == 0.0 || within(out.freq, kMinCameraRateHz, kMaxCameraRateHz)))
-    yaml.fail("freq", fmt::format("must be 0 (every frame) or within [{}, {}] Hz, found {}", kMinCameraRateHz,
-                                  kMaxCameraRateHz, out.freq));
-  // A mask radius beyond the image's longer side keeps one feature per image (and a huge one
-  // costs seconds a frame): a typing error, or a value meant for another camera.
-  for (const CameraCalibration& camera : out.cameras) {
-    const int side = std::max(camera.width, camera.height);
-    if (!(f.min_dist <= side))
-      yaml.fail("min_dist", fmt::format("must be at most the image's longer side, {} px, found {}", side, f.min_dist));
-  }
-  out.show_track = readFlag(yaml, "show_track", false);
-  out.multiple_thread = readFlag(yaml, "multiple_thread", true);
-  out.topics = readVinsTopics(yaml);
-
+  const std::vector<std::string> known = knownVinsKeys();
   for (const auto& entry : yaml.root()) {
     const std::string key = entry.first.as<std::string>();
-    if (readKeys().count(key) == 0 && ignoredVinsKeys().count(key) == 0 && learnedTrackerConfigKeys().count(key) == 0)
-      out.unknown_keys.push_back(key);
+    if (const auto ignored = ignoredWithWarning().find(key); ignored != ignoredWithWarning().end()) {
+      out.warnings.push_back(fmt::format("{}: '{}' is accepted and ignored: {}", yaml.path(), key, ignored->second));
+      continue;
+    }
+    if (std::find(known.begin(), known.end(), key) != known.end()) continue;
+    out.unknown_keys.push_back(key);
+    const std::string closest = closestKey(key, known);
+    out.warnings.push_back(closest.empty()
+                               ? fmt::format("{}: key '{}' is not used (a typo?)", yaml.path(), key)
+                               : fmt::format("{}: key '{}' is not used; did you mean '{}'?", yaml.path(), key, closest));
   }
 
   f.validate(yaml.path());
   e.validate(yaml.path());
+  return out;
+}
+
+std::vector<std::string> knownVinsKeys() {
+  std::vector<std::string> keys = calibrationKeys();
+  for (const std::string& key : vinsTable().keys()) keys.push_back(key);
+  for (const std::string& key : ignoredVinsKeys()) keys.push_back(key);
+  return keys;
+}
+
+std::vector<OptionValue> effectiveVinsOptions(const VinsConfig& config) {
+  const EstimatorConfig& e = config.estimator;
+  const auto source = [&config](const std::string& key) {
+    const auto it = config.key_sources.find(key);
+    return it == config.key_sources.end() ? std::string("default") : it->second;
+  };
+  std::vector<OptionValue> out;
+  out.push_back({"imu", e.use_imu ? "1" : "0", source("imu"), "", "0|1", "fuse the IMU"});
+  out.push_back({"num_of_cam", std::to_string(e.num_cameras), source("num_of_cam"), "", "1|2", "cameras in use"});
+  for (std::size_t i = 0; i < config.cameras.size(); ++i) {
+    const Eigen::Matrix4d m = e.T_body_cam[i].matrix();
+    std::string data;
+    for (int r = 0; r < 4; ++r)
+      for (int c = 0; c < 4; ++c) data += fmt::format("{}{}", r + c == 0 ? "" : ", ", m(r, c));
+    out.push_back({fmt::format("body_T_cam{}", i), "!!opencv-matrix {rows: 4, cols: 4, dt: d, data: [" + data + "]}",
+                   source(fmt::format("body_T_cam{}", i)), "", "", "camera-to-IMU extrinsics"});
+  }
+  for (OptionValue& v : vinsTable().values(config, config.key_sources)) out.push_back(std::move(v));
   return out;
 }
 

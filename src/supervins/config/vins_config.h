@@ -13,13 +13,23 @@
 //   keyframe_parallax, max_solver_time, max_num_iterations, estimate_extrinsic,
 //   estimate_td, td                      EstimatorConfig (required)
 //   freq                                 VinsConfig::freq (optional, 0 = every frame)
-//   show_track, multiple_thread          parsed and kept (optional)
+//   show_track, multiple_thread          accepted and ignored, with a warning (optional): no viewer
+//                                        here (`run --report` draws the tracks), and the run
+//                                        command decides the threads (--deterministic: one)
 //   imu_topic, image0_topic, image1_topic  ROS topics of a bag or the node (optional, EuRoC's names)
 //   equalize                             FrontendConfig::equalize (VINS-Mono's key, optional)
 //   matche_score_threshold, ransacReprojThreshold, extractor_weight_path, matcher_weight_path
 //                                        SuperVINS' learned front end (optional)
 //   ours (optional): window_size, solver_threads, klt_window, klt_levels, flow_back_max_error,
-//   shi_tomasi_quality, stereo_epipolar_threshold
+//   shi_tomasi_quality, stereo_epipolar_threshold, acc_max, gyr_max, imu_max_gap_periods,
+//   imu_max_bridged_gap, the learned tracker's keys (frontend/learned_tracker_config.h)
+//   estimator.*, estimator.init.*, estimator.failure.*   every other estimator tunable
+//                                        (estimator/estimator_options.cpp, docs/configuration.md)
+//
+// Every key but the calibration ones is a row of a declarative table (common/option_table.h:
+// estimatorOptionTable, frontendOptionTable, learnedTrackerOptionTable and the few rows here),
+// which reads, bounds and lists it (`supervins run --print-config`). A key nothing reads is
+// reported with the closest known key (VinsConfig::warnings).
 //
 // Calibration the file leaves out (no camX_calib, no body_T_camX, no IMU noise keys) comes from
 // the dataset's sensor.yaml files when the caller passes them; otherwise the missing key is an
@@ -40,10 +50,12 @@
 //   be inverted over the image).
 
 #include <filesystem>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "supervins/common/option_table.h"
 #include "supervins/estimator/estimator_config.h"
 #include "supervins/frontend/frontend_config.h"
 #include "supervins/io/euroc_sensor_yaml.h"
@@ -85,9 +97,10 @@ struct VinsConfig {
   /// `freq` [Hz]: at most this many frames per second go to the estimator (the front end
   /// tracks every image); 0 sends every frame.
   double freq = 0.0;
-  /// `show_track`: VINS draws the tracks; kept for tools, no viewer here.
+  /// `show_track`: VINS draws the tracks; accepted and ignored (a warning): no viewer here.
   bool show_track = false;
-  /// `multiple_thread`: VINS' switch for its threaded pipeline; kept, the run command decides.
+  /// `multiple_thread`: VINS' switch for its threaded pipeline; accepted and ignored (a
+  /// warning): the run command decides (two threads, one with --deterministic).
   bool multiple_thread = true;
   /// `imu_topic`, `image0_topic`, `image1_topic`.
   VinsTopics topics;
@@ -95,11 +108,26 @@ struct VinsConfig {
   std::vector<std::string> provenance;
   /// Keys in the file that nothing reads (possibly typos), for a warning.
   std::vector<std::string> unknown_keys;
+  /// What the reader has to say about the file: each unknown key with the closest known key,
+  /// keys accepted and ignored. For the run's log (spdlog::warn).
+  std::vector<std::string> warnings;
+  /// Where each key's value came from when not from its default: "file", "dataset ...",
+  /// "--mono" / "--stereo".
+  std::map<std::string, std::string> key_sources;
 };
+
+/// Every key in effect, in the tables' order, with its value and source (file, default or
+/// dataset): `supervins run --print-config`. Calibration (cameras, extrinsics) is listed by
+/// key with its provenance.
+std::vector<OptionValue> effectiveVinsOptions(const VinsConfig& config);
+
+/// Every key a VINS config file may have that this reader knows (read or deliberately ignored).
+std::vector<std::string> knownVinsKeys();
 
 /// The front-end keys of a config file alone (max_cnt, min_dist, F_threshold, flow_back required;
 /// the rest optional, weight paths resolved against the file's folder), for tools that run the
-/// front end without the estimator (`supervins features`). Not validated: call validate().
+/// front end without the estimator (`supervins features`). Each value is bounds-checked as it
+/// is read; call validate() after changing any.
 FrontendConfig readFrontendConfig(const YamlFile& yaml);
 
 /// The topic keys alone (a bag is opened before the rest of the config is read, since a

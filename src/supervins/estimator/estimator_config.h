@@ -2,6 +2,9 @@
 // Every setting of the sliding-window back end, with the VINS-Fusion config key it comes from
 // (where there is one) and its default. The config-file reader fills this struct; tests build
 // it directly. `validate()` rejects values the estimator cannot work with, naming the key.
+// Each tunable is one row of estimatorOptionTable() (estimator_options.cpp: key, bounds, unit,
+// meaning), under `estimator.`, `estimator.init.` or `estimator.failure.` where VINS-Fusion has
+// no name for it; a new field gets a row there to be settable from a config file.
 
 #include <array>
 #include <cmath>

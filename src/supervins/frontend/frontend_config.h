@@ -59,4 +59,10 @@ struct FrontendConfig {
   void validate(const std::string& source = "front end config") const;
 };
 
+/// The keys above (and the learned tracker's, learnedTrackerOptionTable()), one row each: what
+/// the config reader reads and validate() checks. max_cnt, min_dist, F_threshold and flow_back
+/// are required (VINS-Fusion's files have them); weight paths are resolved against the file's
+/// folder. `virtual_focal_px` is no key: the reader sets it from `estimator.focal_length`.
+const OptionTable<FrontendConfig>& frontendOptionTable();
+
 }  // namespace supervins

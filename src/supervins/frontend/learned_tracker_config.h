@@ -5,13 +5,13 @@
 // read from the same config file under the key written beside each field. Defaults are the
 // real-time setting measured in docs/benchmarks.md ("Learned front end (end to end)").
 
-#include <filesystem>
-#include <set>
 #include <string>
 
 namespace supervins {
 
 class YamlFile;
+template <typename Struct>
+class OptionTable;
 
 /// The two-view model of the matching enhancement's RANSAC.
 enum class LearnedRansacModel {
@@ -114,12 +114,12 @@ struct LearnedTrackerConfig {
   void validate(const std::string& source = "front end config") const;
 };
 
-/// The keys above, so that a config reader does not report them as unknown.
-const std::set<std::string>& learnedTrackerConfigKeys();
+/// The keys above, one row each (key, type, default, unit, bounds, meaning): what
+/// readLearnedTrackerConfig and validate() use, and what `supervins run --print-config` lists.
+const OptionTable<LearnedTrackerConfig>& learnedTrackerOptionTable();
 
 /// Reads the keys above from `yaml` (missing keys keep `defaults`); relative weight paths are
-/// resolved against `dir`. Throws ConfigError naming the file and key.
-LearnedTrackerConfig readLearnedTrackerConfig(const YamlFile& yaml, const std::filesystem::path& dir,
-                                              const LearnedTrackerConfig& defaults = {});
+/// resolved against the file's folder. Throws ConfigError naming the file and key.
+LearnedTrackerConfig readLearnedTrackerConfig(const YamlFile& yaml, const LearnedTrackerConfig& defaults = {});
 
 }  // namespace supervins

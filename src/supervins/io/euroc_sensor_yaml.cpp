@@ -14,19 +14,6 @@ namespace supervins {
 
 namespace {
 
-Eigen::Isometry3d readTransform(const YamlFile& yaml, const std::string& key) {
-  const Eigen::Matrix4d m = yaml.getMatrix(key, 4, 4);
-  const Eigen::Matrix3d R = m.topLeftCorner<3, 3>();
-  if ((R * R.transpose() - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() > 1e-3 || R.determinant() < 0.0)
-    yaml.fail(key, "the rotation block is not a rotation matrix");
-  if ((m.row(3) - Eigen::RowVector4d(0, 0, 0, 1)).cwiseAbs().maxCoeff() > 1e-9)
-    yaml.fail(key, "the last row must be [0, 0, 0, 1]");
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.linear() = Eigen::Quaterniond(R).normalized().toRotationMatrix();
-  T.translation() = m.topRightCorner<3, 1>();
-  return T;
-}
-
 double positive(const YamlFile& yaml, const std::string& key) {
   const double v = yaml.getDouble(key);
   if (!(v > 0.0)) yaml.fail(key, fmt::format("must be positive, found {}", v));
@@ -78,13 +65,27 @@ std::string formatTransform(const Eigen::Isometry3d& T) {
 
 }  // namespace
 
+Eigen::Isometry3d readRigidTransform(const YamlFile& yaml, const std::string& key) {
+  const Eigen::Matrix4d m = yaml.getMatrix(key, 4, 4);
+  const Eigen::Matrix3d R = m.topLeftCorner<3, 3>();
+  // 1e-3 admits rotations printed with 6-7 significant digits, as config files have them.
+  if ((R.transpose() * R - Eigen::Matrix3d::Identity()).norm() > 1e-3 || R.determinant() < 0.0)
+    yaml.fail(key, "the rotation block is not a rotation matrix");
+  if ((m.row(3) - Eigen::RowVector4d(0, 0, 0, 1)).cwiseAbs().maxCoeff() > 1e-9)
+    yaml.fail(key, "the last row must be [0, 0, 0, 1]");
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = Eigen::Quaterniond(R).normalized().toRotationMatrix();
+  T.translation() = m.topRightCorner<3, 1>();
+  return T;
+}
+
 CameraCalibration readCameraSensorYaml(const std::filesystem::path& path) {
   return readCameraSensorYaml(YamlFile(path));
 }
 
 CameraCalibration readCameraSensorYaml(const YamlFile& yaml) {
   CameraCalibration c;
-  c.T_B_S = readTransform(yaml, "T_BS");
+  c.T_B_S = readRigidTransform(yaml, "T_BS");
   c.rate_hz = positive(yaml, "rate_hz");
   const auto resolution = yaml.getDoubles("resolution", 2);
   // Range first: casting a double beyond int's range (1e30) to int is undefined (it gave
@@ -118,7 +119,7 @@ ImuCalibration readImuSensorYaml(const std::filesystem::path& path) {
 
 ImuCalibration readImuSensorYaml(const YamlFile& yaml) {
   ImuCalibration c;
-  c.T_B_S = readTransform(yaml, "T_BS");
+  c.T_B_S = readRigidTransform(yaml, "T_BS");
   c.rate_hz = yaml.getDouble("rate_hz");
   requireWithin(yaml.path(), "rate_hz", c.rate_hz, kMinImuRateHz, kMaxImuRateHz, "Hz");
   c.gyroscope_noise_density = noiseDensity(yaml, "gyroscope_noise_density", "rad/s/sqrt(Hz)");
@@ -130,7 +131,7 @@ ImuCalibration readImuSensorYaml(const YamlFile& yaml) {
 
 Eigen::Isometry3d readSensorExtrinsics(const std::filesystem::path& path) {
   const YamlFile yaml(path);
-  return readTransform(yaml, "T_BS");
+  return readRigidTransform(yaml, "T_BS");
 }
 
 void writeCameraSensorYaml(const std::filesystem::path& path, const CameraCalibration& c, const std::string& comment) {

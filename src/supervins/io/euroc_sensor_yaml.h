@@ -49,6 +49,11 @@ ImuCalibration readImuSensorYaml(const YamlFile& yaml);
 /// Reads T_BS alone (body.yaml, the ground-truth sensor.yaml).
 Eigen::Isometry3d readSensorExtrinsics(const std::filesystem::path& path);
 
+/// A 4x4 rigid transform under `key` ({rows, cols, data} or !!opencv-matrix): the rotation block
+/// must be a rotation to the 6-7 digits files print (|R^T R - I| <= 1e-3), the last row
+/// [0, 0, 0, 1]; the rotation is re-orthonormalised. Throws ConfigError naming the file and key.
+Eigen::Isometry3d readRigidTransform(const YamlFile& yaml, const std::string& key);
+
 void writeCameraSensorYaml(const std::filesystem::path& path, const CameraCalibration& calibration,
                            const std::string& comment);
 void writeImuSensorYaml(const std::filesystem::path& path, const ImuCalibration& calibration,
