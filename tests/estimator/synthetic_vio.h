@@ -17,7 +17,7 @@
 
 #include "../imu/synthetic_motion.h"
 #include "supervins/common/pose.h"
-#include "supervins/frontend/feature_frame.h"
+#include "supervins/types/feature_frame.h"
 #include "supervins/imu/imu_noise.h"
 #include "supervins/io/sensor_data.h"
 

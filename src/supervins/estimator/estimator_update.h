@@ -10,7 +10,7 @@
 
 #include "supervins/common/pose.h"
 #include "supervins/common/time.h"
-#include "supervins/frontend/feature_frame.h"
+#include "supervins/types/feature_frame.h"
 
 namespace supervins {
 

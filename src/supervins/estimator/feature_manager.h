@@ -15,7 +15,7 @@
 
 #include "supervins/estimator/estimator_config.h"
 #include "supervins/estimator/reprojection_factors.h"
-#include "supervins/frontend/feature_frame.h"
+#include "supervins/types/feature_frame.h"
 
 namespace supervins {
 

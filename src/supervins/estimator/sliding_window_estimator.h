@@ -15,7 +15,7 @@
 
 #include "supervins/estimator/estimator_config.h"
 #include "supervins/estimator/estimator_update.h"
-#include "supervins/frontend/feature_frame.h"
+#include "supervins/types/feature_frame.h"
 #include "supervins/io/sensor_data.h"
 
 namespace supervins {

@@ -9,7 +9,7 @@
 #include <Eigen/Geometry>
 
 #include "supervins/camera/camera_model.h"
-#include "supervins/frontend/feature_frame.h"
+#include "supervins/types/feature_frame.h"
 #include "supervins/frontend/stereo_images.h"
 
 namespace supervins {

@@ -20,7 +20,7 @@
 
 #include <Eigen/Core>
 
-#include "supervins/frontend/feature_frame.h"
+#include "supervins/types/feature_frame.h"
 #include "supervins/pipeline/frame_record.h"
 
 namespace supervins {

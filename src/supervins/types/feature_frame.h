@@ -1,7 +1,8 @@
 #pragma once
 // What a front end hands to the estimator for one camera instant: every tracked feature with
 // its id, seen in the left and/or right image. This is the arrow Frontend -> Estimator in the
-// data flow; it is a plain value so that either side can be driven from a test.
+// data flow; it is a plain value so that either side can be driven from a test, and it lives in
+// its own module (`types`) that both sides depend on, so that neither depends on the other.
 
 #include <cstdint>
 #include <vector>
