@@ -32,6 +32,7 @@ struct RunArguments {
   bool mono = false;
   bool stereo = false;
   bool deterministic = false;
+  bool print_config = false;
   std::string stats;
   std::size_t max_frames = 0;
   double progress_s = 2.0;
@@ -63,6 +64,17 @@ std::string unreliability(const RunResult& result, double max_lost_share) {
                        result.lost_seconds, 100.0 * lostShare(result), result.seconds_since_initialised,
                        100.0 * max_lost_share);
   return {};
+}
+
+/// `--print-config`: every key in effect, as a config file would set it, with its source.
+void printConfig(const RunArguments& args) {
+  const std::unique_ptr<DatasetSource> source = openDatasetSource(args.source, args.config, args.mono, args.stereo);
+  const VinsConfig config = readDatasetVinsConfig(*source, args.config, args.mono, args.stereo);
+  fmt::print("%YAML:1.0\n# supervins run --print-config: the configuration in effect for {} on {}\n",
+             args.config, source->name());
+  fmt::print("# key: value  # source (file, default, dataset, --mono/--stereo); unit; bounds -- meaning\n");
+  for (const auto& line : config.provenance) fmt::print("# {}\n", line);
+  fmt::print("{}", formatOptionValues(effectiveVinsOptions(config)));
 }
 
 void runOdometry(const RunArguments& args) {
@@ -129,9 +141,11 @@ void registerRunCommand(CLI::App& app) {
   cmd->add_option("--config", args->config, "VINS-Fusion / SuperVINS config file (see config/)")
       ->required()
       ->check(CLI::ExistingFile);
-  cmd->add_option("--out", args->out, "Trajectory to write (TUM: t x y z qx qy qz qw, body = IMU frame)")
-      ->required()
-      ->check(writableOutputFile());
+  auto* out = cmd->add_option("--out", args->out, "Trajectory to write (TUM: t x y z qx qy qz qw, body = IMU frame)")
+                   ->check(writableOutputFile());
+  cmd->add_flag("--print-config", args->print_config,
+                "Print every config key in effect (value, source: file or default, unit, bounds) and exit")
+      ->excludes(out);
   cmd->add_option("--frontend", args->frontend, "Front end")
       ->check(CLI::IsMember(featureTrackerNames()))
       ->capture_default_str();
@@ -155,7 +169,9 @@ void registerRunCommand(CLI::App& app) {
   addLoopOptions(*cmd, args->loop);
   addRunReportOptions(*cmd, args->report);
   cmd->callback([args] {
+    if (!args->print_config && args->out.empty()) throw CLI::RequiredError("--out");
     requireDatasetSource(args->source);
+    if (args->print_config) return printConfig(*args);
     runOdometry(*args);
   });
 }

@@ -3,7 +3,9 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <fstream>
+#include <sstream>
 #include <regex>
 
 #include <nlohmann/json.hpp>
@@ -104,6 +106,117 @@ TEST(RunCommand, ABadConfigExitsWithOneNamingTheKey) {
   EXPECT_EQ(r.exit_code, 1) << r.output;
   EXPECT_NE(r.output.find("'max_cnt'"), std::string::npos) << r.output;
   EXPECT_FALSE(std::filesystem::exists(out));
+}
+
+// The shipped stereo config in `dir` (with its calibration files), with `extra` lines appended.
+std::string stereoConfigWith(const fs::path& dir, const std::string& extra) {
+  for (const char* f : {"euroc_cam0_pinhole.yaml", "euroc_cam1_pinhole.yaml"})
+    fs::copy_file(test::sourceDir() / "config" / f, dir / f, fs::copy_options::overwrite_existing);
+  test::writeText(dir / "config.yaml", test::readText(shippedConfig("euroc_stereo_imu.yaml")) + "\n" + extra);
+  return (dir / "config.yaml").string();
+}
+
+std::vector<std::string> lines(const std::string& text) {
+  std::vector<std::string> out;
+  std::istringstream in(text);
+  for (std::string line; std::getline(in, line);) out.push_back(line);
+  return out;
+}
+
+// What --print-config printed for `key` ("key: value   # source; unit; bounds -- meaning") as
+// "value # source; unit; bounds", the padding and the meaning dropped; empty when not printed.
+std::string printedLine(const std::string& output, const std::string& key) {
+  for (const std::string& line : lines(output)) {
+    if (line.rfind(key + ": ", 0) != 0) continue;
+    const std::string rest = line.substr(key.size() + 2);
+    const auto hash = rest.find("  # ");
+    if (hash == std::string::npos) return rest;
+    const std::string note = rest.substr(hash + 4);
+    return rest.substr(0, rest.find_last_not_of(' ', hash) + 1) + " # " + note.substr(0, note.find(" -- "));
+  }
+  return {};
+}
+
+TEST(RunCommand, PrintConfigListsEveryKeyWithItsSourceAndExits) {
+  SUPERVINS_REQUIRE_SHARED(clip, kClip);
+  const auto dir = test::scratchDir("print_config");
+  const std::string config =
+      stereoConfigWith(dir, "estimator.init.min_parallax_px: 25\nestimator.failure.max_speed: 20\nmax_cnnt: 100\n");
+  const auto r = test::runCommand(supervins() + " run --dataset " + clip.string() + " --config " + config +
+                                  " --print-config");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  // Set in the file: the file's value, source `file`; left out: the default, source `default`.
+  EXPECT_EQ(printedLine(r.output, "estimator.init.min_parallax_px"), "25 # file; px; >= 0") << r.output;
+  EXPECT_EQ(printedLine(r.output, "estimator.failure.max_speed"), "20 # file; m/s; > 0") << r.output;
+  EXPECT_EQ(printedLine(r.output, "max_cnt"), "150 # file; [1, 10000]") << r.output;
+  EXPECT_EQ(printedLine(r.output, "estimator.huber_scale"), "1 # default; > 0") << r.output;
+  EXPECT_EQ(printedLine(r.output, "learned_max_keypoints"), "400 # default; [8, 20000]") << r.output;
+  EXPECT_EQ(printedLine(r.output, "num_of_cam"), "2 # file; 1|2") << r.output;
+  // The IMU noise the file sets, the camera the dataset gives.
+  EXPECT_EQ(printedLine(r.output, "acc_n"), "0.1 # file; m/s^2; (0, 10]") << r.output;
+  // Every estimator tunable is there (one of each group).
+  for (const char* key : {"estimator.init.min_correspondences", "estimator.failure.max_seconds_without_tracks",
+                          "estimator.init.sfm_ba_seconds", "estimator.failure.max_dead_reckoning_s",
+                          "estimator.feature_sigma_px", "window_size", "acc_max", "freq", "imu_topic", "body_T_cam1"})
+    EXPECT_FALSE(printedLine(r.output, key).empty()) << key << "\n" << r.output;
+  // The typing error is named with the key it was meant to be.
+  EXPECT_NE(r.output.find("key 'max_cnnt' is not used; did you mean 'max_cnt'?"), std::string::npos) << r.output;
+  // show_track is accepted and ignored, and says so.
+  EXPECT_NE(r.output.find("'show_track' is accepted and ignored"), std::string::npos) << r.output;
+  // Nothing ran.
+  EXPECT_EQ(r.output.find("frames tracked"), std::string::npos) << r.output;
+
+  // The printed configuration is a config file: read back, it gives the same values.
+  std::string printed;
+  for (const std::string& line : lines(r.output))
+    if (line.rfind("[", 0) != 0) printed += line + "\n";
+  test::writeText(dir / "printed.yaml", printed);
+  const auto again = test::runCommand(supervins() + " run --dataset " + clip.string() + " --config " +
+                                      (dir / "printed.yaml").string() + " --print-config");
+  ASSERT_EQ(again.exit_code, 0) << again.output;
+  // Every value to the letter, but the extrinsics: their rotation is re-orthonormalised as it is
+  // read, which moves the last digit; those are compared as numbers.
+  const auto values = [](const std::string& output) {
+    std::string out;
+    for (const std::string& line : lines(output))
+      if (!line.empty() && line[0] != '#' && line[0] != '[' && line[0] != '%' && line.rfind("body_T_cam", 0) != 0)
+        out += line.substr(0, line.find("  #")) + "\n";
+    return out;
+  };
+  EXPECT_EQ(values(again.output), values(r.output));
+  const auto extrinsics = [](const std::string& output, const std::string& key) {
+    const std::string line = printedLine(output, key);
+    std::vector<double> numbers;
+    std::istringstream in(line.substr(line.find("data: [") + 7));
+    for (double x; in >> x; in.ignore(1)) numbers.push_back(x);
+    return numbers;
+  };
+  for (const char* key : {"body_T_cam0", "body_T_cam1"}) {
+    const std::vector<double> first = extrinsics(r.output, key);
+    const std::vector<double> second = extrinsics(again.output, key);
+    ASSERT_EQ(first.size(), 16u) << key;
+    ASSERT_EQ(second.size(), 16u) << key;
+    for (std::size_t i = 0; i < 16; ++i) EXPECT_NEAR(first[i], second[i], 1e-14) << key << "[" << i << "]";
+  }
+}
+
+TEST(RunCommand, PrintConfigRefusesABadValueNamingTheKeyAndTheBound) {
+  SUPERVINS_REQUIRE_SHARED(clip, kClip);
+  const auto dir = test::scratchDir("print_config_bad");
+  for (const auto& [line, key, bound] :
+       std::vector<std::array<std::string, 3>>{{"estimator.failure.max_speed: -1", "estimator.failure.max_speed", "must be positive"},
+                                               {"estimator.init.min_correspondences: 3",
+                                                "estimator.init.min_correspondences", "at least 8"},
+                                               {"estimator.huber_scale: 0", "estimator.huber_scale", "must be positive"},
+                                               {"window_size: 2", "window_size", "[4, 100]"}}) {
+    SCOPED_TRACE(line);
+    const auto r = test::runCommand(supervins() + " run --dataset " + clip.string() + " --config " +
+                                    stereoConfigWith(dir, line + "\n") + " --print-config");
+    EXPECT_EQ(r.exit_code, 1) << r.output;
+    EXPECT_NE(r.output.find("'" + key + "'"), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find(bound), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find(dir.string()), std::string::npos) << r.output;  // the file
+  }
 }
 
 TEST(RunCommand, StereoImuRunsTheRealV101ClipToTheEnd) {
