@@ -33,6 +33,7 @@ struct RunArguments {
   bool stereo = false;
   bool deterministic = false;
   std::string stats;
+  std::string states;
   std::size_t max_frames = 0;
   double progress_s = 2.0;
   double max_lost_share = 0.1;
@@ -49,6 +50,20 @@ Trajectory trackedPoses(const RunResult& result) {
     if (result.trajectory_status[i] == EstimatorStatus::kTracking) out.push_back(result.trajectory[i]);
   }
   return out;
+}
+
+/// One CSV row per frame with a pose: the estimator's velocity and IMU biases, for bias and
+/// drift plots against the ground truth (bench/plot_drift.py).
+void writeStates(const std::string& path, const RunResult& result) {
+  writeFileAtomically(path, [&](std::ostream& os) {
+    os << "#t [s],status,keyframe,vx,vy,vz [m/s],bax,bay,baz [m/s^2],bgx,bgy,bgz [rad/s]\n";
+    for (const FrameRecord& r : result.frames) {
+      if (!r.has_pose) continue;
+      os << fmt::format("{},{},{},{},{},{},{},{},{},{},{},{}\n", formatSeconds(r.t), toString(r.status),
+                        r.keyframe ? 1 : 0, r.velocity[0], r.velocity[1], r.velocity[2], r.accel_bias[0], r.accel_bias[1],
+                        r.accel_bias[2], r.gyro_bias[0], r.gyro_bias[1], r.gyro_bias[2]);
+    }
+  });
 }
 
 /// Why the run's result must not be trusted; empty when it can be.
@@ -102,6 +117,10 @@ void runOdometry(const RunArguments& args) {
     writeFileAtomically(args.stats, [&](std::ostream& os) { os << runResultToJson(result).dump(2) << "\n"; });
     fmt::print("wrote {}\n", args.stats);
   }
+  if (!args.states.empty()) {
+    writeStates(args.states, result);
+    fmt::print("wrote {}\n", args.states);
+  }
   const std::string verdict = unreliability(result, args.max_lost_share);
   const Trajectory tracked = trackedPoses(result);
   // Also when the run is unreliable or never initialised: the page shows why.
@@ -141,6 +160,10 @@ void registerRunCommand(CLI::App& app) {
   cmd->add_flag("--deterministic", args->deterministic,
                 "One thread, stages in order: the same trajectory on every run (tests)");
   cmd->add_option("--stats", args->stats, "Also write the run summary and per-stage timings as JSON")
+      ->check(writableOutputFile());
+  cmd->add_option("--states", args->states,
+                  "Also write the estimator's velocity and IMU biases per frame as CSV (t, status, keyframe, v, "
+                  "ba, bg)")
       ->check(writableOutputFile());
   cmd->add_option("--max-frames", args->max_frames, "Stop after this many camera frames (0 = all)")
       ->check(CLI::NonNegativeNumber);

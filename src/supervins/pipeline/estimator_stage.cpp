@@ -105,6 +105,13 @@ void EstimatorStage::process(PendingFrame& pending) {
   record.landmarks = update_.num_tracked_landmarks;
   record.estimator_ms = static_cast<float>(update_.timings.total_ms);
   record.latency_ms = static_cast<float>(latency_ms);
+  if (update_.has_pose) {
+    for (int i = 0; i < 3; ++i) {
+      record.velocity[i] = static_cast<float>(update_.velocity[i]);
+      record.accel_bias[i] = static_cast<float>(update_.accel_bias[i]);
+      record.gyro_bias[i] = static_cast<float>(update_.gyro_bias[i]);
+    }
+  }
   if (snapshots_) snapshots_->observe(pending.frame, record, pending.record);
   printProgress(false);
 }

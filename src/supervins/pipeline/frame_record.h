@@ -3,6 +3,7 @@
 // landmarks, per-stage milliseconds, latency, the estimator's status). Small and fixed-size:
 // the run reserves one per frame up front, so recording costs no allocation per frame.
 
+#include <array>
 #include <cstdint>
 
 #include "supervins/common/time.h"
@@ -24,6 +25,9 @@ struct FrameRecord {
   float frontend_ms = 0.0f;   ///< FeatureTracker::track
   float estimator_ms = 0.0f;  ///< the whole addFeatureFrame call
   float latency_ms = 0.0f;    ///< from the start of the image load to the estimate
+  /// The estimator's velocity [m/s, world] and IMU biases [m/s^2, rad/s] for the frame (zero
+  /// without a pose): `run --states`, for bias and drift plots against the ground truth.
+  std::array<float, 3> velocity{}, accel_bias{}, gyro_bias{};
 };
 
 }  // namespace supervins
