@@ -322,6 +322,8 @@ TEST(VinsConfig, ImplausibleValuesNameTheKeyAndTheBound) {
       {"learned_long_side", "100000", "[64, 16384]"},
       {"learned_klt_max_px", "1e9", "(0, 100]"},
       {"td", "1e9", "[-1, 1]"},
+      {"init_min_accel_std_stereo", "5", "[0, 2]"},
+      {"first_estimate_jacobians", "2", "0 or 1"},
   };
   for (const auto& [key, value, bound] : cases)
     EXPECT_TRUE(errorNamesBound(with(kStereoConfig, key, value), key, bound, "bound_" + key)) << key << ": " << value;

@@ -267,6 +267,26 @@ TEST(EstimatorOptions, VisualOnlyStereoTracksAndIsScored) {
   EXPECT_LT(ate, 0.005 * path);
 }
 
+// init_min_accel_std_stereo: a stereo-inertial window initialises only once its accelerations
+// vary by that much (the harness's motion: about 1 m/s^2), and says why it waits.
+TEST(EstimatorOptions, StereoInitialisationWaitsForExcitationWhenAsked) {
+  const test::SyntheticVio vio(noisyOptions(true, 3.0));
+  for (const double min_std : {0.05, 2.0}) {
+    EstimatorConfig c = configFor(vio, true);
+    c.init.min_accel_std_stereo = min_std;
+    const RunRecord r = runSequence(vio, c);
+    bool said_why = false;
+    for (const EstimatorUpdate& u : r.updates) said_why |= u.event.find("too little excitation") != std::string::npos;
+    if (min_std < 1.0) {
+      EXPECT_GT(r.est.size(), vio.frames.size() / 2) << "min_accel_std_stereo " << min_std << ": did not initialise";
+      EXPECT_FALSE(said_why) << "min_accel_std_stereo " << min_std;
+    } else {
+      EXPECT_TRUE(r.est.empty()) << "initialised although the window's accelerations vary by less than " << min_std;
+      EXPECT_TRUE(said_why) << "no event says why the initialisation waits";
+    }
+  }
+}
+
 // ---- the marginalisation prior's nullspace ------------------------------------------------
 
 struct Direction {
@@ -343,9 +363,11 @@ NullspaceCheck checkNullspace(const PriorInspection& prior, const char* name) {
 
 /// The prior after the first keyframe marginalisation (when `at_seconds` < 0) or at the first
 /// keyframe from `at_seconds` into the run.
-PriorInspection priorOfARun(bool stereo, double at_seconds) {
+PriorInspection priorOfARun(bool stereo, double at_seconds, bool first_estimate_jacobians) {
   const test::SyntheticVio vio(noisyOptions(stereo, std::max(at_seconds, 0.0) + 4.0));
-  SlidingWindowEstimator estimator(configFor(vio, stereo));
+  EstimatorConfig config = configFor(vio, stereo);
+  config.first_estimate_jacobians = first_estimate_jacobians;
+  SlidingWindowEstimator estimator(config);
   PriorInspection prior;
   drive(vio, estimator, [&](std::size_t f, const EstimatorUpdate& u) {
     if (secondsAt(vio, f) < at_seconds || u.status != EstimatorStatus::kTracking || !u.is_keyframe) return true;
@@ -373,7 +395,7 @@ int poseBlocks(const PriorInspection& prior) {
 // of the others.)
 TEST(EstimatorOptions, FirstMarginalisationPriorHasExactlyTheFourUnobservableDirections) {
   for (const bool stereo : {true, false}) {
-    const PriorInspection prior = priorOfARun(stereo, -1.0);
+    const PriorInspection prior = priorOfARun(stereo, -1.0, /*first_estimate_jacobians=*/false);
     ASSERT_GE(poseBlocks(prior), 5) << (stereo ? "stereo" : "mono") << ": no prior spanning the window";
     const NullspaceCheck n = checkNullspace(prior, stereo ? "stereo, first prior" : "mono, first prior");
     test::CheckList checks;
@@ -385,13 +407,13 @@ TEST(EstimatorOptions, FirstMarginalisationPriorHasExactlyTheFourUnobservableDir
   }
 }
 
-// 6 s into a run, after ~25 marginalisations: position stays exactly unobservable (its
-// direction does not depend on the state); yaw picks up the small spurious information that
-// re-linearising at newer estimates leaves (VINS-Fusion does not use first-estimate Jacobians
-// for the factors it marginalises onto an existing prior; Dong-Si & Mourikis, ICRA 2011).
+// 6 s into a run, after ~25 marginalisations, relinearising at the current estimates as
+// VINS-Fusion does (first_estimate_jacobians: 0): position stays exactly unobservable (its
+// direction does not depend on the state); yaw picks up the spurious information that
+// re-linearising at newer estimates leaves (Dong-Si & Mourikis, ICRA 2011).
 TEST(EstimatorOptions, RealWindowPriorKeepsPositionUnobservableAndYawNearlySo) {
   for (const bool stereo : {true, false}) {
-    const PriorInspection prior = priorOfARun(stereo, 6.0);
+    const PriorInspection prior = priorOfARun(stereo, 6.0, /*first_estimate_jacobians=*/false);
     ASSERT_GE(poseBlocks(prior), 5) << (stereo ? "stereo" : "mono") << ": no prior spanning the window";
     const NullspaceCheck n = checkNullspace(prior, stereo ? "stereo, prior at 6 s" : "mono, prior at 6 s");
     test::CheckList checks;
@@ -401,6 +423,25 @@ TEST(EstimatorOptions, RealWindowPriorKeepsPositionUnobservableAndYawNearlySo) {
     const double tilt = std::min(n.tilt[0].second, n.tilt[1].second);
     checks.expectLess(n.gauge[3].second, 1e-3 * tilt, "yaw relative information vs 1e-3 x the tilts'");
     EXPECT_TRUE(checks.result()) << (stereo ? "stereo" : "mono");
+  }
+}
+
+// The same run with first_estimate_jacobians: 1: every factor marginalised onto the prior is
+// linearised where the prior was, so after ~25 marginalisations yaw is as unobservable as
+// position, to rounding, as in the first prior (measured 3e-16 stereo, 5e-14 mono; 2e-10 and
+// 2e-7 without FEJ, the test above, which this threshold fails; still 2e-16 / 3e-16 at 12 s).
+// Without FEJ the prior alone pins yaw to 1-5 deg within 6 s (docs/benchmarks.md, "Difficult
+// motion (issue 21)").
+TEST(EstimatorOptions, FirstEstimateJacobiansKeepYawUnobservableAfterManyMarginalisations) {
+  for (const bool stereo : {true, false}) {
+    const char* name = stereo ? "stereo, prior at 6 s, FEJ" : "mono, prior at 6 s, FEJ";
+    const PriorInspection prior = priorOfARun(stereo, 6.0, /*first_estimate_jacobians=*/true);
+    ASSERT_GE(poseBlocks(prior), 5) << name << ": no prior spanning the window";
+    const NullspaceCheck n = checkNullspace(prior, name);
+    test::CheckList checks;
+    for (const auto& [dir, rel] : n.gauge) checks.expectLess(rel, 1e-12, dir + " relative information");
+    for (const auto& [dir, rel] : n.tilt) checks.expectLess(1e-9, rel, dir + " relative information (observable)");
+    EXPECT_TRUE(checks.result()) << name;
   }
 }
 

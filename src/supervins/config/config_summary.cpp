@@ -105,6 +105,7 @@ std::vector<ConfigValue> effectiveConfigValues(const VinsConfig& c, const std::s
   add("estimator", "max_solver_time", fmt::format("{:g} s", e.max_solver_time));
   add("estimator", "max_num_iterations", std::to_string(e.max_num_iterations));
   add("estimator", "solver_threads", std::to_string(e.solver_threads));
+  add("estimator", "first_estimate_jacobians", flag(e.first_estimate_jacobians));
   add("estimator", "estimate_extrinsic", extrinsicMode(e.estimate_extrinsic));
   add("estimator", "estimate_td, td", fmt::format("{}, {:g} s", flag(e.estimate_td), e.td));
   return v;

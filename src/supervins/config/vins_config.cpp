@@ -74,6 +74,8 @@ const std::set<std::string>& readKeys() {
                                              "matcher_weight_path",
                                              "window_size",
                                              "solver_threads",
+                                             "first_estimate_jacobians",
+                                             "init_min_accel_std_stereo",
                                              "klt_window",
                                              "klt_levels",
                                              "flow_back_max_error",
@@ -267,6 +269,8 @@ VinsConfig readVinsConfig(const std::filesystem::path& path, const VinsConfigOpt
   e.td = yaml.getDouble("td");
   e.window_size = yaml.getInt("window_size", e.window_size);
   e.solver_threads = yaml.getInt("solver_threads", e.solver_threads);
+  e.first_estimate_jacobians = readFlag(yaml, "first_estimate_jacobians", e.first_estimate_jacobians);
+  e.init.min_accel_std_stereo = yaml.getDouble("init_min_accel_std_stereo", e.init.min_accel_std_stereo);
   // IMU fault handling (EstimatorImuFaultConfig): sensor range [m/s^2, rad/s] and gap policy [s].
   e.imu_faults.accel_range = yaml.getDouble("acc_max", e.imu_faults.accel_range);
   e.imu_faults.gyro_range = yaml.getDouble("gyr_max", e.imu_faults.gyro_range);

@@ -106,6 +106,8 @@ void EstimatorConfig::validate(const std::string& source) const {
   requirePositive(source, "init.max_gravity_norm_error", init.max_gravity_norm_error);
   requirePositive(source, "init.max_scale", init.max_scale);
   requireNonNegative(source, "init.min_accel_std", init.min_accel_std);
+  // Above ~2 m/s^2 of variation a window is a violent manoeuvre: no ordinary flight would start.
+  requireWithin(source, "init_min_accel_std_stereo", init.min_accel_std_stereo, 0.0, 2.0, "m/s^2");
   requireNonNegative(source, "init.min_seconds_between_tries", init.min_seconds_between_tries);
   if (init.max_ba_iterations < 1) throw ConfigError(source, "init.max_ba_iterations", "must be at least 1");
   requirePositive(source, "init.max_ba_seconds", init.max_ba_seconds);

@@ -41,6 +41,10 @@ struct EstimatorInitConfig {
   /// Minimum standard deviation of the accelerometer over the window [m/s^2] before a monocular
   /// initialisation is tried; 0 disables the check (VINS computes it but does not enforce it).
   double min_accel_std = 0.0;
+  /// `init_min_accel_std_stereo`: the same for a stereo-inertial initialisation [m/s^2]; 0 (the
+  /// default) initialises while the body hovers, where accelerometer bias and tilt cannot be told
+  /// apart (docs/benchmarks.md, "Difficult motion (issue 21)").
+  double min_accel_std_stereo = 0.0;
   /// Minimum time between two monocular initialisation tries [s] (VINS: 0.1), so that a
   /// failing SfM does not run on every frame.
   double min_seconds_between_tries = 0.1;
@@ -185,6 +189,13 @@ struct EstimatorConfig {
   double repropagate_gyro_bias = 0.01;  ///< [rad/s]
   /// Threads Ceres may use for Jacobian evaluation and the linear solver.
   int solver_threads = 1;
+  /// `first_estimate_jacobians`: 1 linearises the factors of a marginalisation at the prior's
+  /// linearisation point for every state the prior already holds (FEJ), so that global yaw stays
+  /// exactly unobservable; 0 (the default, VINS-Fusion's way) relinearises at the current
+  /// estimates, which gives the prior spurious yaw information. On MH_04 flights FEJ changed the
+  /// ATE by -15 % to +12 % (docs/benchmarks.md, "Difficult motion (issue 21)"); off until the
+  /// suite's regression runs say otherwise.
+  bool first_estimate_jacobians = false;
 
   // --- online calibration --------------------------------------------------------------------
   /// `estimate_extrinsic`.

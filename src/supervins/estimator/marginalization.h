@@ -3,7 +3,8 @@
 // touch the states leaving the window are linearised once, their Gauss-Newton system
 // H dx = -b is reduced to the remaining states by the Schur complement, and the result is
 // stored as a linear residual r(dx) = r0 + J dx with J^T J = H*, J^T r0 = b*, around the
-// linearisation point x0, which stays fixed from then on (first-estimate Jacobians).
+// linearisation point x0, which stays fixed from then on. (The next marginalisation's factors
+// are linearised at x0 too only with the estimator's `first_estimate_jacobians`.)
 //
 // Parameter blocks are raw pointers into the estimator's state; blocks of size 7 are poses
 // (PoseManifold, tangent size 6), all others are Euclidean. Factors must follow PoseManifold's

@@ -135,6 +135,7 @@ struct SlidingWindowEstimator::Impl {
   std::vector<std::size_t> lambda_track;  // para_lambda[i] belongs to features.tracks()[lambda_track[i]]
   MarginalizationPrior prior;
   Marginalizer marginalizer;
+  std::vector<std::pair<double*, Eigen::VectorXd>> fej_saved;  // current values while linearising at x0
   int last_iterations = 0;
 
   // ---- IMU stream ----
@@ -468,7 +469,7 @@ struct SlidingWindowEstimator::Impl {
             break;
         }
       });
-      prior = marginalizer.marginalize();
+      marginaliseAtFirstEstimates();
       // Slot k moves to slot k - 1.
       prior.remapBlocks([&](double* b) { return shiftedBlock(b, 0); });
     } else if (!prior.empty()) {
@@ -480,12 +481,34 @@ struct SlidingWindowEstimator::Impl {
           if (prior.blocks()[k] == para_pose[leaving].data()) drop.push_back(static_cast<int>(k));
         }
         marginalizer.addFactor(std::make_unique<MarginalizationFactor>(&prior), nullptr, prior.blocks(), drop);
-        prior = marginalizer.marginalize();
+        marginaliseAtFirstEstimates();
       }
       // The newest slot moves into the leaving one.
       prior.remapBlocks([&](double* b) { return shiftedBlock(b, leaving); });
     }
     return millisecondsSince(start);
+  }
+
+  /// Runs the marginaliser's factors into the new prior. With `first_estimate_jacobians`, every
+  /// block the current prior holds is linearised at the prior's linearisation point rather than
+  /// at its current estimate (first-estimate Jacobians, Dong-Si & Mourikis 2011): the new factors
+  /// then share the prior's nullspace, and global yaw and position stay unobservable after any
+  /// number of marginalisations. Relinearising at moving estimates instead (the default, as
+  /// VINS-Fusion) gives the prior spurious yaw information (docs/benchmarks.md, "Difficult
+  /// motion (issue 21)").
+  void marginaliseAtFirstEstimates() {
+    fej_saved.clear();
+    if (config.first_estimate_jacobians && !prior.empty()) {
+      const auto& blocks = prior.blocks();
+      for (std::size_t k = 0; k < blocks.size(); ++k) {
+        Eigen::Map<Eigen::VectorXd> value(blocks[k], prior.blockSizes()[k]);
+        fej_saved.emplace_back(blocks[k], value);
+        value = prior.linearizationPoint()[k];
+      }
+    }
+    prior = marginalizer.marginalize();
+    // Back to the current estimates (the new prior keeps the first estimates as its x0).
+    for (auto& [block, value] : fej_saved) Eigen::Map<Eigen::VectorXd>(block, value.size()) = value;
   }
 
   /// Where a block of slot k > from lands after the slots above `from` move down by one.
@@ -595,7 +618,23 @@ struct SlidingWindowEstimator::Impl {
   /// a blackout, say) has only an IMU-propagated guess for its pose, which spoils the gyro bias
   /// and the PnP velocities below, and the first solves then move the whole window (measured: an
   /// 8 cm jump in the output one frame after a re-initialisation whose window held 9 such frames).
+  /// Whether the window's mean accelerations (per interval) vary by at least `min_std` [m/s^2];
+  /// 0 always passes.
+  bool excitedEnough(double min_std, std::string& why) const {
+    if (!(min_std > 0.0) || !config.use_imu || count < 3) return true;
+    Vector3d mean = Vector3d::Zero();
+    for (int k = 1; k < count; ++k) mean += pre[k]->delta().v / pre[k]->sumDt();
+    mean /= (count - 1);
+    double var = 0.0;
+    for (int k = 1; k < count; ++k) var += (pre[k]->delta().v / pre[k]->sumDt() - mean).squaredNorm();
+    const double sd = std::sqrt(var / (count - 1));
+    if (sd >= min_std) return true;
+    why = fmt::format("too little excitation (accelerometer std {:.3f} < {:.3f} m/s^2)", sd, min_std);
+    return false;
+  }
+
   bool initialiseStereo(std::string& why) {
+    if (!excitedEnough(config.init.min_accel_std_stereo, why)) return false;
     for (int k = 0; k < count; ++k) {
       const int seen = features.trackedLandmarksIn(k);
       if (seen < config.init.min_correspondences) {
@@ -629,19 +668,7 @@ struct SlidingWindowEstimator::Impl {
   /// and scale. On success the window states are metric and gravity aligned.
   bool initialiseMonocular(std::string& why) {
     const int newest = count - 1;
-    if (config.init.min_accel_std > 0.0) {
-      Vector3d mean = Vector3d::Zero();
-      for (int k = 1; k < count; ++k) mean += pre[k]->delta().v / pre[k]->sumDt();
-      mean /= (count - 1);
-      double var = 0.0;
-      for (int k = 1; k < count; ++k) var += (pre[k]->delta().v / pre[k]->sumDt() - mean).squaredNorm();
-      const double sd = std::sqrt(var / (count - 1));
-      if (sd < config.init.min_accel_std) {
-        why = fmt::format("too little excitation (accelerometer std {:.3f} < {:.3f} m/s^2)", sd,
-                          config.init.min_accel_std);
-        return false;
-      }
-    }
+    if (!excitedEnough(config.init.min_accel_std, why)) return false;
     // A reference frame with enough shared features and parallax to the newest.
     SfmOptions sfm_options;
     sfm_options.ransac_threshold = config.init.relative_pose_threshold_px / config.focal_length;
