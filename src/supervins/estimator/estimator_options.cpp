@@ -24,6 +24,9 @@ OptionTable<EstimatorInitConfig> initTable() {
            "visual-inertial alignment fails for a metric scale above this");
   t.number(p + "min_accel_std", SV_FIELD(min_accel_std), Bounds::nonNegative(), "m/s^2",
            "accelerometer excitation before a monocular initialisation is tried (0: no check)");
+  // Above ~2 m/s^2 of variation a window is a violent manoeuvre: no ordinary flight would start.
+  t.number(p + "min_accel_std_stereo", SV_FIELD(min_accel_std_stereo), Bounds::closed(0.0, 2.0), "m/s^2",
+           "accelerometer excitation before a stereo initialisation is tried (0: no check; issue 21)");
   t.number(p + "min_seconds_between_tries", SV_FIELD(min_seconds_between_tries), Bounds::nonNegative(), "s",
            "time between two monocular initialisation tries (VINS: 0.1)");
   t.number(p + "min_keyframe_interval", SV_FIELD(min_keyframe_interval), Bounds::nonNegative(), "s",
@@ -109,6 +112,8 @@ OptionTable<EstimatorConfig> makeTable() {
            "IMU gaps up to this long are bridged while tracking");
   // The estimator's tunables, under estimator.
   const std::string p = "estimator.";
+  t.flag(p + "first_estimate_jacobians", SV_FIELD(first_estimate_jacobians),
+         "linearise a marginalisation's factors at the prior's linearisation point (FEJ; off: issue 21 measured it)");
   t.number(p + "focal_length", SV_FIELD(focal_length), Bounds::positive(), "px",
            "virtual focal length of the pixel thresholds (VINS: FOCAL_LENGTH 460)");
   t.number(p + "feature_sigma_px", SV_FIELD(feature_sigma_px), Bounds::positive(), "px",
