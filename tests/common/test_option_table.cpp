@@ -23,7 +23,6 @@ struct Settings {
   } inner;
 };
 
-#define SV_FIELD(member) [](auto& c) -> auto& { return c.member; }
 
 OptionTable<Settings> table() {
   OptionTable<Settings::Inner> inner;
@@ -40,7 +39,6 @@ OptionTable<Settings> table() {
   return t;
 }
 
-#undef SV_FIELD
 
 YamlFile yamlOf(const std::string& name, const std::string& text) {
   const auto dir = test::scratchDir("option_table");

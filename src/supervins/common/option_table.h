@@ -7,7 +7,7 @@
 // closest known one. Adding an option is one row; nothing else lists the keys.
 //
 //   OptionTable<Settings> t;
-//   t.number("max_cnt", [](auto& s) -> auto& { return s.max_cnt; }, Bounds::closed(1, 10000), "",
+//   t.number("max_cnt", SV_FIELD(max_cnt), Bounds::closed(1, 10000), "",
 //            "features tracked per image").required();
 
 #include <cmath>
@@ -24,6 +24,10 @@
 
 #include "supervins/common/error.h"
 #include "supervins/common/yaml_file.h"
+
+/// A row's `field`: the generic accessor of a member (const for printing and checking, mutable for
+/// reading), e.g. SV_FIELD(init.min_parallax_px).
+#define SV_FIELD(member) [](auto& c) -> auto& { return c.member; }
 
 namespace supervins {
 
@@ -133,9 +137,9 @@ class OptionTable {
       else
         field(s) = yaml.getDouble(k);
     };
-    row.format = [field](const Struct& s) { return formatOptionNumber(field(const_cast<Struct&>(s))); };
+    row.format = [field](const Struct& s) { return formatOptionNumber(field(s)); };
     row.check = [bounds, unit = row.unit, field](const Struct& s) -> std::optional<std::string> {
-      const double v = field(const_cast<Struct&>(s));
+      const double v = field(s);
       if (bounds.contains(v)) return std::nullopt;
       return bounds.refusal(v, unit);
     };
@@ -148,7 +152,7 @@ class OptionTable {
     Row row(std::move(key), "flag", "", Bounds::any(), std::move(doc));
     const std::string k = row.key;
     row.read = [k, field](const YamlFile& yaml, Struct& s) { field(s) = readSwitch(yaml, k); };
-    row.format = [field](const Struct& s) { return std::string(field(const_cast<Struct&>(s)) ? "1" : "0"); };
+    row.format = [field](const Struct& s) { return std::string(field(s) ? "1" : "0"); };
     return add(std::move(row));
   }
 
@@ -162,7 +166,7 @@ class OptionTable {
       field(s) = is_path && !v.empty() ? resolveConfigPath(yaml, v) : v;
     };
     row.format = [field](const Struct& s) {
-      const std::string& v = field(const_cast<Struct&>(s));
+      const std::string& v = field(s);
       return v.empty() ? std::string("\"\"") : v;
     };
     return add(std::move(row));
@@ -190,12 +194,12 @@ class OptionTable {
     };
     row.format = [field, names](const Struct& s) {
       for (const auto& [name, value] : names)
-        if (field(const_cast<Struct&>(s)) == value) return name;
+        if (field(s) == value) return name;
       return std::string("?");
     };
     row.check = [field, names, listed](const Struct& s) -> std::optional<std::string> {
       for (const auto& [name, value] : names)
-        if (field(const_cast<Struct&>(s)) == value) return std::nullopt;
+        if (field(s) == value) return std::nullopt;
       return fmt::format("must be {}", listed);
     };
     return add(std::move(row));
@@ -207,8 +211,8 @@ class OptionTable {
     for (const auto& r : other.rows()) {
       Row row(r.key, r.type, r.unit, r.bounds, r.doc, r.required);
       if (r.read) row.read = [read = r.read, field](const YamlFile& yaml, Struct& s) { read(yaml, field(s)); };
-      if (r.format) row.format = [f = r.format, field](const Struct& s) { return f(field(const_cast<Struct&>(s))); };
-      if (r.check) row.check = [c = r.check, field](const Struct& s) { return c(field(const_cast<Struct&>(s))); };
+      if (r.format) row.format = [f = r.format, field](const Struct& s) { return f(field(s)); };
+      if (r.check) row.check = [c = r.check, field](const Struct& s) { return c(field(s)); };
       add(std::move(row));
     }
   }

@@ -62,7 +62,6 @@ const std::map<std::string, std::string>& ignoredWithWarning() {
   return keys;
 }
 
-#define SV_FIELD(member) [](auto& c) -> auto& { return c.member; }
 
 OptionTable<VinsTopics> makeTopicsTable() {
   OptionTable<VinsTopics> t;
@@ -90,7 +89,6 @@ OptionTable<VinsConfig> makeVinsTable() {
   return t;
 }
 
-#undef SV_FIELD
 
 const OptionTable<VinsConfig>& vinsTable() {
   static const OptionTable<VinsConfig> table = makeVinsTable();

@@ -4,7 +4,6 @@ namespace supervins {
 
 namespace {
 
-#define SV_FIELD(member) [](auto& c) -> auto& { return c.member; }
 
 OptionTable<EstimatorInitConfig> initTable() {
   OptionTable<EstimatorInitConfig> t;
@@ -144,7 +143,6 @@ OptionTable<EstimatorConfig> makeTable() {
   return t;
 }
 
-#undef SV_FIELD
 
 }  // namespace
 

@@ -10,7 +10,6 @@ namespace supervins {
 
 namespace {
 
-#define SV_FIELD(member) [](auto& c) -> auto& { return c.member; }
 
 OptionTable<FrontendConfig> makeTable() {
   OptionTable<FrontendConfig> t;
@@ -49,7 +48,6 @@ OptionTable<FrontendConfig> makeTable() {
   return t;
 }
 
-#undef SV_FIELD
 
 }  // namespace
 

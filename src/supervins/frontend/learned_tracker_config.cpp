@@ -12,7 +12,6 @@ namespace supervins {
 
 namespace {
 
-#define SV_FIELD(member) [](auto& c) -> auto& { return c.member; }
 
 OptionTable<LearnedTrackerConfig> makeTable() {
   OptionTable<LearnedTrackerConfig> t;
@@ -70,7 +69,6 @@ OptionTable<LearnedTrackerConfig> makeTable() {
   return t;
 }
 
-#undef SV_FIELD
 
 }  // namespace
 
