@@ -613,11 +613,6 @@ struct SlidingWindowEstimator::Impl {
     for (int k = 0; k < count; ++k) Bg[k] = bg;
   }
 
-  /// Stereo(-inertial) initialisation once the window is full: poses came from PnP. Needs every
-  /// frame of the window to see enough triangulated landmarks: a frame without them (right after
-  /// a blackout, say) has only an IMU-propagated guess for its pose, which spoils the gyro bias
-  /// and the PnP velocities below, and the first solves then move the whole window (measured: an
-  /// 8 cm jump in the output one frame after a re-initialisation whose window held 9 such frames).
   /// Whether the window's mean accelerations (per interval) vary by at least `min_std` [m/s^2];
   /// 0 always passes.
   bool excitedEnough(double min_std, std::string& why) const {
@@ -633,6 +628,11 @@ struct SlidingWindowEstimator::Impl {
     return false;
   }
 
+  /// Stereo(-inertial) initialisation once the window is full: poses came from PnP. Needs every
+  /// frame of the window to see enough triangulated landmarks: a frame without them (right after
+  /// a blackout, say) has only an IMU-propagated guess for its pose, which spoils the gyro bias
+  /// and the PnP velocities below, and the first solves then move the whole window (measured: an
+  /// 8 cm jump in the output one frame after a re-initialisation whose window held 9 such frames).
   bool initialiseStereo(std::string& why) {
     if (!excitedEnough(config.init.min_accel_std_stereo, why)) return false;
     for (int k = 0; k < count; ++k) {
