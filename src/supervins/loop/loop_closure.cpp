@@ -204,6 +204,7 @@ void LoopClosure::process(const LoopKeyframeInput& input) {
     std::lock_guard lock(graph_mutex_);
     graph_.addNode(input.t, kRunSession, input.T_world_body);
     ++stats_.keyframes;
+    stats_.keyframe_bytes += keyframe.memoryBytes();
   }
   const double previous_score = index > session_start_ ? l1Score(bow, database_.bow(index - 1)) : 0.0;
   const std::optional<LoopCandidate> candidate =
@@ -219,10 +220,6 @@ void LoopClosure::process(const LoopKeyframeInput& input) {
   database_.add(std::move(bow), std::move(direct));
   keyframes_.push_back(std::move(keyframe));
   const LoopKeyframe& query = keyframes_.back();
-  {
-    std::lock_guard lock(graph_mutex_);
-    stats_.keyframe_bytes += query.memoryBytes();
-  }
 
   if (candidate) {
     const LoopKeyframe& old = keyframes_[candidate->keyframe];
