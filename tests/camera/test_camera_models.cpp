@@ -1,10 +1,12 @@
 #include <gtest/gtest.h>
 
 #include <random>
+#include <string>
 
 #include "supervins/camera/camera_factory.h"
 #include "supervins/camera/pinhole_equidistant.h"
 #include "supervins/camera/pinhole_radtan.h"
+#include "support/check_list.h"
 
 namespace supervins::camera {
 namespace {
@@ -19,11 +21,15 @@ PinholeEquidistant fisheye() {
                             {0.0034823, 0.000715, -0.0020532, 0.0002029});
 }
 
+// Over 2000 random points within max_angle_rad of the axis that land in the image: pixel -> ray
+// -> pixel round trips, the ray is the point's direction, and the analytic Jacobian matches
+// central differences. A failure names the worst case of each check.
 template <typename Model>
-void checkRoundTripAndJacobian(const Model& model, double max_angle_rad) {
+::testing::AssertionResult roundTripAndJacobianHold(const Model& model, double max_angle_rad) {
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> angle(-max_angle_rad, max_angle_rad);
   std::uniform_real_distribution<double> depth(0.5, 20.0);
+  test::CheckList checks;
   int checked = 0;
   for (int i = 0; i < 2000; ++i) {
     const double ax = angle(rng);
@@ -31,15 +37,17 @@ void checkRoundTripAndJacobian(const Model& model, double max_angle_rad) {
     const Eigen::Vector3d p = Eigen::Vector3d(std::tan(ax), std::tan(ay), 1.0).normalized() * depth(rng);
     Eigen::Vector2d uv;
     Eigen::Matrix<double, 2, 3> J;
-    ASSERT_TRUE(model.project(p, uv, &J));
+    if (!model.project(p, uv, &J)) return ::testing::AssertionFailure() << "point " << i << " did not project";
     if (!model.isInImage(uv)) continue;
     ++checked;
+    const std::string where = "point " + std::to_string(i);
     // Round trip: pixel -> ray -> pixel, and the ray is the point's direction.
     const Eigen::Vector3d ray = model.unproject(uv);
-    EXPECT_LT((ray - p.normalized()).norm(), 1e-9);
+    checks.expectLess((ray - p.normalized()).norm(), 1e-9, where + " ray error");
     Eigen::Vector2d uv2;
-    ASSERT_TRUE(model.project(ray * 3.0, uv2, nullptr));
-    EXPECT_LT((uv2 - uv).norm(), 1e-7);
+    if (!model.project(ray * 3.0, uv2, nullptr))
+      return ::testing::AssertionFailure() << where << ": its ray did not project";
+    checks.expectLess((uv2 - uv).norm(), 1e-7, where + " round-trip pixel error");
     // Analytic Jacobian against central differences.
     for (int k = 0; k < 3; ++k) {
       const double h = 1e-6 * std::max(1.0, std::abs(p[k]));
@@ -50,18 +58,20 @@ void checkRoundTripAndJacobian(const Model& model, double max_angle_rad) {
       model.project(p + dp, plus, nullptr);
       model.project(p - dp, minus, nullptr);
       const Eigen::Vector2d numeric = (plus - minus) / (2 * h);
-      EXPECT_LT((numeric - J.col(k)).norm(), 1e-4 * std::max(1.0, J.col(k).norm())) << "column " << k;
+      checks.expectLess((numeric - J.col(k)).norm(), 1e-4 * std::max(1.0, J.col(k).norm()),
+                        where + " Jacobian column " + std::to_string(k) + " error");
     }
   }
-  EXPECT_GT(checked, 500);
+  checks.expectLess(500, checked, "points in the image");
+  return checks.result();
 }
 
 TEST(PinholeRadtan, RoundTripAndJacobian) {
-  checkRoundTripAndJacobian(eurocCam0(), 0.6);
+  EXPECT_TRUE(roundTripAndJacobianHold(eurocCam0(), 0.6));
 }
 
 TEST(PinholeEquidistant, RoundTripAndJacobian) {
-  checkRoundTripAndJacobian(fisheye(), 1.2);
+  EXPECT_TRUE(roundTripAndJacobianHold(fisheye(), 1.2));
 }
 
 TEST(PinholeEquidistant, ImagesRaysBeyondNinetyDegrees) {

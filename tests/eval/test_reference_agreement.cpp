@@ -7,6 +7,7 @@
 
 #include "supervins/eval/trajectory_evaluation.h"
 #include "supervins/io/trajectory_io.h"
+#include "support/check_list.h"
 #include "support/test_support.h"
 
 namespace supervins::eval {
@@ -18,13 +19,16 @@ struct Expected {
   double rmse, mean, median, max, min, std;
 };
 
-void expectStatistics(const ErrorStatistics& s, const Expected& e) {
-  EXPECT_NEAR(s.rmse, e.rmse, kDigits);
-  EXPECT_NEAR(s.mean, e.mean, kDigits);
-  EXPECT_NEAR(s.median, e.median, kDigits);
-  EXPECT_NEAR(s.max, e.max, kDigits);
-  EXPECT_NEAR(s.min, e.min, kDigits);
-  EXPECT_NEAR(s.std, e.std, kDigits);
+// Every statistic within kDigits of the reference's; a failure lists each one that is not.
+::testing::AssertionResult statisticsMatch(const ErrorStatistics& s, const Expected& e) {
+  test::CheckList checks;
+  checks.expectNear(s.rmse, e.rmse, kDigits, "rmse");
+  checks.expectNear(s.mean, e.mean, kDigits, "mean");
+  checks.expectNear(s.median, e.median, kDigits, "median");
+  checks.expectNear(s.max, e.max, kDigits, "max");
+  checks.expectNear(s.min, e.min, kDigits, "min");
+  checks.expectNear(s.std, e.std, kDigits, "std");
+  return checks.result();
 }
 
 EvaluationResult evaluateKitti(const std::filesystem::path& dir, const std::string& estimate, AlignmentKind kind) {
@@ -39,27 +43,27 @@ EvaluationResult evaluateKitti(const std::filesystem::path& dir, const std::stri
 TEST(EvoAgreement, ApeSe3OrbKitti00) {
   SUPERVINS_REQUIRE_SHARED(dir, "data/real/evo_test_data");
   const auto r = evaluateKitti(dir, "KITTI_00_ORB.txt", AlignmentKind::kSe3);
-  expectStatistics(r.ate_translation, {1.303450, 1.156997, 1.065625, 3.587949, 0.069313, 0.600282});
+  EXPECT_TRUE(statisticsMatch(r.ate_translation, {1.303450, 1.156997, 1.065625, 3.587949, 0.069313, 0.600282}));
 }
 
 TEST(EvoAgreement, ApeSe3SptamKitti00) {
   SUPERVINS_REQUIRE_SHARED(dir, "data/real/evo_test_data");
   const auto r = evaluateKitti(dir, "KITTI_00_SPTAM.txt", AlignmentKind::kSe3);
-  expectStatistics(r.ate_translation, {3.738488, 3.490977, 3.642585, 7.768977, 0.694787, 1.337675});
+  EXPECT_TRUE(statisticsMatch(r.ate_translation, {3.738488, 3.490977, 3.642585, 7.768977, 0.694787, 1.337675}));
 }
 
 TEST(EvoAgreement, Rpe10mOrbKitti00) {
   SUPERVINS_REQUIRE_SHARED(dir, "data/real/evo_test_data");
   const auto r = evaluateKitti(dir, "KITTI_00_ORB.txt", AlignmentKind::kNone);
   ASSERT_TRUE(r.rpe_translation.has_value());
-  expectStatistics(*r.rpe_translation, {0.226261, 0.169017, 0.138484, 1.272209, 0.025323, 0.150424});
+  EXPECT_TRUE(statisticsMatch(*r.rpe_translation, {0.226261, 0.169017, 0.138484, 1.272209, 0.025323, 0.150424}));
 }
 
 TEST(EvoAgreement, Rpe10mSptamKitti00) {
   SUPERVINS_REQUIRE_SHARED(dir, "data/real/evo_test_data");
   const auto r = evaluateKitti(dir, "KITTI_00_SPTAM.txt", AlignmentKind::kNone);
   ASSERT_TRUE(r.rpe_translation.has_value());
-  expectStatistics(*r.rpe_translation, {0.276071, 0.222848, 0.178334, 1.206594, 0.018752, 0.162954});
+  EXPECT_TRUE(statisticsMatch(*r.rpe_translation, {0.276071, 0.222848, 0.178334, 1.206594, 0.018752, 0.162954}));
 }
 
 struct TumCase {

@@ -13,6 +13,7 @@
 #include "supervins/common/error.h"
 #include "supervins/io/euroc_dataset.h"
 #include "supervins/io/euroc_sensor_yaml.h"
+#include "support/check_list.h"
 #include "support/test_support.h"
 
 namespace supervins {
@@ -20,15 +21,18 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// Opens the dataset and expects an error whose message contains every one of `needles`.
-void expectError(const fs::path& root, const std::vector<std::string>& needles) {
+// Opening the dataset (and loading its images) fails with an error whose message contains
+// every one of `needles`.
+::testing::AssertionResult failsMentioning(const fs::path& root, const std::vector<std::string>& needles) {
   try {
     const EurocDataset dataset(root);
     for (const auto& f : dataset.frames()) dataset.loadImage(f.left, dataset.cam0());
-    ADD_FAILURE() << "no error; expected one mentioning " << needles.front();
+    return ::testing::AssertionFailure() << "no error; expected one mentioning " << needles.front();
   } catch (const std::runtime_error& e) {
+    test::CheckList checks;
     for (const auto& needle : needles)
-      EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << "message: " << e.what();
+      checks.expect(std::string(e.what()).find(needle) != std::string::npos, "'" + needle + "' not in: " + e.what());
+    return checks.result();
   }
 }
 
@@ -54,29 +58,29 @@ class EurocBadInput : public ::testing::Test {
 };
 
 TEST_F(EurocBadInput, MissingFolders) {
-  expectError(root_ / "nothing_here", {"does not exist"});
+  EXPECT_TRUE(failsMentioning(root_ / "nothing_here", {"does not exist"}));
   fs::remove_all(mav0() / "imu0");
-  expectError(root_, {"imu0"});
+  EXPECT_TRUE(failsMentioning(root_, {"imu0"}));
 }
 
 TEST_F(EurocBadInput, MissingDataCsv) {
   fs::remove(mav0() / "cam0" / "data.csv");
-  expectError(root_, {"cam0/data.csv", "does not exist"});
+  EXPECT_TRUE(failsMentioning(root_, {"cam0/data.csv", "does not exist"}));
 }
 
 TEST_F(EurocBadInput, MissingSensorYaml) {
   fs::remove(mav0() / "cam0" / "sensor.yaml");
-  expectError(root_, {"cam0/sensor.yaml"});
+  EXPECT_TRUE(failsMentioning(root_, {"cam0/sensor.yaml"}));
 }
 
 TEST_F(EurocBadInput, MalformedImuLine) {
   replaceLine(mav0() / "imu0" / "data.csv", 5, "999965000000,0.1,abc,0.3,0.1,0.2,9.8");
-  expectError(root_, {"imu0/data.csv:5:", "not a number"});
+  EXPECT_TRUE(failsMentioning(root_, {"imu0/data.csv:5:", "not a number"}));
 }
 
 TEST_F(EurocBadInput, ImuWithTooFewColumns) {
   replaceLine(mav0() / "imu0" / "data.csv", 3, "999955000000,0.1,0.2");
-  expectError(root_, {"imu0/data.csv:3:", "expected 7 fields"});
+  EXPECT_TRUE(failsMentioning(root_, {"imu0/data.csv:3:", "expected 7 fields"}));
 }
 
 // A NaN or inf reading is a sensor fault the estimator drops and counts (test_imu_faults.cpp):
@@ -98,17 +102,17 @@ TEST_F(EurocBadInput, NanAndInfImuReadingsArePassedOn) {
 
 TEST_F(EurocBadInput, NonMonotonicAndDuplicateImuStamps) {
   replaceLine(mav0() / "imu0" / "data.csv", 4, "1,0.1,0.2,0.3,0.1,0.2,9.8");
-  expectError(root_, {"imu0/data.csv:4:", "earlier"});
+  EXPECT_TRUE(failsMentioning(root_, {"imu0/data.csv:4:", "earlier"}));
   SetUp();
   const std::string line2 = "999950000000,0.01,0.02,0.03,0.1,0.2,9.81";
   replaceLine(mav0() / "imu0" / "data.csv", 3, line2);
-  expectError(root_, {"imu0/data.csv:3:", "duplicate"});
+  EXPECT_TRUE(failsMentioning(root_, {"imu0/data.csv:3:", "duplicate"}));
 }
 
 TEST_F(EurocBadInput, DuplicateFrameStamp) {
   const std::string first = "1000000000000,1000000000000.png";
   replaceLine(mav0() / "cam0" / "data.csv", 3, first);
-  expectError(root_, {"cam0/data.csv:3:", "duplicate"});
+  EXPECT_TRUE(failsMentioning(root_, {"cam0/data.csv:3:", "duplicate"}));
 }
 
 TEST_F(EurocBadInput, MissingImageIsSkipped) {
@@ -119,24 +123,24 @@ TEST_F(EurocBadInput, MissingImageIsSkipped) {
 
 TEST_F(EurocBadInput, UndecodableAndWrongSizeImages) {
   test::writeText(mav0() / "cam0" / "data" / "1000050000000.png", "this is not a png");
-  expectError(root_, {"1000050000000.png", "cannot decode"});
+  EXPECT_TRUE(failsMentioning(root_, {"1000050000000.png", "cannot decode"}));
   SetUp();
   cv::imwrite((mav0() / "cam0" / "data" / "1000100000000.png").string(), cv::Mat(5, 5, CV_8UC1, cv::Scalar(0)));
-  expectError(root_, {"1000100000000.png", "5x5", "16x12"});
+  EXPECT_TRUE(failsMentioning(root_, {"1000100000000.png", "5x5", "16x12"}));
 }
 
 TEST_F(EurocBadInput, BadCalibrationNamesTheKey) {
   const fs::path yaml = mav0() / "cam0" / "sensor.yaml";
   std::string text = test::readText(yaml);
   test::writeText(yaml, std::regex_replace(text, std::regex("camera_model: pinhole"), "camera_model: fisheye9"));
-  expectError(root_, {"sensor.yaml", "camera_model", "fisheye9"});
+  EXPECT_TRUE(failsMentioning(root_, {"sensor.yaml", "camera_model", "fisheye9"}));
   test::writeText(yaml,
                   std::regex_replace(text, std::regex("intrinsics: \\[10.0, 10.0, 8.0, 6.0\\]"), "intrinsics: [1, 2]"));
-  expectError(root_, {"sensor.yaml", "intrinsics", "expected 4"});
+  EXPECT_TRUE(failsMentioning(root_, {"sensor.yaml", "intrinsics", "expected 4"}));
   test::writeText(yaml, std::regex_replace(text, std::regex("rows: 4"), "rows: 3"));
-  expectError(root_, {"sensor.yaml", "T_BS"});
+  EXPECT_TRUE(failsMentioning(root_, {"sensor.yaml", "T_BS"}));
   test::writeText(yaml, std::regex_replace(text, std::regex("rate_hz: 20\n"), ""));
-  expectError(root_, {"sensor.yaml", "rate_hz", "missing"});
+  EXPECT_TRUE(failsMentioning(root_, {"sensor.yaml", "rate_hz", "missing"}));
 }
 
 // Values no real sensor has are refused with the key and the bound, not run on: each of these
@@ -198,7 +202,7 @@ TEST_F(EurocBadInput, ImplausibleCalibrationNamesTheKeyAndTheBound) {
     const std::string broken = std::regex_replace(original, std::regex(c.pattern), c.replacement);
     ASSERT_NE(broken, original) << "pattern not found: " << c.pattern;
     test::writeText(c.file, broken);
-    expectError(root_, c.needles);
+    EXPECT_TRUE(failsMentioning(root_, c.needles));
     test::writeText(c.file, original);
   }
   // The original files are fine.

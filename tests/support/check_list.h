@@ -5,6 +5,7 @@
 // so that every test states its assertion where it is written, and a failure still lists each
 // condition that failed (not just the first).
 
+#include <cmath>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -24,6 +25,14 @@ class CheckList {
     std::ostringstream text;
     text << what << ": " << a << " is not below " << b;
     expect(a < b, text.str());
+  }
+
+  /// |a - b| <= tolerance, or a failure "what: a is not within tolerance of b".
+  void expectNear(double a, double b, double tolerance, const std::string& what) {
+    std::ostringstream text;
+    text.precision(10);
+    text << what << ": " << a << " is not within " << tolerance << " of " << b;
+    expect(std::abs(a - b) <= tolerance, text.str());
   }
 
   ::testing::AssertionResult result() const {
