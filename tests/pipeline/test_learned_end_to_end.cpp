@@ -55,8 +55,11 @@ RunOutcome runAndScore(const std::filesystem::path& dataset, const std::filesyst
 }
 
 TEST(LearnedFrontEndEndToEnd, SuperPointAndHybridStayWithinTheirBoundOfKltOnASimulatedFlight) {
+  // The bounds below were measured on V1_01's motion; without ../shared the simulator would fly
+  // its procedural path instead, where they do not hold (measured: superpoint 12x, hybrid 3.6x
+  // KLT in a clone with no ../shared beside it), so the test needs the trajectory.
+  SUPERVINS_REQUIRE_SHARED(motion, "data/real/openvins_euroc_groundtruth/V1_01_easy_original.txt");
   const auto dir = test::scratchDir("learned_e2e");
-  // V1_01's motion when ../shared has it (else the simulator's procedural path, with a warning).
   const auto sim = test::runCommand(fmt::format("{} sim --preset normal --duration 10 --seed 7 --out {}",
                                                 test::supervinsBinary().string(), (dir / "seq").string()));
   ASSERT_EQ(sim.exit_code, 0) << sim.output;
