@@ -194,6 +194,15 @@ bench-faults: configure
 	/usr/bin/python3 bench/fault_injection.py --supervins $(BUILD)/bin/supervins --out $(BUILD)/bench-faults \
 	    --json $(BUILD)/bench-faults/results.json --markdown $(BUILD)/bench-faults/table.md $(FAULT_ARGS)
 
+# docs/benchmarks.md's generated tables (the blocks between `<!-- bench-table: SOURCE -->` and
+# `<!-- /bench-table -->`) refreshed from the bench scripts' table.md files under $(BUILD)
+# (bench/update_benchmarks.py); blocks whose results this checkout does not have are kept and
+# listed. BENCH_TABLES_ARGS=--check only reports stale blocks (exit 1 when one is).
+BENCH_TABLES_ARGS ?=
+.PHONY: bench-tables
+bench-tables:
+	/usr/bin/python3 bench/update_benchmarks.py --build $(BUILD) $(BENCH_TABLES_ARGS)
+
 # Fuzzing (issue 17): libFuzzer targets for every parser, built with clang-14 + ASan + UBSan in
 # build-fuzz/, each run for FUZZ_RUNS executions (or FUZZ_SECONDS); results in
 # build-fuzz/fuzz-results/ (docs/benchmarks.md, "Fuzzing and sanitizers").

@@ -304,6 +304,9 @@ def main():
                                                      "V1_01_easy.csv"))
     p.add_argument("--shared-weights", default=os.path.join(REPO, "..", "shared", "weights", "xfeat_lightglue_onnx"))
     p.add_argument("--markdown", help="also write the table here")
+    p.add_argument("--omit-empty", action="store_true",
+                   help="leave the requested cells that have no result yet out of the table (their count is "
+                        "written under it); the JSON and --check still see every cell")
     p.add_argument("--html", help="also write the suite as one HTML page here (per sequence and front end, the "
                                   "ratio to KLT coloured)")
     p.add_argument("--check", action="store_true", help="exit 1 when an issue-7 target is missed")
@@ -410,8 +413,12 @@ def main():
         all_runs.append({"sequence": name, "frontend": frontend, "mode": mode, "runs": runs})
 
     command = "/usr/bin/python3 bench/run_suite.py " + " ".join(sys.argv[1:])
-    table = markdown(summaries, command)
-    separating = separation(summaries)
+    shown = [s for s in summaries if s["runs"] > 0] if args.omit_empty else summaries
+    table = markdown(shown, command)
+    if len(shown) < len(summaries):
+        table += (f"\n\n{len(summaries) - len(shown)} of the {len(summaries)} requested cells have no result yet "
+                  "(left out by --omit-empty).")
+    separating = separation(shown)
     if separating:
         table += "\n\nKLT on each hard preset against the normal preset of the same motion (issue 14):\n\n" + separating
     print(table)

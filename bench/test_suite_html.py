@@ -132,6 +132,21 @@ def check_run_suite(tmp):
     check(f"{0.025 / 0.020:.2f}x KLT &#10007;" in page, "B_normal: 1.25x KLT, target 1.1x missed")
     check('id="matrix-stereo"' in page and 'id="matrix-mono"' not in page, "a matrix for stereo only")
 
+    # --omit-empty (the tables of docs/benchmarks.md): a requested cell without results (xfeat here)
+    # is left out of the markdown and counted under it; without the flag it is a row of dashes.
+    md = os.path.join(tmp, "table.md")
+    for omit in (False, True):
+        extra = ["--frontends", "klt,superpoint,xfeat", "--markdown", md] + (["--omit-empty"] if omit else [])
+        p = run_suite(suite, out, html, *extra)
+        with open(md) as f:
+            table = f.read()
+        rows = [l for l in table.splitlines() if l.startswith("| A_dark") or l.startswith("| B_normal")]
+        check(p.returncode == 0 and len(rows) == (4 if omit else 6),
+              f"--omit-empty={omit}: {len(rows)} rows ({p.returncode}: {p.stderr[-200:]})")
+        check(("| xfeat |" in table) != omit, f"--omit-empty={omit}: xfeat rows present: {'| xfeat |' in table}")
+        check(("2 of the 6 requested cells have no result yet" in table) == omit,
+              f"--omit-empty={omit}: the count of left-out cells")
+
     unwritable = os.path.join(tmp, "a_file", "suite.html")
     with open(os.path.join(tmp, "a_file"), "w") as f:
         f.write("not a folder")

@@ -24,3 +24,10 @@ if(EXISTS /usr/bin/python3)
   add_test(NAME bench_tile_laps COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/bench/loop/test_tile_laps.py)
   set_tests_properties(bench_tile_laps PROPERTIES LABELS "bench;loop" TIMEOUT 60)
 endif()
+# test_update_benchmarks.py: bench/update_benchmarks.py (make bench-tables: docs/benchmarks.md's
+# generated tables refreshed from the bench scripts' table.md files) on hand-made documents:
+# replacement, kept blocks, --check, and malformed markers named by file and line.
+if(EXISTS /usr/bin/python3)
+  add_test(NAME bench_update_benchmarks COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/bench/test_update_benchmarks.py)
+  set_tests_properties(bench_update_benchmarks PROPERTIES LABELS "bench;docs" TIMEOUT 60)
+endif()
