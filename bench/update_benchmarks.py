@@ -4,13 +4,16 @@
 A generated table sits between two marker lines that name the file it comes from (relative to
 the repository root) and the command that writes that file:
 
-    <!-- bench-table: build/bench-suite-hard/table.md (make bench-suite SUITE=hard) -->
+    <!-- bench-table: build/bench-suite-hard/table.md (make bench-suite SUITE=hard) as of 2026-12-21T06:48:48Z -->
     | sequence | mode | ... |
     <!-- /bench-table -->
 
-For every block whose source exists, the lines between the markers are replaced by the source's
-contents (trailing blank lines dropped); a block whose source is missing is kept as it is and
-listed, so a checkout that has run only some benchmarks refreshes only those. The document is
+For every block whose source exists and is at least as new as the block's "as of" time (the
+source's modification time when the block was last generated), the lines between the markers are
+replaced by the source's contents (trailing blank lines dropped) and the time is updated; a block
+whose source is missing, or older than the block (results of an earlier run left in this
+checkout), is kept as it is and listed, so a checkout that has run only some benchmarks
+refreshes only those and never replaces figures with older ones. The document is
 written atomically (a temporary file renamed over it), and only when something changed.
 
   --check   write nothing; exit 1 when a block differs from its (present) source, i.e. the
@@ -25,8 +28,11 @@ import os
 import re
 import sys
 import tempfile
+import time
 
-BEGIN = re.compile(r"^<!-- bench-table:\s*(?P<src>\S*)(?:\s+\((?P<cmd>[^)]*)\))?\s*-->\s*$")
+BEGIN = re.compile(r"^<!-- bench-table:\s*(?P<src>\S*)(?:\s+\((?P<cmd>[^)]*)\))?"
+                   r"(?:\s+as of (?P<stamp>\d{4}-\d\d-\d\dT\d\d:\d\d:\d\dZ))?\s*-->\s*$")
+STAMP = "%Y-%m-%dT%H:%M:%SZ"
 END = re.compile(r"^<!-- /bench-table -->\s*$")
 
 
@@ -35,7 +41,8 @@ class DocError(Exception):
 
 
 def parse(lines, doc):
-    """Blocks as (begin index, end index, source path, command); raises DocError naming doc:line."""
+    """Blocks as (begin index, end index, source path, command, stamp or None); raises DocError
+    naming doc:line."""
     blocks = []
     open_at = None
     for i, line in enumerate(lines):
@@ -45,11 +52,11 @@ def parse(lines, doc):
                 raise DocError(f"{doc}:{i + 1}: bench-table marker inside the block opened at line {open_at[0] + 1}")
             if not m.group("src"):
                 raise DocError(f"{doc}:{i + 1}: bench-table marker without a source file")
-            open_at = (i, m.group("src"), m.group("cmd") or "")
+            open_at = (i, m.group("src"), m.group("cmd") or "", m.group("stamp"))
         elif END.match(line):
             if open_at is None:
                 raise DocError(f"{doc}:{i + 1}: '<!-- /bench-table -->' without an opening marker")
-            blocks.append((open_at[0], i, open_at[1], open_at[2]))
+            blocks.append((open_at[0], i) + open_at[1:])
             open_at = None
         elif line.lstrip().startswith("<!-- bench-table") or line.lstrip().startswith("<!-- /bench-table"):
             raise DocError(f"{doc}:{i + 1}: malformed bench-table marker: {line.strip()}")
@@ -68,30 +75,38 @@ def source_lines(path):
     return out
 
 
+def marker(src, cmd, stamp):
+    return f"<!-- bench-table: {src}" + (f" ({cmd})" if cmd else "") + (f" as of {stamp}" if stamp else "") + " -->"
+
+
 def refresh(doc, root, build="build"):
-    """Returns (new lines, refreshed sources, missing sources, changed sources). A source under
-    build/ is looked up under `build` instead (make's BUILD)."""
+    """Returns (new lines, refreshed sources, missing sources, changed sources, older sources). A
+    source under build/ is looked up under `build` instead (make's BUILD)."""
     with open(doc, encoding="utf-8") as f:
         lines = f.read().split("\n")
     blocks = parse(lines, doc)
-    out, refreshed, missing, changed = [], [], [], []
+    out, refreshed, missing, changed, older = [], [], [], [], []
     pos = 0
-    for begin, end, src, _cmd in blocks:
-        out.extend(lines[pos:begin + 1])
+    for begin, end, src, cmd, stamp in blocks:
+        out.extend(lines[pos:begin])
         rel = os.path.join(build, src[len("build/"):]) if src.startswith("build/") else src
         path = rel if os.path.isabs(rel) else os.path.join(root, rel)
+        source_stamp = None
         if os.path.isfile(path):
+            source_stamp = time.strftime(STAMP, time.gmtime(int(os.path.getmtime(path))))
+        if source_stamp is not None and (stamp is None or source_stamp >= stamp):
             new = source_lines(path)
-            if new != lines[begin + 1:end]:
+            if new != lines[begin + 1:end] or source_stamp != stamp:
                 changed.append(src)
+            out.append(marker(src, cmd, source_stamp))
             out.extend(new)
             refreshed.append(src)
         else:
-            out.extend(lines[begin + 1:end])
-            missing.append(src)
+            out.extend(lines[begin:end])
+            (missing if source_stamp is None else older).append(src)
         pos = end
     out.extend(lines[pos:])
-    return out, refreshed, missing, changed
+    return out, refreshed, missing, changed, older
 
 
 def write_atomically(path, text):
@@ -120,7 +135,7 @@ def main(argv=None):
         print(f"update_benchmarks: {args.doc}: no such file", file=sys.stderr)
         return 1
     try:
-        lines, refreshed, missing, changed = refresh(args.doc, args.root, args.build)
+        lines, refreshed, missing, changed, older = refresh(args.doc, args.root, args.build)
     except (DocError, UnicodeDecodeError, OSError) as e:
         print(f"update_benchmarks: {e}", file=sys.stderr)
         return 1
@@ -132,6 +147,8 @@ def main(argv=None):
         print(f"{status} {src}")
     for src in missing:
         print(f"missing   {src} (block kept as it is; run its benchmark to refresh it)")
+    for src in older:
+        print(f"older     {src} (older than the block's figures: kept as it is)")
     if args.check:
         return 1 if changed else 0
     if changed:
