@@ -36,6 +36,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "supervins/nn/compute_threads.h"
+#include "supervins/nn/conv_graph.h"
 #include "supervins/nn/lightglue.h"
 #include "supervins/nn/row_softmax.h"
 #include "supervins/nn/safetensors.h"
@@ -120,7 +121,13 @@ const Peak& peak() {
     const int n = 1024;
     for (const dt type : {dt::f32, dt::bf16}) {
       const dnnl::memory::desc a({n, n}, type, tag::ab), b({n, n}, type, tag::any), c({n, n}, dt::f32, tag::ab);
-      const dnnl::matmul::primitive_desc pd(dnnl::matmul::desc(a, b, c), engine);
+      dnnl::matmul::primitive_desc pd;
+      try {
+        pd = dnnl::matmul::primitive_desc(dnnl::matmul::desc(a, b, c), engine);
+      } catch (const dnnl::error&) {
+        if (type == dt::f32) throw;
+        continue;  // no bf16 matmul on this CPU (AVX2 only): its peak stays 0 and its rows are skipped
+      }
       dnnl::matmul mm(pd);
       dnnl::memory ma(a, engine), mb(pd.weights_desc(), engine), mc(c, engine);
       const std::unordered_map<int, dnnl::memory> args{{DNNL_ARG_SRC, ma}, {DNNL_ARG_WEIGHTS, mb}, {DNNL_ARG_DST, mc}};
@@ -151,6 +158,10 @@ double loadAverage() {
 
 void BM_GemmPeak(benchmark::State& state) {
   const bool bf16 = state.range(0) == 1;
+  if (bf16 && peak().bf16_cpu <= 0) {
+    state.SkipWithError("no bf16 matmul on this CPU (oneDNN needs AVX512-BF16, AMX or AVX512)");
+    return;
+  }
   for (auto _ : state) benchmark::DoNotOptimize(peak());
   state.counters["GFLOP/s"] = bf16 ? peak().bf16 : peak().fp32;
   state.counters["GFLOP/cpu_s"] = bf16 ? peak().bf16_cpu : peak().fp32_cpu;
@@ -198,6 +209,11 @@ cv::Mat benchImage(int width, int height) {
 void BM_SuperPoint(benchmark::State& state) {
   const int width = static_cast<int>(state.range(0)), height = static_cast<int>(state.range(1));
   const bool bf16 = state.range(2) == 1;
+  if (bf16 && !bf16ConvolutionsSupported()) {
+    // The network would run in fp32 (ConvGraph's fallback) and the row would be mislabelled.
+    state.SkipWithError("no bf16 convolutions on this CPU: the network runs in fp32 (see the fp32 row)");
+    return;
+  }
   SuperPointConfig config;
   config.max_keypoints = 1024;
   config.precision = bf16 ? Precision::kBf16 : Precision::kFp32;
