@@ -369,8 +369,9 @@ void BM_LighterGlueL3RealFrames(benchmark::State& state) {
   const fs::path xf = fs::temp_directory_path() / "supervins_bench_xfeat.safetensors";
   const fs::path weights = sharedDir() / "weights/xfeat_lightglue_onnx";
   if (!fs::exists(lg) || !fs::exists(xf)) {
-    const std::string script =
-        (fs::path(__FILE__).parent_path().parent_path().parent_path() / "training/onnx_to_safetensors.py").string();
+    // The source tree from CMake, not __FILE__: with ccache's base_dir the compiler sees a relative
+    // path, and the script was then looked up relative to wherever the benchmark was started.
+    const std::string script = (fs::path(SUPERVINS_SOURCE_DIR) / "training/onnx_to_safetensors.py").string();
     const std::string cmd = "/usr/bin/python3 " + script + " " + (weights / "lighterglue_L3.onnx").string() + " " +
                             lg.string() + " >/dev/null && /usr/bin/python3 " + script + " " +
                             (weights / "xfeat_1024_640x360.onnx").string() + " " + xf.string() + " >/dev/null";
