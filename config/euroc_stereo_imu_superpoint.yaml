@@ -49,7 +49,7 @@ matche_score_threshold: 0.2   # LightGlue match probability (SuperVINS key)
 ransacReprojThreshold: 3.0    # matching-enhancement RANSAC threshold [px of a 460 px focal length]
 #learned front end (ours, src/supervins/frontend/learned_tracker_config.h)
 learned_long_side: 376        # the networks see 376x240 (half of 752x480)
-learned_max_keypoints: 300    # LightGlue is most of the frame: 300 keypoints cost 0.72x of 400 (docs/benchmarks.md), still 2x max_cnt
+learned_max_keypoints: 300    # LightGlue is most of the frame: 300 keypoints cost 0.72x of 400 (docs/notes/benchmarks-log.md), still 2x max_cnt
 superpoint_keypoint_threshold: 0.005
 superpoint_nms_radius: 4
 superpoint_subpixel: none      # none|quadratic|corner: corner (cv::cornerSubPix in superpoint_subpixel_window px of the network image) puts keypoints ~0.3 px from exact corners (1.9 px without), but one VIO run each was mixed: docs/benchmarks.md (issue 15)
@@ -60,7 +60,7 @@ recovery_frames: 2
 learned_stereo: 1
 learned_klt_refine: 1          # KLT refines each matched position from the previous frame
 learned_klt_max_px: 3.0
-nn_precision: bf16             # SuperPoint convolutions in bfloat16: 1.7x faster extraction, ATE no worse (docs/benchmarks.md); fp32 on CPUs without AVX512-BF16
+nn_precision: bf16             # SuperPoint convolutions in bfloat16: 1.7x faster extraction, ATE no worse (docs/notes/benchmarks-log.md); fp32 on CPUs without AVX512-BF16
 learned_temporal_matcher: lightglue  # SuperVINS; klt = the KLT-first hybrid (what `--frontend hybrid` runs)
 learned_stereo_matcher: klt    # right observations by KLT from the left tracks (VINS-Fusion): 1.5x cheaper, lower ATE than LightGlue stereo (docs/benchmarks.md)
 

@@ -25,7 +25,7 @@ matcher_weight_path: "../models/lightglue_supervins.safetensors"
 
 #learned front end (ours, src/supervins/frontend/learned_tracker_config.h)
 learned_long_side: 564        # the networks see 564x360 (0.75 of 752x480): KLT tracks from SuperPoint's full-detail corners; 376 px keypoints are poor KLT windows (docs/benchmarks.md)
-learned_max_keypoints: 300    # LightGlue is most of the frame: 300 keypoints cost 0.72x of 400 (docs/benchmarks.md), still 2x max_cnt
+learned_max_keypoints: 300    # LightGlue is most of the frame: 300 keypoints cost 0.72x of 400 (docs/notes/benchmarks-log.md), still 2x max_cnt
 superpoint_keypoint_threshold: 0.005
 superpoint_nms_radius: 4
 learned_ransac_model: homography
@@ -33,7 +33,7 @@ recovery_frames: 2
 learned_stereo: 1
 learned_klt_refine: 1          # KLT refines each matched position from the previous frame
 learned_klt_max_px: 3.0
-nn_precision: bf16             # SuperPoint convolutions in bfloat16: 1.7x faster extraction, ATE no worse (docs/benchmarks.md); fp32 on CPUs without AVX512-BF16
+nn_precision: bf16             # SuperPoint convolutions in bfloat16: 1.7x faster extraction, ATE no worse (docs/notes/benchmarks-log.md); fp32 on CPUs without AVX512-BF16
 learned_temporal_matcher: klt  # the KLT-first hybrid: KLT carries the tracks, the networks start new ones and recover lost ones
 learned_klt_continue: 1        # KLT follows tracks LightGlue missed (mono needs long tracks to initialise)
 
