@@ -57,4 +57,9 @@ Eigen::Matrix3d rotationGravityToWorld(const Eigen::Vector3d& gravity);
 /// Heading of a rotation: the yaw of its ZYX decomposition.
 double yawOf(const Eigen::Matrix3d& R);
 
+/// The rotation by `yaw` [rad] about the world z axis.
+inline Eigen::Matrix3d yawRotation(double yaw) {
+  return Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+}
+
 }  // namespace supervins
