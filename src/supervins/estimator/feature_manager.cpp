@@ -24,6 +24,11 @@ void FeatureManager::clear() {
 }
 
 bool FeatureManager::addFrame(int slot, const FeatureFrame& frame, double td) {
+  addObservations(slot, frame, td);
+  return keepPrevious(slot);
+}
+
+void FeatureManager::addObservations(int slot, const FeatureFrame& frame, double td) {
   int tracked = 0, fresh = 0;
   const auto& obs = frame.observations;
   for (std::size_t i = 0; i < obs.size();) {
@@ -56,42 +61,48 @@ bool FeatureManager::addFrame(int slot, const FeatureFrame& frame, double td) {
       tracks_.push_back(std::move(t));
       ++fresh;
     } else {
-      FeatureTrack& t = tracks_[it->second];
-      if (t.lastFrame() >= slot) continue;  // duplicate id in one frame: keep the first
-      // The velocity that moves a measurement along its track for the time offset (td) must not
-      // share that measurement's noise. A front end reports v_k = (xy_k - xy_k-1) / dt, and with
-      // it the offset that best explains the noise is +dt (the corrected measurement is then
-      // xy_k-1): on simulated data with 0.5 px noise and no offset the estimate drifted to
-      // +14 ms (stereo) and +17 ms (mono) in 8 s (tests/estimator/test_estimator_options.cpp).
-      // So the newest measurement moves with the previous frame's velocity and, once the next
-      // frame is in, with the central difference (v_k + v_k+1) / 2 =
-      // (xy_k+1 - xy_k-1) / (2 dt), both independent of its own noise. A new track's first
-      // measurement takes v_3 (its second-frame velocity v_2 shares its noise). Only with
-      // estimate_td: with td fixed the velocities multiply (td - td_i) = 0, and runs stay
-      // byte-identical to before (the marginalisation still linearises the constant td block).
-      const std::array<Eigen::Vector2d, 2> reported = {o.left.velocity, o.right.velocity};
-      if (config_->estimate_td && t.lastFrame() == slot - 1) {
-        TrackObservation& previous = t.observations.back();
-        const bool previous_is_new = t.observations.size() == 1 && t.first_velocity_missing;
-        for (int c = 0; c < 2; ++c) {
-          FeatureMeasurement& m = c == 0 ? previous.left : previous.right;
-          m.velocity = previous_is_new ? reported[c] : 0.5 * (t.reported_velocity[c] + reported[c]);
-        }
-        if (t.observations.size() == 2 && t.first_velocity_missing && t.observations[0].frame == slot - 2) {
-          t.observations[0].left.velocity = reported[0];
-          t.observations[0].right.velocity = reported[1];
-        }
-        o.left.velocity = t.reported_velocity[0];
-        o.right.velocity = t.reported_velocity[1];
-      }
-      t.reported_velocity = reported;
-      t.observations.push_back(o);
-      ++tracked;
+      if (extendTrack(tracks_[it->second], o, slot)) ++tracked;
     }
   }
   last_track_count_ = tracked;
   last_new_count_ = fresh;
+}
 
+bool FeatureManager::extendTrack(FeatureTrack& t, TrackObservation o, int slot) {
+  if (t.lastFrame() >= slot) return false;  // duplicate id in one frame: keep the first
+  // The velocity that moves a measurement along its track for the time offset (td) must not
+  // share that measurement's noise. A front end reports v_k = (xy_k - xy_k-1) / dt, and with
+  // it the offset that best explains the noise is +dt (the corrected measurement is then
+  // xy_k-1): on simulated data with 0.5 px noise and no offset the estimate drifted to
+  // +14 ms (stereo) and +17 ms (mono) in 8 s (tests/estimator/test_estimator_options.cpp).
+  // So the newest measurement moves with the previous frame's velocity and, once the next
+  // frame is in, with the central difference (v_k + v_k+1) / 2 =
+  // (xy_k+1 - xy_k-1) / (2 dt), both independent of its own noise. A new track's first
+  // measurement takes v_3 (its second-frame velocity v_2 shares its noise). Only with
+  // estimate_td: with td fixed the velocities multiply (td - td_i) = 0, and runs stay
+  // byte-identical to before (the marginalisation still linearises the constant td block).
+  const std::array<Eigen::Vector2d, 2> reported = {o.left.velocity, o.right.velocity};
+  if (config_->estimate_td && t.lastFrame() == slot - 1) {
+    TrackObservation& previous = t.observations.back();
+    const bool previous_is_new = t.observations.size() == 1 && t.first_velocity_missing;
+    for (int c = 0; c < 2; ++c) {
+      FeatureMeasurement& m = c == 0 ? previous.left : previous.right;
+      m.velocity = previous_is_new ? reported[c] : 0.5 * (t.reported_velocity[c] + reported[c]);
+    }
+    if (t.observations.size() == 2 && t.first_velocity_missing && t.observations[0].frame == slot - 2) {
+      t.observations[0].left.velocity = reported[0];
+      t.observations[0].right.velocity = reported[1];
+    }
+    o.left.velocity = t.reported_velocity[0];
+    o.right.velocity = t.reported_velocity[1];
+  }
+  t.reported_velocity = reported;
+  t.observations.push_back(o);
+  return true;
+}
+
+bool FeatureManager::keepPrevious(int slot) const {
+  const int tracked = last_track_count_, fresh = last_new_count_;
   int long_tracks = 0;
   for (const FeatureTrack& t : tracks_) {
     if (t.lastFrame() == slot && t.observations.size() >= 4) ++long_tracks;

@@ -105,6 +105,12 @@ class FeatureManager {
   int lastNewCount() const { return last_new_count_; }
 
  private:
+  /// The frame's features as observations in `slot`: new tracks or extensions of existing ones.
+  void addObservations(int slot, const FeatureFrame& frame, double td);
+  /// Appends `o` (in `slot`) to a track; false for a second observation in the same frame.
+  bool extendTrack(FeatureTrack& track, TrackObservation o, int slot);
+  /// The keyframe rule on the tracks after addObservations(slot).
+  bool keepPrevious(int slot) const;
   void eraseEmptyTracks();
   void rebuildIndex();
   bool triangulateTrack(FeatureTrack& track, const WindowGeometry& geometry);

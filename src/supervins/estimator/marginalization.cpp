@@ -105,144 +105,149 @@ void Marginalizer::addFactor(std::unique_ptr<ceres::CostFunction> cost, const ce
   factors_.push_back(Factor{std::move(cost), loss, std::move(blocks), std::move(drop)});
 }
 
-MarginalizationPrior Marginalizer::marginalize(double eigen_threshold) {
-  // 1. The blocks, and which of them go.
-  struct BlockInfo {
-    int size = 0;
-    bool dropped = false;
-    bool independent_scalar = true;  // dropped, size 1 and never in a factor with another such block
-    int offset = 0;                  // tangent offset in the full system
-  };
-  std::unordered_map<double*, int> index;
-  std::vector<double*> order;
-  std::vector<BlockInfo> info;
+// 1. The blocks, and which of them go. Order: independent dropped scalars (D: inverse depths),
+// other dropped blocks (E), kept blocks (K).
+void Marginalizer::orderBlocks() {
+  Layout& L = layout_;
+  L.index.clear();
+  L.order.clear();
+  L.info.clear();
+  L.kept.clear();
   for (const Factor& f : factors_) {
     const auto& sizes = f.cost->parameter_block_sizes();
     for (std::size_t k = 0; k < f.blocks.size(); ++k) {
-      auto [it, inserted] = index.try_emplace(f.blocks[k], static_cast<int>(order.size()));
+      auto [it, inserted] = L.index.try_emplace(f.blocks[k], static_cast<int>(L.order.size()));
       if (inserted) {
-        order.push_back(f.blocks[k]);
-        info.push_back(BlockInfo{sizes[k]});
+        L.order.push_back(f.blocks[k]);
+        L.info.push_back(BlockInfo{sizes[k]});
       }
     }
-    for (int d : f.drop) info[index[f.blocks[d]]].dropped = true;
+    for (int d : f.drop) L.info[L.index[f.blocks[d]]].dropped = true;
   }
   for (const Factor& f : factors_) {
     int dropped_scalars = 0;
     for (double* b : f.blocks) {
-      const BlockInfo& bi = info[index[b]];
+      const BlockInfo& bi = L.info[L.index[b]];
       if (bi.dropped && bi.size == 1) ++dropped_scalars;
     }
     if (dropped_scalars > 1) {
-      for (double* b : f.blocks) info[index[b]].independent_scalar = false;
+      for (double* b : f.blocks) L.info[L.index[b]].independent_scalar = false;
     }
   }
-  // Order: independent dropped scalars (D), other dropped blocks (E), kept blocks (K).
-  int nd = 0, ne = 0, nk = 0;
-  for (BlockInfo& bi : info) {
+  L.nd = L.ne = L.nk = 0;
+  for (BlockInfo& bi : L.info) {
     if (!(bi.dropped && bi.size == 1)) bi.independent_scalar = false;
   }
-  for (BlockInfo& bi : info) {
-    if (bi.independent_scalar) bi.offset = nd++;
+  for (BlockInfo& bi : L.info) {
+    if (bi.independent_scalar) bi.offset = L.nd++;
   }
-  for (BlockInfo& bi : info) {
+  for (BlockInfo& bi : L.info) {
     if (bi.dropped && !bi.independent_scalar) {
-      bi.offset = nd + ne;
-      ne += tangentSizeOf(bi.size);
+      bi.offset = L.nd + L.ne;
+      L.ne += tangentSizeOf(bi.size);
     }
   }
-  std::vector<int> kept;
-  for (std::size_t k = 0; k < info.size(); ++k) {
-    if (!info[k].dropped) {
-      info[k].offset = nd + ne + nk;
-      nk += tangentSizeOf(info[k].size);
-      kept.push_back(static_cast<int>(k));
+  for (std::size_t k = 0; k < L.info.size(); ++k) {
+    if (!L.info[k].dropped) {
+      L.info[k].offset = L.nd + L.ne + L.nk;
+      L.nk += tangentSizeOf(L.info[k].size);
+      L.kept.push_back(static_cast<int>(k));
     }
   }
-  const int N = nd + ne + nk;
-  dropped_dim_ = nd + ne;
+}
 
-  // 2. Linearise every factor (robust loss applied as Ceres' corrector does) into H, b: the
-  // factor's Jacobian is stacked over its blocks' tangent columns, J^T J formed once and
-  // scattered into H.
+// 2. Linearise every factor (robust loss applied as Ceres' corrector does) into H, b: the
+// factor's Jacobian is stacked over its blocks' tangent columns, J^T J formed once and
+// scattered into H.
+void Marginalizer::linearise() {
+  const int N = layout_.nd + layout_.ne + layout_.nk;
+  dropped_dim_ = layout_.nd + layout_.ne;
   // Storage only grows, so its pages stay touched across marginalisations.
   if (H_storage_.rows() < N) {
     H_storage_.resize(N + N / 2, N + N / 2);
     b_storage_.resize(N + N / 2);
   }
   full_dim_ = N;
-  auto H_full = H_storage_.topLeftCorner(N, N);
-  auto b_full = b_storage_.head(N);
-  H_full.setZero();
-  b_full.setZero();
-  std::vector<int> block_of;  // per block of the current factor: index into info
-  std::vector<double*> jac_ptrs;
-  for (const Factor& f : factors_) {
-    const int m = f.cost->num_residuals();
-    const auto& sizes = f.cost->parameter_block_sizes();
-    const std::size_t nb = f.blocks.size();
-    residual_buffer_.resize(m);
-    if (jacobian_buffers_.size() < nb) jacobian_buffers_.resize(nb);
-    jac_ptrs.resize(nb);
-    block_of.resize(nb);
-    int tf = 0;
-    for (std::size_t k = 0; k < nb; ++k) {
-      jacobian_buffers_[k].resize(static_cast<std::size_t>(m * sizes[k]));
-      jac_ptrs[k] = jacobian_buffers_[k].data();
-      block_of[k] = index[f.blocks[k]];
-      tf += tangentSizeOf(sizes[k]);
-    }
-    if (!f.cost->Evaluate(f.blocks.data(), residual_buffer_.data(), jac_ptrs.data())) continue;
-    Eigen::Map<Eigen::VectorXd> r(residual_buffer_.data(), m);
-    stacked_.resize(m, tf);
-    for (std::size_t k = 0, col = 0; k < nb; ++k) {
-      const int t = tangentSizeOf(sizes[k]);
-      stacked_.middleCols(static_cast<Eigen::Index>(col), t) =
-          Eigen::Map<const RowMatrix>(jac_ptrs[k], m, sizes[k]).leftCols(t);
-      col += static_cast<std::size_t>(t);
-    }
-    double residual_scaling = 1.0;
-    if (f.loss) {
-      const double sq = r.squaredNorm();
-      double rho[3];
-      f.loss->Evaluate(sq, rho);
-      const double sqrt_rho1 = std::sqrt(rho[1]);
-      double alpha_sq_norm = 0.0;
-      if (sq == 0.0 || rho[2] <= 0.0) {
-        residual_scaling = sqrt_rho1;
-      } else {
-        const double D = 1.0 + 2.0 * sq * rho[2] / rho[1];
-        const double alpha = 1.0 - std::sqrt(D);
-        residual_scaling = sqrt_rho1 / (1.0 - alpha);
-        alpha_sq_norm = alpha / sq;
-      }
-      if (alpha_sq_norm != 0.0) {
-        const Eigen::RowVectorXd rtJ = r.transpose() * stacked_;
-        stacked_ -= alpha_sq_norm * r * rtJ;
-      }
-      stacked_ *= sqrt_rho1;
-    }
-    jtj_.noalias() = stacked_.transpose() * stacked_;
-    jtr_.noalias() = stacked_.transpose() * r;
-    jtr_ *= residual_scaling;
-    for (std::size_t a = 0, ca = 0; a < nb; ++a) {
-      const BlockInfo& ia = info[block_of[a]];
-      const int ta = tangentSizeOf(ia.size);
-      b_full.segment(ia.offset, ta) += jtr_.segment(static_cast<Eigen::Index>(ca), ta);
-      for (std::size_t c = 0, cc = 0; c < nb; ++c) {
-        const BlockInfo& ic = info[block_of[c]];
-        const int tc = tangentSizeOf(ic.size);
-        H_full.block(ia.offset, ic.offset, ta, tc) +=
-            jtj_.block(static_cast<Eigen::Index>(ca), static_cast<Eigen::Index>(cc), ta, tc);
-        cc += static_cast<std::size_t>(tc);
-      }
-      ca += static_cast<std::size_t>(ta);
-    }
-  }
+  H_storage_.topLeftCorner(N, N).setZero();
+  b_storage_.head(N).setZero();
+  for (const Factor& f : factors_) addToSystem(f);
+}
 
-  // 3. Schur complement. The independent scalars (inverse depths) form a diagonal block: each
-  // is eliminated by a rank-1 update restricted to the few states it touches. The rest (a
-  // frame's pose and speed-bias) goes by a pseudo-inverse.
+void Marginalizer::addToSystem(const Factor& f) {
+  auto H_full = H_storage_.topLeftCorner(full_dim_, full_dim_);
+  auto b_full = b_storage_.head(full_dim_);
+  const int m = f.cost->num_residuals();
+  const auto& sizes = f.cost->parameter_block_sizes();
+  const std::size_t nb = f.blocks.size();
+  residual_buffer_.resize(m);
+  if (jacobian_buffers_.size() < nb) jacobian_buffers_.resize(nb);
+  jac_ptrs_.resize(nb);
+  block_of_.resize(nb);
+  int tf = 0;
+  for (std::size_t k = 0; k < nb; ++k) {
+    jacobian_buffers_[k].resize(static_cast<std::size_t>(m * sizes[k]));
+    jac_ptrs_[k] = jacobian_buffers_[k].data();
+    block_of_[k] = layout_.index[f.blocks[k]];
+    tf += tangentSizeOf(sizes[k]);
+  }
+  if (!f.cost->Evaluate(f.blocks.data(), residual_buffer_.data(), jac_ptrs_.data())) return;
+  Eigen::Map<Eigen::VectorXd> r(residual_buffer_.data(), m);
+  stacked_.resize(m, tf);
+  for (std::size_t k = 0, col = 0; k < nb; ++k) {
+    const int t = tangentSizeOf(sizes[k]);
+    stacked_.middleCols(static_cast<Eigen::Index>(col), t) =
+        Eigen::Map<const RowMatrix>(jac_ptrs_[k], m, sizes[k]).leftCols(t);
+    col += static_cast<std::size_t>(t);
+  }
+  const double residual_scaling = f.loss ? applyLoss(*f.loss, r) : 1.0;
+  jtj_.noalias() = stacked_.transpose() * stacked_;
+  jtr_.noalias() = stacked_.transpose() * r;
+  jtr_ *= residual_scaling;
+  for (std::size_t a = 0, ca = 0; a < nb; ++a) {
+    const BlockInfo& ia = layout_.info[block_of_[a]];
+    const int ta = tangentSizeOf(ia.size);
+    b_full.segment(ia.offset, ta) += jtr_.segment(static_cast<Eigen::Index>(ca), ta);
+    for (std::size_t c = 0, cc = 0; c < nb; ++c) {
+      const BlockInfo& ic = layout_.info[block_of_[c]];
+      const int tc = tangentSizeOf(ic.size);
+      H_full.block(ia.offset, ic.offset, ta, tc) +=
+          jtj_.block(static_cast<Eigen::Index>(ca), static_cast<Eigen::Index>(cc), ta, tc);
+      cc += static_cast<std::size_t>(tc);
+    }
+    ca += static_cast<std::size_t>(ta);
+  }
+}
+
+double Marginalizer::applyLoss(const ceres::LossFunction& loss, const Eigen::Map<Eigen::VectorXd>& r) {
+  double residual_scaling = 1.0;
+  const double sq = r.squaredNorm();
+  double rho[3];
+  loss.Evaluate(sq, rho);
+  const double sqrt_rho1 = std::sqrt(rho[1]);
+  double alpha_sq_norm = 0.0;
+  if (sq == 0.0 || rho[2] <= 0.0) {
+    residual_scaling = sqrt_rho1;
+  } else {
+    const double D = 1.0 + 2.0 * sq * rho[2] / rho[1];
+    const double alpha = 1.0 - std::sqrt(D);
+    residual_scaling = sqrt_rho1 / (1.0 - alpha);
+    alpha_sq_norm = alpha / sq;
+  }
+  if (alpha_sq_norm != 0.0) {
+    const Eigen::RowVectorXd rtJ = r.transpose() * stacked_;
+    stacked_ -= alpha_sq_norm * r * rtJ;
+  }
+  stacked_ *= sqrt_rho1;
+  return residual_scaling;
+}
+
+// 3. Schur complement. The independent scalars (inverse depths) form a diagonal block: each is
+// eliminated by a rank-1 update restricted to the few states it touches. The rest (a frame's
+// pose and speed-bias) goes by a pseudo-inverse.
+void Marginalizer::schurComplement(double eigen_threshold, Eigen::MatrixXd& Hkk, Eigen::VectorXd& bk) {
+  const int nd = layout_.nd, ne = layout_.ne, nk = layout_.nk;
+  const auto H_full = H_storage_.topLeftCorner(full_dim_, full_dim_);
+  const auto b_full = b_storage_.head(full_dim_);
   const int nr = ne + nk;
   Eigen::MatrixXd Hrr = H_full.bottomRightCorner(nr, nr);
   Eigen::VectorXd br = b_full.tail(nr);
@@ -262,8 +267,8 @@ MarginalizationPrior Marginalizer::marginalize(double eigen_threshold) {
       for (int c : nz) Hrr(a, c) -= ha * H_full(i, nd + c);
     }
   }
-  Eigen::MatrixXd Hkk = Hrr.bottomRightCorner(nk, nk);
-  Eigen::VectorXd bk = br.tail(nk);
+  Hkk = Hrr.bottomRightCorner(nk, nk);
+  bk = br.tail(nk);
   if (ne > 0) {
     const Eigen::MatrixXd Hee = 0.5 * (Hrr.topLeftCorner(ne, ne) + Hrr.topLeftCorner(ne, ne).transpose());
     Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(Hee);
@@ -275,8 +280,11 @@ MarginalizationPrior Marginalizer::marginalize(double eigen_threshold) {
     const Eigen::VectorXd y = Hee_inv * be;
     bk.noalias() -= Hke * y;
   }
+}
 
-  // 4. Factor H* = J^T J and b* = J^T r0 through its eigen-decomposition.
+// 4. Factor H* = J^T J and b* = J^T r0 through its eigen-decomposition.
+MarginalizationPrior Marginalizer::priorFrom(const Eigen::MatrixXd& Hkk, const Eigen::VectorXd& bk,
+                                             double eigen_threshold) const {
   MarginalizationPrior prior;
   Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(0.5 * (Hkk + Hkk.transpose()));
   const Eigen::ArrayXd lambda = es.eigenvalues().array();
@@ -285,13 +293,23 @@ MarginalizationPrior Marginalizer::marginalize(double eigen_threshold) {
   const Eigen::ArrayXd s_inv_sqrt = (lambda > eigen_threshold).select(lambda.sqrt().inverse(), 0.0);
   prior.J_ = s_sqrt.matrix().asDiagonal() * es.eigenvectors().transpose();
   prior.r0_ = s_inv_sqrt.matrix().asDiagonal() * es.eigenvectors().transpose() * bk;
-  prior.tangent_dim_ = nk;
-  for (int k : kept) {
-    prior.blocks_.push_back(order[k]);
-    prior.sizes_.push_back(info[k].size);
-    prior.tangent_offsets_.push_back(info[k].offset - nd - ne);
-    prior.x0_.push_back(Eigen::Map<const Eigen::VectorXd>(order[k], info[k].size));
+  prior.tangent_dim_ = layout_.nk;
+  for (int k : layout_.kept) {
+    prior.blocks_.push_back(layout_.order[k]);
+    prior.sizes_.push_back(layout_.info[k].size);
+    prior.tangent_offsets_.push_back(layout_.info[k].offset - layout_.nd - layout_.ne);
+    prior.x0_.push_back(Eigen::Map<const Eigen::VectorXd>(layout_.order[k], layout_.info[k].size));
   }
+  return prior;
+}
+
+MarginalizationPrior Marginalizer::marginalize(double eigen_threshold) {
+  orderBlocks();
+  linearise();
+  Eigen::MatrixXd Hkk;
+  Eigen::VectorXd bk;
+  schurComplement(eigen_threshold, Hkk, bk);
+  MarginalizationPrior prior = priorFrom(Hkk, bk, eigen_threshold);
   factors_.clear();
   return prior;
 }

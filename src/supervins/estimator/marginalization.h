@@ -12,6 +12,7 @@
 
 #include <functional>
 #include <memory>
+#include <unordered_map>
 #include <vector>
 
 #include <ceres/cost_function.h>
@@ -102,7 +103,34 @@ class Marginalizer {
     std::vector<double*> blocks;
     std::vector<int> drop;
   };
+  struct BlockInfo {
+    int size = 0;
+    bool dropped = false;
+    bool independent_scalar = true;  // dropped, size 1 and never in a factor with another such block
+    int offset = 0;                  // tangent offset in the full system
+  };
+  /// The blocks of the factors in system order: independent dropped scalars (nd tangent
+  /// dimensions), other dropped blocks (ne), kept blocks (nk).
+  struct Layout {
+    std::unordered_map<double*, int> index;  // block -> position in order / info
+    std::vector<double*> order;
+    std::vector<BlockInfo> info;
+    std::vector<int> kept;
+    int nd = 0, ne = 0, nk = 0;
+  };
+
+  void orderBlocks();
+  /// The full system H, b of all factors at the blocks' current values.
+  void linearise();
+  void addToSystem(const Factor& f);
+  /// Ceres' corrector of a robust loss on the stacked Jacobian; returns the residual scaling.
+  double applyLoss(const ceres::LossFunction& loss, const Eigen::Map<Eigen::VectorXd>& r);
+  /// The system reduced to the kept blocks.
+  void schurComplement(double eigen_threshold, Eigen::MatrixXd& Hkk, Eigen::VectorXd& bk);
+  MarginalizationPrior priorFrom(const Eigen::MatrixXd& Hkk, const Eigen::VectorXd& bk, double eigen_threshold) const;
+
   std::vector<Factor> factors_;
+  Layout layout_;
   // Buffers reused across calls (their pages stay touched).
   Eigen::MatrixXd H_storage_;
   Eigen::VectorXd b_storage_;
@@ -112,6 +140,8 @@ class Marginalizer {
   Eigen::MatrixXd stacked_, jtj_;
   Eigen::VectorXd jtr_;
   std::vector<std::vector<double>> jacobian_buffers_;
+  std::vector<double*> jac_ptrs_;
+  std::vector<int> block_of_;  // per block of the current factor: index into layout_.info
 };
 
 /// Tangent size of a parameter block of `size` doubles (7 = pose -> 6).

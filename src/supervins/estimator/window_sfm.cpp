@@ -125,23 +125,16 @@ struct BundleResidual {
   }
 };
 
-}  // namespace
-
-SfmResult reconstructWindow(int num_frames, int reference, const Matrix3d& R, const Vector3d& t,
-                            std::vector<SfmTrack>& tracks, const SfmOptions& options) {
-  SfmResult result;
-  const int last = num_frames - 1;
-  std::vector<CameraPose> poses(num_frames);
-  poses[reference].known = true;
-  poses[last] = CameraPose{R, t, true};
-  for (SfmTrack& tr : tracks) tr.triangulated = false;
-
+/// Every window frame's pose by PnP outward from the reference pair, triangulating as it goes,
+/// then the tracks still without a point from their first and last views.
+bool posesAndPoints(int reference, int last, std::vector<CameraPose>& poses, std::vector<SfmTrack>& tracks,
+                    const SfmOptions& options, std::string& failure) {
   triangulatePair(reference, last, poses, tracks);
   for (int i = reference + 1; i < last; ++i) {
     poses[i] = poses[i - 1];
     if (!solveFramePnP(i, poses[i], tracks, options)) {
-      result.failure = fmt::format("SfM: PnP failed for window frame {}", i);
-      return result;
+      failure = fmt::format("SfM: PnP failed for window frame {}", i);
+      return false;
     }
     triangulatePair(i, last, poses, tracks);
   }
@@ -149,8 +142,8 @@ SfmResult reconstructWindow(int num_frames, int reference, const Matrix3d& R, co
   for (int i = reference - 1; i >= 0; --i) {
     poses[i] = poses[i + 1];
     if (!solveFramePnP(i, poses[i], tracks, options)) {
-      result.failure = fmt::format("SfM: PnP failed for window frame {}", i);
-      return result;
+      failure = fmt::format("SfM: PnP failed for window frame {}", i);
+      return false;
     }
     triangulatePair(i, reference, poses, tracks);
   }
@@ -164,9 +157,13 @@ SfmResult reconstructWindow(int num_frames, int reference, const Matrix3d& R, co
       tr.triangulated = true;
     }
   }
+  return true;
+}
 
-  // Bundle adjustment; the gauge (7 DoF) is fixed by frame `reference` and the newest frame's
-  // position (scale).
+/// Bundle adjustment; the gauge (7 DoF) is fixed by frame `reference` and the newest frame's
+/// position (scale). Fills the result's camera poses (not `ok`).
+bool bundleAdjust(int num_frames, int reference, int last, const std::vector<CameraPose>& poses,
+                  std::vector<SfmTrack>& tracks, const SfmOptions& options, SfmResult& result) {
   std::vector<Eigen::Vector4d> q(num_frames);
   std::vector<Vector3d> tv(num_frames);
   ceres::EigenQuaternionManifold quaternion_manifold;
@@ -196,7 +193,7 @@ SfmResult reconstructWindow(int num_frames, int reference, const Matrix3d& R, co
   }
   if (residuals == 0) {
     result.failure = "SfM: no triangulated points";
-    return result;
+    return false;
   }
   ceres::Solver::Options so;
   so.linear_solver_type = ceres::DENSE_SCHUR;
@@ -208,7 +205,7 @@ SfmResult reconstructWindow(int num_frames, int reference, const Matrix3d& R, co
   // VINS accepts convergence or a small final cost (sum of squared normalised-plane errors).
   if (summary.termination_type != ceres::CONVERGENCE && summary.final_cost > 5e-3) {
     result.failure = fmt::format("SfM: bundle adjustment did not converge (cost {:.3g})", summary.final_cost);
-    return result;
+    return false;
   }
   result.R_ref_cam.resize(num_frames);
   result.p_ref_cam.resize(num_frames);
@@ -217,6 +214,22 @@ SfmResult reconstructWindow(int num_frames, int reference, const Matrix3d& R, co
     result.R_ref_cam[k] = R_cw.transpose();
     result.p_ref_cam[k] = -R_cw.transpose() * tv[k];
   }
+  return true;
+}
+
+}  // namespace
+
+SfmResult reconstructWindow(int num_frames, int reference, const Matrix3d& R, const Vector3d& t,
+                            std::vector<SfmTrack>& tracks, const SfmOptions& options) {
+  SfmResult result;
+  const int last = num_frames - 1;
+  std::vector<CameraPose> poses(num_frames);
+  poses[reference].known = true;
+  poses[last] = CameraPose{R, t, true};
+  for (SfmTrack& tr : tracks) tr.triangulated = false;
+
+  if (!posesAndPoints(reference, last, poses, tracks, options, result.failure)) return result;
+  if (!bundleAdjust(num_frames, reference, last, poses, tracks, options, result)) return result;
   result.ok = true;
   return result;
 }
