@@ -3,3 +3,4 @@ supervins_test(test_sliding_window SOURCES test_sliding_window.cpp DEPS supervin
 supervins_test(test_initialisation SOURCES test_initialisation.cpp DEPS supervins::estimator)
 supervins_test(test_imu_faults SOURCES test_imu_faults.cpp DEPS supervins::estimator)
 supervins_test(test_estimator_options SOURCES test_estimator_options.cpp DEPS supervins::estimator supervins::eval)
+supervins_test(test_window_units SOURCES test_window_units.cpp DEPS supervins::estimator)
