@@ -114,14 +114,20 @@ TEST(WindowState, GeometryReadsTheCurrentPosesAndExtrinsics) {
   return check.result();
 }
 
-TEST(WindowParameters, PackThenUnpackGivesTheStateBack) {
+/// A window of 5 slots packed into parameter blocks, and a second, identical one to compare with.
+struct PackingFixture : ::testing::Test {
+  PackingFixture() : features(config), state(5), copy(5), para(5) {
+    fillWindow(state, 5);
+    fillWindow(copy, 5);
+    para.pack(state, features, 1);
+  }
   EstimatorConfig config;
-  FeatureManager features(config);
-  WindowState state(5), copy(5);
-  fillWindow(state, 5);
-  fillWindow(copy, 5);
-  WindowParameters para(5);
-  para.pack(state, features, 1);
+  FeatureManager features;
+  WindowState state, copy;
+  WindowParameters para;
+};
+
+TEST_F(PackingFixture, PackThenUnpackGivesTheStateBack) {
   EXPECT_EQ(para.pose[3][0], 3.0);
   EXPECT_EQ(para.speed_bias[3][0], 3.0);  // v.x
   EXPECT_EQ(para.speed_bias[3][3], 0.03);  // ba.x
@@ -139,19 +145,12 @@ TEST(WindowParameters, PackThenUnpackGivesTheStateBack) {
   EXPECT_TRUE(sameStates(copy, state, 1e-12));
 }
 
-TEST(WindowParameters, UnpackHoldsTheOldestFramesYawAndPosition) {
-  EstimatorConfig config;
-  FeatureManager features(config);
-  WindowState state(4), expected(4);
-  fillWindow(state, 4);
-  fillWindow(expected, 4);
-  WindowParameters para(4);
-  para.pack(state, features, 1);
+TEST_F(PackingFixture, UnpackHoldsTheOldestFramesYawAndPosition) {
   // A solve that moved the whole window along the IMU problem's null space (yaw about z and a
   // translation) comes back where it was.
   const Quaterniond yaw(Eigen::AngleAxisd(0.3, Vector3d::UnitZ()));
   const Vector3d shift(0.5, -1.0, 0.2);
-  for (int k = 0; k < 4; ++k) {
+  for (int k = 0; k < 5; ++k) {
     Eigen::Map<Vector3d> p(para.pose[k].data());
     Eigen::Map<Quaterniond> q(para.pose[k].data() + 3);
     p = yaw * p + shift;
@@ -160,7 +159,7 @@ TEST(WindowParameters, UnpackHoldsTheOldestFramesYawAndPosition) {
     v = yaw * v;
   }
   para.unpack(state, features, 1, true);
-  EXPECT_TRUE(sameStates(state, expected, 1e-9));
+  EXPECT_TRUE(sameStates(state, copy, 1e-9));
   // Without the hold (visual-only) the moved poses are taken as they are.
   para.unpack(state, features, 1, false);
   EXPECT_NEAR((state.frame(0).T_world_body.p - shift).norm(), 0.0, 1e-12);
