@@ -11,6 +11,7 @@
 #include "support/check_list.h"
 #include "supervins/estimator/failure_monitor.h"
 #include "supervins/estimator/feature_manager.h"
+#include "supervins/estimator/imu_stream.h"
 #include "supervins/estimator/window_problem.h"
 #include "supervins/estimator/window_state.h"
 
@@ -238,6 +239,50 @@ TEST_F(MonitorFixture, ImplausibleStatesAreRecognised) {
   EXPECT_FALSE(monitor.plausible(s));
   s.velocity = Vector3d(std::nan(""), 0.0, 0.0);
   EXPECT_FALSE(monitor.plausible(s));
+}
+
+// ---- the IMU stream ------------------------------------------------------------------------
+
+ImuSample imuSample(double t_s, double accel_z = 9.81) {
+  ImuSample s;
+  s.t = fromSeconds(t_s);
+  s.accel = Vector3d(0.0, 0.0, accel_z);
+  s.gyro = Vector3d::Zero();
+  return s;
+}
+
+TEST(ImuStream, DropsWhatNoWorkingImuProducesAndCountsIt) {
+  EstimatorImuFaultConfig config;
+  ImuStream stream(config);
+  EstimatorFaultCounts faults;
+  stream.add(imuSample(0.0), faults);
+  stream.add(imuSample(0.005, std::nan("")), faults);
+  stream.add(imuSample(0.010, 2.0 * config.accel_range), faults);
+  stream.add(imuSample(0.0), faults);  // not after the previous one
+  stream.add(imuSample(0.015), faults);
+  EXPECT_EQ(faults.imu_non_finite, 1);
+  EXPECT_EQ(faults.imu_out_of_range, 1);
+  EXPECT_EQ(faults.imu_out_of_order, 1);
+  EXPECT_TRUE(stream.covers(fromSeconds(0.01)));
+  EXPECT_FALSE(stream.covers(fromSeconds(-0.01)));
+}
+
+TEST(ImuStream, LearnsTheGapFromTheSamplePeriodAndIntegratesFrameToFrame) {
+  EstimatorImuFaultConfig config;
+  ImuStream stream(config);
+  EstimatorFaultCounts faults;
+  for (int i = 0; i <= 200; ++i) stream.add(imuSample(0.005 * i), faults);  // 200 Hz for 1 s
+  EXPECT_EQ(stream.gapThreshold(), fromSeconds(config.max_gap_periods * 0.005));
+  ImuPreintegration pre;
+  stream.integrateTo(fromSeconds(0.1), ImuNoise{}, Vector3d::Zero(), Vector3d::Zero(), pre);
+  EXPECT_TRUE(stream.hasPrevious());
+  EXPECT_EQ(pre.sumDt(), 0.0);  // the first frame: an empty interval
+  stream.integrateTo(fromSeconds(0.35), ImuNoise{}, Vector3d::Zero(), Vector3d::Zero(), pre);
+  EXPECT_NEAR(pre.sumDt(), 0.25, 1e-9);
+  EXPECT_LE(stream.holeBefore(fromSeconds(0.5)), stream.gapThreshold());
+  stream.reset();
+  EXPECT_FALSE(stream.hasPrevious());
+  EXPECT_FALSE(stream.covers(fromSeconds(0.5)));
 }
 
 }  // namespace

@@ -10,7 +10,7 @@
 #include "supervins/common/error.h"
 #include "supervins/estimator/failure_monitor.h"
 #include "supervins/estimator/feature_manager.h"
-#include "supervins/estimator/imu_buffer.h"
+#include "supervins/estimator/imu_stream.h"
 #include "supervins/estimator/window_initialiser.h"
 #include "supervins/estimator/window_problem.h"
 #include "supervins/estimator/window_state.h"
@@ -41,8 +41,9 @@ double millisecondsSince(Clock::time_point start) {
 
 }  // namespace
 
-/// The orchestrator: the IMU stream and its screening, the stage, and one frame's steps over
-/// the units (window state, problem builder, initialiser, failure monitor, feature tracks).
+/// The orchestrator: the stage, the IMU gap accounting and one frame's steps over the units
+/// (IMU stream, window state, feature tracks, problem builder, initialiser, failure monitor;
+/// docs/architecture.md).
 struct SlidingWindowEstimator::Impl {
   enum class Stage { kInitialising, kTracking };
 
@@ -53,7 +54,8 @@ struct SlidingWindowEstimator::Impl {
         features(config),
         problem(config),
         initialiser(config),
-        monitor(config) {
+        monitor(config),
+        imu(config.imu_faults) {
     state.resetCalibration(config);
   }
 
@@ -67,19 +69,11 @@ struct SlidingWindowEstimator::Impl {
   Stage stage = Stage::kInitialising;
   std::string event;
 
-  // ---- IMU stream ----
-  ImuBuffer imu;
-  bool have_previous_frame = false;
-  TimestampNs previous_frame_t = 0;
-  TimestampNs previous_imu_t = 0;
-  ImuSample previous_reading;
-  // Screening of the incoming samples (addImu).
-  bool have_imu_sample = false;
-  TimestampNs first_imu_t = 0, last_imu_t = 0;
-  std::vector<TimestampNs> first_intervals;  // the stream's first sample spacings: its nominal period
-  TimestampNs gap_threshold = fromSeconds(0.05);
+  ImuStream imu;
   EstimatorFaultCounts faults;
   bool previous_interval_in_gap = false;
+  bool have_previous_frame = false;
+  TimestampNs previous_frame_t = 0;
 
   void resetWindow() {
     state.clear();
@@ -92,44 +86,10 @@ struct SlidingWindowEstimator::Impl {
 
   void resetAll() {
     resetWindow();
-    imu.clear();
-    have_imu_sample = false;
-    first_intervals.clear();
-    gap_threshold = fromSeconds(0.05);
+    imu.reset();
     have_previous_frame = false;
     monitor.reset();
     state.resetCalibration(config);
-  }
-
-  // ---- IMU screening -------------------------------------------------------------------
-
-  /// Drops what no working IMU produces (and counts it); the hole a dropped sample leaves is
-  /// handled like any gap in the stream.
-  void screenImu(const ImuSample& s) {
-    if (!s.accel.allFinite() || !s.gyro.allFinite()) {
-      ++faults.imu_non_finite;
-      return;
-    }
-    if (s.accel.cwiseAbs().maxCoeff() > config.imu_faults.accel_range ||
-        s.gyro.cwiseAbs().maxCoeff() > config.imu_faults.gyro_range) {
-      ++faults.imu_out_of_range;
-      return;
-    }
-    if (have_imu_sample && s.t <= last_imu_t) {
-      ++faults.imu_out_of_order;
-      return;
-    }
-    if (have_imu_sample && first_intervals.size() < 32) {
-      first_intervals.push_back(s.t - last_imu_t);
-      std::vector<TimestampNs> sorted = first_intervals;
-      std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
-      gap_threshold = static_cast<TimestampNs>(config.imu_faults.max_gap_periods *
-                                                static_cast<double>(sorted[sorted.size() / 2]));
-    }
-    if (!have_imu_sample) first_imu_t = s.t;
-    have_imu_sample = true;
-    last_imu_t = s.t;
-    imu.add(s);
   }
 
   // ---- one frame's steps -----------------------------------------------------------------
@@ -171,8 +131,8 @@ struct SlidingWindowEstimator::Impl {
   /// restarts. Returns whether the interval to this frame is whole.
   bool screenInterval(const FeatureFrame& frame, TimestampNs t_imu) {
     if (!config.use_imu || !have_previous_frame) return true;
-    const TimestampNs hole = imu.longestHole(previous_imu_t, t_imu);
-    const bool ok = !(hole > gap_threshold);
+    const TimestampNs hole = imu.holeBefore(t_imu);
+    const bool ok = !(hole > imu.gapThreshold());
     if (!ok) handleImuHole(frame, toSeconds(hole));
     previous_interval_in_gap = !ok;
     return ok;
@@ -211,15 +171,7 @@ struct SlidingWindowEstimator::Impl {
     ImuPreintegration& pre = state.preintegration(k);
     const Vector3d ba = k > 0 ? state.frame(k - 1).accel_bias : monitor.initialAccelBias();
     const Vector3d bg = k > 0 ? state.frame(k - 1).gyro_bias : monitor.initialGyroBias();
-    if (have_previous_frame && t_imu > previous_imu_t) {
-      pre.reset(config.imu_noise, previous_reading.accel, previous_reading.gyro, ba, bg);
-      imu.integrate(previous_imu_t, t_imu, pre);
-    } else {
-      const ImuSample now = imu.sampleAt(t_imu);
-      pre.reset(config.imu_noise, now.accel, now.gyro, ba, bg);
-    }
-    previous_reading = imu.sampleAt(t_imu);
-    previous_imu_t = t_imu;
+    imu.integrateTo(t_imu, config.imu_noise, ba, bg, pre);
     if (k > 0) {
       const FrameState& before = state.frame(k - 1);
       FrameState p = before;
@@ -243,7 +195,7 @@ struct SlidingWindowEstimator::Impl {
       s.velocity = monitor.deadReckoning().velocity;
     } else {
       s.T_world_body.p.setZero();
-      s.T_world_body.q = config.use_imu ? gravityAlignedOrientation(imu, t_imu) : Quaterniond::Identity();
+      s.T_world_body.q = config.use_imu ? gravityAlignedOrientation(imu.buffer(), t_imu) : Quaterniond::Identity();
       s.velocity.setZero();
     }
     s.accel_bias = monitor.initialAccelBias();
@@ -408,7 +360,7 @@ struct SlidingWindowEstimator::Impl {
     const TimestampNs t_imu = frame.t + fromSeconds(state.td());
     // A frame before the IMU stream starts has nothing to tie it to the others (holding the
     // first reading would claim the body stood still).
-    if (config.use_imu && (imu.empty() || t_imu < first_imu_t)) {
+    if (config.use_imu && !imu.covers(t_imu)) {
       ++faults.frames_without_imu;
       u.event = "waiting for IMU samples";
       u.status = monitor.reinitialising() ? EstimatorStatus::kReinitialising : EstimatorStatus::kInitialising;
@@ -450,7 +402,7 @@ SlidingWindowEstimator::SlidingWindowEstimator(SlidingWindowEstimator&&) noexcep
 SlidingWindowEstimator& SlidingWindowEstimator::operator=(SlidingWindowEstimator&&) noexcept = default;
 
 void SlidingWindowEstimator::addImu(const ImuSample& sample) {
-  if (impl_->config.use_imu) impl_->screenImu(sample);
+  if (impl_->config.use_imu) impl_->imu.add(sample, impl_->faults);
 }
 
 EstimatorUpdate SlidingWindowEstimator::addFeatureFrame(const FeatureFrame& frame) {
