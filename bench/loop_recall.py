@@ -314,9 +314,14 @@ def score_run(queries_csv, events_csv, gt, overlap):
         place = place_of[qi] if qi is not None else -1
         if correct and place >= 0:
             recalled.add(place)
+        # The loop's own uncertainty (PnP covariance, translation) where the events file has it.
+        sigma_m = (float(np.linalg.norm([float(e[k]) for k in ("sigma_x", "sigma_y", "sigma_z")]))
+                   if "sigma_x" in e else None)
         loops.append({"query_t": tq / 1e9, "candidate_t": tc / 1e9, "gt_distance_m": float(np.linalg.norm(p_q - p_c)),
                       "gt_angle_deg": rot_angle_deg(R_gt), "error_m": err_m, "error_deg": err_deg,
-                      "correct": correct, "place": place, "inliers": int(e["inliers"])})
+                      "correct": correct, "place": place, "inliers": int(e["inliers"]), "sigma_m": sigma_m,
+                      "rms_px": float(e["rms_px"]) if "rms_px" in e else None,
+                      "switched_off": e.get("status") == "rejected"})
 
     # PR curve of the candidate scores (every query's best place).
     scored = []
@@ -425,20 +430,24 @@ def fmt(v, spec):
 def markdown(results, command):
     lines = [f"`{command}`", "",
              "| sequence | mode | keyframes (thinned) | skipped | ms/kf (extraction + detection) | GT places | recalled | place recall | "
-             "accepted | correct | worst loop error | score recall @ P=1 | ATE VIO [m] | ATE loop [m] | ratio |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "accepted | correct | worst loop error | median loop error (PnP sigma) | score recall @ P=1 | ATE VIO [m] | ATE loop [m] | ratio |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in results:
         if r.get("exit_code"):
-            lines.append(f"| {r['name']} | {r['mode']} | run failed (exit {r['exit_code']}) |" + " |" * 12)
+            lines.append(f"| {r['name']} | {r['mode']} | run failed (exit {r['exit_code']}) |" + " |" * 13)
             continue
         worst = max(r["loops"], key=lambda l: l["error_m"]) if r["loops"] else None
         ratio = r["ate_loop"] / r["ate_vio"] if r["ate_vio"] and r["ate_loop"] is not None else None
+        errors = sorted(l["error_m"] for l in r["loops"])
+        sigmas = sorted(l["sigma_m"] for l in r["loops"] if l["sigma_m"] is not None)
+        median = (f"{errors[len(errors) // 2]:.3f} m" + (f" ({sigmas[len(sigmas) // 2]:.3f} m)" if sigmas else "")
+                  if errors else "—")
         lines.append(
             f"| {r['name']} | {r['mode']} | {r['keyframes']} ({r['thinned']}) | {r['skipped']} | "
             f"{fmt(r['extraction_ms_per_keyframe'], '.0f')} + {fmt(r['ms_per_keyframe'], '.0f')} | {r['places']} | {r['places_recalled']} | "
             f"{fmt(r['place_recall'] and 100 * r['place_recall'], '.0f')} % | {r['accepted']} | {r['correct']} | "
             + (f"{worst['error_m']:.3f} m / {worst['error_deg']:.1f} deg" if worst else "—") +
-            f" | {100 * r['score_recall_at_full_precision']:.0f} % | {fmt(r['ate_vio'], '.4f')} | "
+            f" | {median} | {100 * r['score_recall_at_full_precision']:.0f} % | {fmt(r['ate_vio'], '.4f')} | "
             f"{fmt(r['ate_loop'], '.4f')} | {fmt(ratio, '.2f')} |")
     return "\n".join(lines) + "\n"
 

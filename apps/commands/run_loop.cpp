@@ -61,6 +61,36 @@ void addLoopOptions(CLI::App& cmd, LoopArguments& args) {
                  "Translation sigma of a loop edge in the pose graph [m] (yaw: 10 deg per m of it)")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
+  cmd.add_option("--loop-weighting", args.loop_weighting,
+                 "How loop edges are weighted in the pose graph: covariance (PnP's, plus --loop-min-sigma) or fixed "
+                 "(--loop-edge-sigma)")
+      ->check(CLI::IsMember({"covariance", "fixed"}))
+      ->capture_default_str();
+  cmd.add_option("--loop-min-sigma", args.loop_min_sigma_m,
+                 "Covariance weighting: translation sigma [m] added to PnP's (yaw: 10 deg per m of it)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  cmd.add_option("--loop-pixel-sigma", args.loop_pixel_sigma_px,
+                 "Covariance weighting: smallest image noise [px] PnP's covariance assumes")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd.add_option("--loop-robust", args.loop_robust_sigmas,
+                 "Cauchy kernel on loop edges at this many sigmas (0: none)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  cmd.add_option("--loop-chi2", args.loop_chi2,
+                 "Refuse a loop whose correction, whitened by its covariance plus the drift allowance, exceeds this "
+                 "chi-square (4 dof; 0: no check)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  cmd.add_option("--loop-drift-fraction", args.loop_drift_fraction,
+                 "The chi-square check's VIO drift sigma per metre travelled since the graph was last tied down")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  cmd.add_option("--loop-sequential-sigma", args.sequential_sigma_m,
+                 "Translation sigma of the pose graph's sequential (VIO) edges [m] (yaw: 10 deg per m of it)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   cmd.add_option("--loop-match", args.match,
                  "Putative matches for verification: points (the candidate's 3D points against all query features), "
                  "direct-index (within vocabulary nodes, DBoW) or all (every pair)")
@@ -99,6 +129,16 @@ std::unique_ptr<LoopStage> makeLoopStage(const DatasetSource& dataset, const Vin
   options.loop.matcher.ratio = args.ratio;
   options.loop.pose_graph.loop_translation_sigma_m = args.loop_sigma_m;
   options.loop.pose_graph.loop_yaw_sigma_deg = args.loop_sigma_m * 10.0;
+  options.loop.pose_graph.loop_covariance = args.loop_weighting == "covariance";
+  options.loop.pose_graph.loop_min_translation_sigma_m = args.loop_min_sigma_m;
+  options.loop.pose_graph.loop_min_yaw_sigma_deg = args.loop_min_sigma_m * 10.0;
+  options.loop.pose_graph.loop_robust_sigmas = args.loop_robust_sigmas;
+  options.loop.pose_graph.consistency_chi2 = args.loop_chi2;
+  options.loop.pose_graph.consistency_drift_fraction = args.loop_drift_fraction;
+  options.loop.pose_graph.consistency_drift_yaw_deg_per_m = args.loop_drift_fraction * 10.0;
+  options.loop.pose_graph.translation_sigma_m = args.sequential_sigma_m;
+  options.loop.pose_graph.yaw_sigma_deg = args.sequential_sigma_m * 10.0;
+  options.loop.verifier.min_pixel_sigma_px = args.loop_pixel_sigma_px;
   options.loop.matcher.only_candidate_points = args.match == "points";
   options.loop.matcher.use_direct_index = args.match == "direct-index";
   options.loop.descriptor_storage =

@@ -30,6 +30,14 @@ struct LoopArguments {
   float ratio = loop::NearestNeighbourMatcherConfig{}.ratio;
   /// Loop edges' translation sigma [m]; their yaw sigma keeps the default ratio (0.1 deg per cm).
   double loop_sigma_m = loop::PoseGraphConfig{}.loop_translation_sigma_m;
+  /// covariance: loop edges weighted by their PnP covariance (plus --loop-min-sigma); fixed: by --loop-edge-sigma.
+  std::string loop_weighting = loop::PoseGraphConfig{}.loop_covariance ? "covariance" : "fixed";
+  double loop_min_sigma_m = loop::PoseGraphConfig{}.loop_min_translation_sigma_m;
+  double loop_robust_sigmas = loop::PoseGraphConfig{}.loop_robust_sigmas;
+  double loop_chi2 = loop::PoseGraphConfig{}.consistency_chi2;
+  double loop_drift_fraction = loop::PoseGraphConfig{}.consistency_drift_fraction;
+  double sequential_sigma_m = loop::PoseGraphConfig{}.translation_sigma_m;
+  double loop_pixel_sigma_px = loop::GeometricVerifierConfig{}.min_pixel_sigma_px;
   std::string match = "points";  ///< putative matches: points, direct-index or all (--loop-match)
   std::string descriptors = "int8";  ///< how keyframes keep their descriptors: int8 or float (--loop-descriptors)
   bool enabled() const { return !out_loop.empty() || !loop_events.empty() || !load_map.empty() || !save_map.empty() || !loop_queries.empty();

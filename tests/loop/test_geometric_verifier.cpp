@@ -80,6 +80,47 @@ TEST(GeometricVerifier, RecoversTheRelativePoseDespiteOutliers) {
   EXPECT_EQ(outcome.loop->inlier_matches.size(), static_cast<std::size_t>(outcome.inliers));
 }
 
+// The loop edge's covariance (what the pose graph weights it by) comes from the inliers: a loop
+// verified on 30 of the matches is looser than one on all of them, and both cover the actual
+// error of their pose.
+TEST(GeometricVerifier, TheLoopCovarianceGrowsWithFewerInliersAndCoversTheError) {
+  const Pair pair = makePair(0.0, 7);
+  ASSERT_GT(pair.matches.size(), 200u);
+  GeometricVerifierConfig config;
+  config.focal_length_px = synthetic::CameraModel{}.focal_px;
+  config.min_pixel_sigma_px = 0.1;  // let the residuals speak
+  const GeometricVerifier verifier(config);
+  const auto verify = [&](std::size_t count) {
+    std::vector<KeyframeMatch> some(pair.matches.begin(), pair.matches.begin() + static_cast<long>(count));
+    return verifier.verify(pair.query, pair.candidate, some, pair.R_query, pair.R_candidate);
+  };
+  const VerificationOutcome all = verify(pair.matches.size());
+  const VerificationOutcome few = verify(30);
+  ASSERT_TRUE(all.loop) << all.rejection;
+  ASSERT_TRUE(few.loop) << few.rejection;
+  const auto sigma_m = [](const VerifiedLoop& loop) { return std::sqrt(loop.covariance.topLeftCorner<3, 3>().trace()); };
+  const auto sigma_yaw = [](const VerifiedLoop& loop) { return std::sqrt(loop.covariance(3, 3)); };
+  // sigma ~ 1/sqrt(inliers): 200+ against 30 is >= 2.5x; ask for 2x.
+  EXPECT_GT(sigma_m(*few.loop), 2.0 * sigma_m(*all.loop)) << sigma_m(*few.loop) << " vs " << sigma_m(*all.loop);
+  EXPECT_GT(sigma_yaw(*few.loop), 2.0 * sigma_yaw(*all.loop));
+  // The residuals' RMS is the image noise plus the points' (0.5 px + 2 cm at ~9 m: ~0.9 px).
+  EXPECT_GT(all.loop->rms_reprojection_px, 0.5);
+  EXPECT_LT(all.loop->rms_reprojection_px, 1.5);
+  for (const VerificationOutcome* o : {&all, &few}) {
+    const Eigen::Isometry3d& T = o->loop->T_candidate_query;
+    const double yaw_error = normalizeAngle(yawPitchRoll(pair.R_candidate * T.linear()).yaw -
+                                            yawPitchRoll(pair.R_candidate * pair.T_candidate_query_true.linear()).yaw);
+    Eigen::Vector4d error;
+    error << T.translation() - pair.T_candidate_query_true.translation(), yaw_error;
+    // Chi-square with 4 degrees of freedom: p = 0.999 at 18.5.
+    const double chi2 = error.dot(o->loop->covariance.ldlt().solve(error));
+    EXPECT_LT(chi2, 18.5) << "error " << error.transpose() << ", sigmas "
+                          << o->loop->covariance.diagonal().cwiseSqrt().transpose();
+    EXPECT_TRUE(o->loop->covariance.allFinite());
+    EXPECT_GT(o->loop->covariance.determinant(), 0.0);
+  }
+}
+
 TEST(GeometricVerifier, RefusesRandomMatches) {
   const Pair pair = makePair(1.0, 4);
   const GeometricVerifier verifier;

@@ -121,6 +121,67 @@ TEST(PoseGraph, AWrongLoopThatDisagreesWithTheOthersIsSwitchedOff) {
   EXPECT_LT((graph.pose(120).translation() - circle.truth[120].p).norm(), 0.03);
 }
 
+// A loop edge weighted by its covariance: a precise loop pulls the lap's end onto the start, a
+// loose one (few inliers: decimetres) barely moves it, so a noisy loop cannot make a good VIO
+// worse.
+TEST(PoseGraph, ALooseLoopEdgeMovesTheGraphLessThanAPreciseOne) {
+  const DriftingCircle circle;
+  const NodeIndex last = static_cast<NodeIndex>(circle.vio.size() - 1);
+  const auto endError = [&](double sigma_m) {
+    PoseGraph graph;
+    for (const StampedPose& p : circle.vio) graph.addNode(p.t, 1, p.isometry());
+    Eigen::Matrix4d covariance = Eigen::Vector4d(sigma_m * sigma_m, sigma_m * sigma_m, sigma_m * sigma_m,
+                                                 std::pow(sigma_m * 10.0 * kPi / 180.0, 2))
+                                     .asDiagonal();
+    graph.addLoopEdge(0, last, truthBetween(circle, 0, last), covariance);
+    EXPECT_TRUE(graph.optimize().optimised);
+    return (graph.pose(last).translation() - circle.truth[last].p).norm();
+  };
+  const double vio = (circle.vio[last].p - circle.truth[last].p).norm();
+  const double precise = endError(0.01);
+  const double loose = endError(5.0);
+  EXPECT_LT(precise, vio / 20.0) << "precise " << precise << ", vio " << vio;
+  // 5 m against the chain's ~0.6 m: the loop gets ~1 % of the say.
+  EXPECT_GT(loose, 0.9 * vio) << "loose " << loose << ", vio " << vio;
+  // With covariance weighting off, the same edge gets the fixed 1 cm sigma.
+  PoseGraphConfig fixed;
+  fixed.loop_covariance = false;
+  PoseGraph graph(fixed);
+  for (const StampedPose& p : circle.vio) graph.addNode(p.t, 1, p.isometry());
+  graph.addLoopEdge(0, last, truthBetween(circle, 0, last), Eigen::Matrix4d::Identity() * 25.0);
+  graph.optimize();
+  EXPECT_LT((graph.pose(last).translation() - circle.truth[last].p).norm(), vio / 20.0);
+}
+
+// The chi-square check: a loop whose correction is beyond what its covariance and the drift
+// allowance explain is refused; the true loop, and a wrong one with a covariance wide enough
+// to cover it, pass.
+TEST(PoseGraph, ALoopWhoseCorrectionContradictsTheGraphIsRefused) {
+  DriftingCircle circle(30);  // 14.5 s: ~0.15 m of drift over ~7.6 m
+  PoseGraphConfig config;
+  config.consistency_chi2 = 18.5;
+  config.consistency_drift_fraction = 0.02;  // 15 cm sigma over 7.6 m
+  config.consistency_drift_yaw_deg_per_m = 0.2;
+  PoseGraph graph(config);
+  for (const StampedPose& p : circle.vio) graph.addNode(p.t, 1, p.isometry());
+  const Eigen::Matrix4d tight = Eigen::Vector4d(1e-4, 1e-4, 1e-4, 1e-6).asDiagonal();
+  EXPECT_FALSE(graph.implausibleLoop(0, 29, truthBetween(circle, 0, 29), tight));
+  // ~1 m off against a 0.15 m drift sigma per axis (chi2 41): refused.
+  Eigen::Isometry3d wrong = truthBetween(circle, 0, 29);
+  wrong.translation() += Eigen::Vector3d(0.6, -0.6, 0.6);
+  const auto reason = graph.implausibleLoop(0, 29, wrong, tight);
+  ASSERT_TRUE(reason);
+  EXPECT_NE(reason->find("disagrees with the graph"), std::string::npos) << *reason;
+  // The old gate alone (0.5 m + 10 %) lets it through; so does a loop that knows it is loose.
+  EXPECT_FALSE(graph.implausibleLoop(0, 29, wrong));
+  EXPECT_FALSE(graph.implausibleLoop(0, 29, wrong, Eigen::Matrix4d::Identity()));
+  // Off: no check.
+  config.consistency_chi2 = 0.0;
+  PoseGraph unchecked(config);
+  for (const StampedPose& p : circle.vio) unchecked.addNode(p.t, 1, p.isometry());
+  EXPECT_FALSE(unchecked.implausibleLoop(0, 29, wrong, tight));
+}
+
 TEST(PoseGraph, WithoutALoopNothingMoves) {
   const DriftingCircle circle(30);
   PoseGraph graph;

@@ -12,6 +12,64 @@
 
 namespace supervins::loop {
 
+namespace {
+
+Eigen::Isometry3d candidateQueryFromPnp(const cv::Mat& rvec, const cv::Mat& tvec, const Eigen::Isometry3d& T_body_cam) {
+  cv::Mat R_cv;
+  cv::Rodrigues(rvec, R_cv);
+  Eigen::Matrix3d R_cam_candidate;
+  Eigen::Vector3d t_cam_candidate;
+  cv::cv2eigen(R_cv, R_cam_candidate);
+  cv::cv2eigen(tvec, t_cam_candidate);
+  Eigen::Isometry3d T_querycam_candidate = Eigen::Isometry3d::Identity();
+  T_querycam_candidate.linear() = R_cam_candidate;
+  T_querycam_candidate.translation() = t_cam_candidate;
+  return T_querycam_candidate.inverse() * T_body_cam.inverse();
+}
+
+// What a loop edge measures (pose_graph.h): the query's position in the candidate body and the
+// relative yaw, with the candidate's roll and pitch from the VIO (its yaw cancels).
+Eigen::Vector4d edgeMeasurement(const Eigen::Isometry3d& T_candidate_query, const Eigen::Matrix3d& R_world_candidate) {
+  const double yaw = normalizeAngle(yawPitchRoll(R_world_candidate * T_candidate_query.linear()).yaw -
+                                    yawPitchRoll(R_world_candidate).yaw);
+  Eigen::Vector4d m;
+  m << T_candidate_query.translation(), yaw;
+  return m;
+}
+
+// sigma^2 (J^T J)^-1 of the PnP pose (rvec, tvec) on the inliers, propagated to the edge's
+// measurement by central differences. sigma on the normalised plane.
+Eigen::Matrix4d edgeCovariance(const std::vector<cv::Point3f>& object, const cv::Mat& rvec, const cv::Mat& tvec,
+                               double sigma, const Eigen::Isometry3d& T_body_cam,
+                               const Eigen::Matrix3d& R_world_candidate) {
+  std::vector<cv::Point2f> projected;
+  cv::Mat jacobian;
+  cv::projectPoints(object, rvec, tvec, cv::Matx33d::eye(), cv::noArray(), projected, jacobian);
+  Eigen::MatrixXd J(jacobian.rows, 6);
+  for (int r = 0; r < jacobian.rows; ++r)
+    for (int c = 0; c < 6; ++c) J(r, c) = jacobian.at<double>(r, c);
+  const Eigen::Matrix<double, 6, 6> JtJ = J.transpose() * J;
+  const Eigen::Matrix<double, 6, 6> pose_covariance =
+      sigma * sigma * JtJ.completeOrthogonalDecomposition().pseudoInverse();
+  Eigen::Matrix<double, 4, 6> A;
+  constexpr double h = 1e-6;
+  for (int k = 0; k < 6; ++k) {
+    cv::Mat r_plus = rvec.clone(), t_plus = tvec.clone(), r_minus = rvec.clone(), t_minus = tvec.clone();
+    cv::Mat& plus = k < 3 ? r_plus : t_plus;
+    cv::Mat& minus = k < 3 ? r_minus : t_minus;
+    plus.at<double>(k % 3) += h;
+    minus.at<double>(k % 3) -= h;
+    Eigen::Vector4d d = edgeMeasurement(candidateQueryFromPnp(r_plus, t_plus, T_body_cam), R_world_candidate) -
+                        edgeMeasurement(candidateQueryFromPnp(r_minus, t_minus, T_body_cam), R_world_candidate);
+    d[3] = normalizeAngle(d[3]);
+    A.col(k) = d / (2.0 * h);
+  }
+  const Eigen::Matrix4d covariance = A * pose_covariance * A.transpose();
+  return 0.5 * (covariance + covariance.transpose());
+}
+
+}  // namespace
+
 VerificationOutcome GeometricVerifier::verify(const LoopKeyframe& query, const LoopKeyframe& candidate,
                                               const std::vector<KeyframeMatch>& matches,
                                               const Eigen::Matrix3d& R_world_query_vio,
@@ -70,18 +128,18 @@ VerificationOutcome GeometricVerifier::verify(const LoopKeyframe& query, const L
     if (refined.size() < inliers.size()) break;  // keep the RANSAC set rather than shrink
     inliers = std::move(refined);
   }
+  inlier_object.clear();
+  inlier_image.clear();
+  for (const int i : inliers) {
+    inlier_object.push_back(object[static_cast<std::size_t>(i)]);
+    inlier_image.push_back(image[static_cast<std::size_t>(i)]);
+  }
+  cv::solvePnPRefineLM(inlier_object, inlier_image, K, cv::noArray(), rvec, tvec);  // on the final set
   outcome.inliers = static_cast<int>(inliers.size());
 
-  cv::Mat R_cv;
-  cv::Rodrigues(rvec, R_cv);
-  Eigen::Matrix3d R_cam_candidate;
-  Eigen::Vector3d t_cam_candidate;
-  cv::cv2eigen(R_cv, R_cam_candidate);
-  cv::cv2eigen(tvec, t_cam_candidate);
-  Eigen::Isometry3d T_querycam_candidate = Eigen::Isometry3d::Identity();
-  T_querycam_candidate.linear() = R_cam_candidate;
-  T_querycam_candidate.translation() = t_cam_candidate;
-  const Eigen::Isometry3d T_candidate_query = T_querycam_candidate.inverse() * query.T_body_cam.inverse();
+  rvec.convertTo(rvec, CV_64F);
+  tvec.convertTo(tvec, CV_64F);
+  const Eigen::Isometry3d T_candidate_query = candidateQueryFromPnp(rvec, tvec, query.T_body_cam);
   if (!T_candidate_query.matrix().allFinite()) {
     outcome.rejection = "PnP gave a non-finite pose";
     return outcome;
@@ -108,6 +166,19 @@ VerificationOutcome GeometricVerifier::verify(const LoopKeyframe& query, const L
 
   VerifiedLoop loop;
   loop.T_candidate_query = T_candidate_query;
+  {
+    double squared = 0.0;
+    cv::projectPoints(inlier_object, rvec, tvec, K, cv::noArray(), projected);
+    for (std::size_t k = 0; k < projected.size(); ++k) {
+      const cv::Point2f d = projected[k] - inlier_image[k];
+      squared += d.dot(d);
+    }
+    // Unbiased: 2 residuals per inlier, 6 pose parameters.
+    const double dof = std::max(1.0, 2.0 * static_cast<double>(inliers.size()) - 6.0);
+    loop.rms_reprojection_px = std::sqrt(squared / dof) * config_.focal_length_px;
+    const double sigma = std::max(loop.rms_reprojection_px, config_.min_pixel_sigma_px) / config_.focal_length_px;
+    loop.covariance = edgeCovariance(inlier_object, rvec, tvec, sigma, query.T_body_cam, R_world_candidate_vio);
+  }
   loop.matches = outcome.matches;
   loop.inliers = outcome.inliers;
   for (const int i : inliers) loop.inlier_matches.push_back(used[static_cast<std::size_t>(i)]);

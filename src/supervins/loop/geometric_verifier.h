@@ -32,6 +32,9 @@ struct GeometricVerifierConfig {
   /// Largest relative yaw / distance between the two bodies (VINS-Fusion: 30 deg, 20 m).
   double max_relative_yaw_deg = 30.0;
   double max_relative_distance_m = 20.0;
+  /// The loop's covariance (VerifiedLoop::covariance) assumes an image noise of the inliers'
+  /// RMS reprojection error, but at least this many pixels (a few inliers can fit by chance).
+  double min_pixel_sigma_px = 1.0;
 };
 
 struct VerifiedLoop {
@@ -40,6 +43,11 @@ struct VerifiedLoop {
   int matches = 0;  ///< putative matches whose candidate feature has a 3D point
   int inliers = 0;
   std::vector<KeyframeMatch> inlier_matches;
+  /// Covariance of the loop edge's measurement [x, y, z of T_candidate_query.translation(),
+  /// relative yaw (rad)] from the refined PnP: sigma^2 (J^T J)^-1 over the inliers, sigma the
+  /// inliers' RMS reprojection error (at least min_pixel_sigma_px), propagated to the edge.
+  Eigen::Matrix4d covariance = Eigen::Matrix4d::Identity();
+  double rms_reprojection_px = 0.0;
 };
 
 struct VerificationOutcome {

@@ -251,6 +251,8 @@ void LoopClosure::process(const LoopKeyframeInput& input) {
       event.matches = outcome.matches;
       event.inliers = outcome.inliers;
       event.T_candidate_query = outcome.loop->T_candidate_query;
+      event.covariance = outcome.loop->covariance;
+      event.rms_reprojection_px = outcome.loop->rms_reprojection_px;
       std::optional<std::string> implausible;
       {
         std::lock_guard lock(graph_mutex_);
@@ -262,10 +264,10 @@ void LoopClosure::process(const LoopKeyframeInput& input) {
           ++graph_generation_;
           event.kind = LoopEvent::Kind::kRelocalisation;
         } else {
-          implausible = graph_.implausibleLoop(candidate->keyframe, index, event.T_candidate_query);
+          implausible = graph_.implausibleLoop(candidate->keyframe, index, event.T_candidate_query, event.covariance);
         }
         if (!implausible) {
-          graph_.addLoopEdge(candidate->keyframe, index, event.T_candidate_query);
+          graph_.addLoopEdge(candidate->keyframe, index, event.T_candidate_query, event.covariance);
           events_.push_back(event);
           ++stats_.accepted;
           record.outcome = LoopQueryRecord::Outcome::kAccepted;
@@ -312,7 +314,14 @@ Trajectory LoopClosure::keyframeTrajectory() const {
 
 std::vector<LoopEvent> LoopClosure::events() const {
   std::lock_guard lock(graph_mutex_);
-  return events_;
+  std::vector<LoopEvent> events = events_;
+  // Which loop edges the graph has switched off since (matched by their two nodes).
+  for (LoopEvent& e : events) {
+    for (const PoseGraphEdge& edge : graph_.edges()) {
+      if (edge.loop && edge.from == e.candidate && edge.to == e.query) e.rejected = edge.rejected;
+    }
+  }
+  return events;
 }
 
 std::vector<LoopQueryRecord> LoopClosure::queryRecords() const {

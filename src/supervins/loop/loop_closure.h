@@ -67,6 +67,11 @@ struct LoopEvent {
   int matches = 0;
   int inliers = 0;
   Eigen::Isometry3d T_candidate_query = Eigen::Isometry3d::Identity();
+  /// Of [position, yaw] of the loop edge, from PnP (VerifiedLoop::covariance).
+  Eigen::Matrix4d covariance = Eigen::Matrix4d::Identity();
+  double rms_reprojection_px = 0.0;
+  /// The pose graph switched the loop edge off as inconsistent with the others (events()).
+  bool rejected = false;
 };
 
 /// One keyframe's database query and what became of it (the recall benchmark reads these: every

@@ -22,29 +22,49 @@ constexpr double kDegToRad = std::numbers::pi / 180.0;
 // VINS-Fusion's FourDOFError, whitened: the relative position in node i's frame (its yaw from
 // the variables, its pitch and roll from the VIO) and the relative yaw, against the measured.
 struct FourDofResidual {
-  FourDofResidual(const PoseGraphEdge& edge, double pitch_i, double roll_i, double sigma_t, double sigma_yaw)
+  /// `sqrt_information`: S with S^T S = covariance^-1 (diagonal 1/sigma for fixed sigmas).
+  FourDofResidual(const PoseGraphEdge& edge, double pitch_i, double roll_i, const Eigen::Matrix4d& sqrt_info)
       : measured_position(edge.relative_position),
         measured_yaw(edge.relative_yaw),
         pitch(pitch_i),
         roll(roll_i),
-        inv_sigma_t(1.0 / sigma_t),
-        inv_sigma_yaw(1.0 / sigma_yaw) {}
+        sqrt_information(sqrt_info) {}
 
   template <typename T>
   bool operator()(const T* yaw_i, const T* p_i, const T* yaw_j, const T* p_j, T* residual) const {
     const Eigen::Matrix<T, 3, 3> R_i = rotationFromYawPitchRoll(yaw_i[0], T(pitch), T(roll));
     const Eigen::Matrix<T, 3, 1> d(p_j[0] - p_i[0], p_j[1] - p_i[1], p_j[2] - p_i[2]);
     const Eigen::Matrix<T, 3, 1> relative = R_i.transpose() * d;
-    for (int k = 0; k < 3; ++k) residual[k] = (relative[k] - T(measured_position[k])) * T(inv_sigma_t);
-    residual[3] = normalizeAngle(yaw_j[0] - yaw_i[0] - T(measured_yaw)) * T(inv_sigma_yaw);
+    Eigen::Matrix<T, 4, 1> error;
+    for (int k = 0; k < 3; ++k) error[k] = relative[k] - T(measured_position[k]);
+    error[3] = normalizeAngle(yaw_j[0] - yaw_i[0] - T(measured_yaw));
+    Eigen::Map<Eigen::Matrix<T, 4, 1>>{residual} = sqrt_information.cast<T>() * error;
     return true;
   }
 
   Eigen::Vector3d measured_position;
   double measured_yaw;
   double pitch, roll;
-  double inv_sigma_t, inv_sigma_yaw;
+  Eigen::Matrix4d sqrt_information;
 };
+
+Eigen::Matrix4d diagonalCovariance(double sigma_t, double sigma_yaw) {
+  Eigen::Vector4d v(sigma_t * sigma_t, sigma_t * sigma_t, sigma_t * sigma_t, sigma_yaw * sigma_yaw);
+  return v.asDiagonal();
+}
+
+// S with S^T S = covariance^-1.
+Eigen::Matrix4d sqrtInformation(const Eigen::Matrix4d& covariance) {
+  const Eigen::Matrix4d information = covariance.inverse();
+  return Eigen::LLT<Eigen::Matrix4d>(0.5 * (information + information.transpose())).matrixU();
+}
+
+// The edge's error at the graph's current estimates: [position, yaw] now minus measured.
+Eigen::Vector4d edgeError(const PoseGraphEdge& e, const Eigen::Vector3d& relative_now, double relative_yaw_now) {
+  Eigen::Vector4d error;
+  error << relative_now - e.relative_position, normalizeAngle(relative_yaw_now - e.relative_yaw);
+  return error;
+}
 
 PoseGraphEdge relativeEdge(NodeIndex i, NodeIndex j, const Eigen::Isometry3d& T_w_i, const Eigen::Isometry3d& T_i_j,
                            bool loop) {
@@ -95,7 +115,8 @@ NodeIndex PoseGraph::addNode(TimestampNs t, int session, const Eigen::Isometry3d
 }
 
 std::optional<std::string> PoseGraph::implausibleLoop(NodeIndex candidate, NodeIndex query,
-                                                      const Eigen::Isometry3d& T_candidate_query) const {
+                                                      const Eigen::Isometry3d& T_candidate_query,
+                                                      const std::optional<Eigen::Matrix4d>& covariance) const {
   const PoseGraphNode& c = nodes_[candidate];
   const PoseGraphNode& q = nodes_[query];
   // The loop's drift is measured from the last place the query's session was tied down: the
@@ -131,11 +152,54 @@ std::optional<std::string> PoseGraph::implausibleLoop(NodeIndex candidate, NodeI
     return fmt::format("it would need {:.1f} deg of yaw drift (at most {:.1f})", correction_yaw_deg,
                        config_.max_drift_yaw_deg);
   }
+  if (config_.consistency_chi2 > 0.0 && covariance && c.session == q.session) {
+    // Since the graph was last tied down near here: the latest loop's query before this one
+    // (its neighbourhood is already where the loops put it), else the candidate.
+    NodeIndex since = candidate;
+    for (const PoseGraphEdge& e : edges_) {
+      if (e.loop && !e.rejected && e.to < query && e.to > since && nodes_[e.to].session == q.session) since = e.to;
+    }
+    double since_travelled = 0.0;
+    for (NodeIndex i = since + 1, prev = since; i <= query; ++i) {
+      if (nodes_[i].session != q.session) continue;
+      since_travelled += (nodes_[i].T_world_body_vio.translation() - nodes_[prev].T_world_body_vio.translation()).norm();
+      prev = i;
+    }
+    PoseGraphEdge loop;
+    loop.has_covariance = true;
+    loop.covariance = *covariance;
+    const double sigma_t = config_.consistency_drift_fraction * since_travelled;
+    const double sigma_yaw = config_.consistency_drift_yaw_deg_per_m * since_travelled * kDegToRad;
+    const Eigen::Matrix4d total = loopEdgeCovariance(loop) + diagonalCovariance(sigma_t, sigma_yaw);
+    const PoseGraphEdge now = relativeEdge(candidate, query, c.pose(), c.pose().inverse() * q.pose(), true);
+    const PoseGraphEdge measured_edge = relativeEdge(candidate, query, c.pose(), T_candidate_query, true);
+    const Eigen::Vector4d error = edgeError(measured_edge, now.relative_position, now.relative_yaw);
+    const double chi2 = error.dot(total.ldlt().solve(error));
+    if (!(chi2 <= config_.consistency_chi2)) {
+      return fmt::format("its correction ({:.3f} m, {:.2f} deg) disagrees with the graph: chi2 {:.1f} > {:.1f} "
+                         "(drift allowance {:.3f} m over {:.1f} m)",
+                         error.head<3>().norm(), std::abs(error[3]) / kDegToRad, chi2, config_.consistency_chi2,
+                         sigma_t, since_travelled);
+    }
+  }
   return std::nullopt;
 }
 
-void PoseGraph::addLoopEdge(NodeIndex candidate, NodeIndex query, const Eigen::Isometry3d& T_candidate_query) {
-  edges_.push_back(relativeEdge(candidate, query, nodes_[candidate].pose(), T_candidate_query, true));
+void PoseGraph::addLoopEdge(NodeIndex candidate, NodeIndex query, const Eigen::Isometry3d& T_candidate_query,
+                            const std::optional<Eigen::Matrix4d>& covariance) {
+  PoseGraphEdge e = relativeEdge(candidate, query, nodes_[candidate].pose(), T_candidate_query, true);
+  if (covariance) {
+    e.has_covariance = true;
+    e.covariance = *covariance;
+  }
+  edges_.push_back(e);
+}
+
+Eigen::Matrix4d PoseGraph::loopEdgeCovariance(const PoseGraphEdge& edge) const {
+  if (!config_.loop_covariance || !edge.has_covariance)
+    return diagonalCovariance(config_.loop_translation_sigma_m, config_.loop_yaw_sigma_deg * kDegToRad);
+  return edge.covariance +
+         diagonalCovariance(config_.loop_min_translation_sigma_m, config_.loop_min_yaw_sigma_deg * kDegToRad);
 }
 
 std::size_t PoseGraph::loopEdgeCount() const {
@@ -258,6 +322,7 @@ bool PoseGraph::solve(PoseGraphSummary& summary) {
   problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   ceres::Problem problem(problem_options);
   AngleManifold angle_manifold;
+  ceres::CauchyLoss cauchy(config_.loop_robust_sigmas);
   std::vector<bool> in_problem(n, false);
   const auto addBlocks = [&](NodeIndex i) {
     if (in_problem[i]) return;
@@ -275,11 +340,12 @@ bool PoseGraph::solve(PoseGraphSummary& summary) {
     if (e.rejected || (!variable(e.from) && !variable(e.to))) continue;
     addBlocks(e.from);
     addBlocks(e.to);
+    const Eigen::Matrix4d covariance =
+        e.loop ? loopEdgeCovariance(e) : diagonalCovariance(config_.translation_sigma_m, config_.yaw_sigma_deg * kDegToRad);
     auto* cost = new ceres::AutoDiffCostFunction<FourDofResidual, 4, 1, 3, 1, 3>(
-        new FourDofResidual(e, nodes_[e.from].pitch, nodes_[e.from].roll,
-                            e.loop ? config_.loop_translation_sigma_m : config_.translation_sigma_m,
-                            (e.loop ? config_.loop_yaw_sigma_deg : config_.yaw_sigma_deg) * kDegToRad));
-    problem.AddResidualBlock(cost, nullptr, &yaw[e.from], position[e.from].data(), &yaw[e.to], position[e.to].data());
+        new FourDofResidual(e, nodes_[e.from].pitch, nodes_[e.from].roll, sqrtInformation(covariance)));
+    ceres::LossFunction* loss = e.loop && config_.loop_robust_sigmas > 0.0 ? &cauchy : nullptr;
+    problem.AddResidualBlock(cost, loss, &yaw[e.from], position[e.from].data(), &yaw[e.to], position[e.to].data());
     ++summary.residuals;
   }
   if (summary.variable_nodes == 0) return false;
@@ -322,6 +388,9 @@ void PoseGraph::adopt(const PoseGraph& optimised) {
     nodes_[i].position = optimised.nodes_[i].position;
   }
   for (std::size_t s = 0; s < std::min(drift_.size(), optimised.drift_.size()); ++s) drift_[s] = optimised.drift_[s];
+  // Edges are only ever appended: the copy's are a prefix of ours.
+  for (std::size_t e = 0; e < std::min(edges_.size(), optimised.edges_.size()); ++e)
+    edges_[e].rejected = optimised.edges_[e].rejected;
   for (std::size_t i = known; i < nodes_.size(); ++i) {
     PoseGraphNode& node = nodes_[i];
     if (node.fixed) continue;

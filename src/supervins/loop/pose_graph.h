@@ -37,6 +37,23 @@ struct PoseGraphConfig {
   /// of the drift of a 120-keyframe loop uncorrected (tests/loop/test_pose_graph.cpp).
   double loop_translation_sigma_m = 0.01;
   double loop_yaw_sigma_deg = 0.1;
+  /// Loop edges that carry a covariance (PnP's, geometric_verifier.h) are whitened by it
+  /// instead of the fixed sigmas above, with these floors added (as variances) for what the
+  /// PnP covariance cannot see (the candidate's own 3D points are not exact). Off: every loop
+  /// edge gets the fixed sigmas.
+  bool loop_covariance = true;
+  double loop_min_translation_sigma_m = 0.0;
+  double loop_min_yaw_sigma_deg = 0.0;
+  /// Cauchy kernel on the loop residuals at this many (whitened) sigmas; 0: none.
+  double loop_robust_sigmas = 0.0;
+  /// Chi-square consistency of a new loop with the graph's current estimate (implausibleLoop):
+  /// its correction, whitened by the loop's covariance plus the drift the VIO may have
+  /// accumulated since the graph was last tied down (`consistency_drift_fraction` of the
+  /// distance travelled per axis, `consistency_drift_yaw_deg_per_m` of yaw), must stay below
+  /// this (4 degrees of freedom; 18.5 = p 0.999). 0: off.
+  double consistency_chi2 = 0.0;
+  double consistency_drift_fraction = 0.01;
+  double consistency_drift_yaw_deg_per_m = 0.1;
   /// A wrong loop that passed verification bends the graph: after a solve, a sequential edge
   /// whose whitened residual exceeds this (5 sigma: 0.5 m or 5 deg off the VIO's relative
   /// pose between two nearby keyframes) means a loop forced it. Then each loop edge is left
@@ -78,6 +95,10 @@ struct PoseGraphEdge {
   Eigen::Vector3d relative_position = Eigen::Vector3d::Zero();
   double relative_yaw = 0.0;
   bool loop = false;
+  /// Loop edges measured by PnP: the covariance of [relative_position, relative_yaw]
+  /// (PoseGraphConfig::loop_covariance).
+  bool has_covariance = false;
+  Eigen::Matrix4d covariance = Eigen::Matrix4d::Identity();
   /// Switched off when the optimisation found it inconsistent with the other loops.
   bool rejected = false;
 };
@@ -102,11 +123,17 @@ class PoseGraph {
   NodeIndex addNode(TimestampNs t, int session, const Eigen::Isometry3d& T_world_body_vio, bool fixed = false);
   /// Why a loop edge (the pose of `query` in the frame of `candidate`) cannot be drift, or
   /// nothing when it is plausible (see PoseGraphConfig).
+  /// `covariance` (of [position, yaw] of the edge, as PoseGraphEdge) enables the chi-square
+  /// consistency check.
   std::optional<std::string> implausibleLoop(NodeIndex candidate, NodeIndex query,
-                                             const Eigen::Isometry3d& T_candidate_query) const;
-  /// A loop edge: the pose of `query` in the frame of `candidate` (e.g. from PnP). Adds it
-  /// unconditionally; callers check implausibleLoop first.
-  void addLoopEdge(NodeIndex candidate, NodeIndex query, const Eigen::Isometry3d& T_candidate_query);
+                                             const Eigen::Isometry3d& T_candidate_query,
+                                             const std::optional<Eigen::Matrix4d>& covariance = std::nullopt) const;
+  /// A loop edge: the pose of `query` in the frame of `candidate` (e.g. from PnP), with its
+  /// covariance when known. Adds it unconditionally; callers check implausibleLoop first.
+  void addLoopEdge(NodeIndex candidate, NodeIndex query, const Eigen::Isometry3d& T_candidate_query,
+                   const std::optional<Eigen::Matrix4d>& covariance = std::nullopt);
+  /// The covariance a loop edge is whitened with (its own plus the floors, or the fixed sigmas).
+  Eigen::Matrix4d loopEdgeCovariance(const PoseGraphEdge& edge) const;
 
   /// Solves the graph (synchronously) and updates the estimates and the drift corrections.
   PoseGraphSummary optimize();
