@@ -74,6 +74,10 @@ void addLoopOptions(CLI::App& cmd, LoopArguments& args) {
                  "Covariance weighting: smallest image noise [px] PnP's covariance assumes")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
+  cmd.add_option("--loop-point-sigma", args.loop_point_sigma,
+                 "Covariance weighting: each candidate 3D point's sigma along its ray, as a fraction of its depth")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   cmd.add_option("--loop-robust", args.loop_robust_sigmas,
                  "Cauchy kernel on loop edges at this many sigmas (0: none)")
       ->check(CLI::NonNegativeNumber)
@@ -139,6 +143,7 @@ std::unique_ptr<LoopStage> makeLoopStage(const DatasetSource& dataset, const Vin
   options.loop.pose_graph.translation_sigma_m = args.sequential_sigma_m;
   options.loop.pose_graph.yaw_sigma_deg = args.sequential_sigma_m * 10.0;
   options.loop.verifier.min_pixel_sigma_px = args.loop_pixel_sigma_px;
+  options.loop.verifier.point_depth_sigma_fraction = args.loop_point_sigma;
   options.loop.matcher.only_candidate_points = args.match == "points";
   options.loop.matcher.use_direct_index = args.match == "direct-index";
   options.loop.descriptor_storage =

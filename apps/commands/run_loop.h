@@ -38,6 +38,7 @@ struct LoopArguments {
   double loop_drift_fraction = loop::PoseGraphConfig{}.consistency_drift_fraction;
   double sequential_sigma_m = loop::PoseGraphConfig{}.translation_sigma_m;
   double loop_pixel_sigma_px = loop::GeometricVerifierConfig{}.min_pixel_sigma_px;
+  double loop_point_sigma = loop::GeometricVerifierConfig{}.point_depth_sigma_fraction;
   std::string match = "points";  ///< putative matches: points, direct-index or all (--loop-match)
   std::string descriptors = "int8";  ///< how keyframes keep their descriptors: int8 or float (--loop-descriptors)
   bool enabled() const { return !out_loop.empty() || !loop_events.empty() || !load_map.empty() || !save_map.empty() || !loop_queries.empty();

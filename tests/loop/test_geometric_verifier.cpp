@@ -119,6 +119,15 @@ TEST(GeometricVerifier, TheLoopCovarianceGrowsWithFewerInliersAndCoversTheError)
     EXPECT_TRUE(o->loop->covariance.allFinite());
     EXPECT_GT(o->loop->covariance.determinant(), 0.0);
   }
+  // Points uncertain in depth (5 % of ~9 m: 0.45 m along each ray) loosen the loop: the query
+  // sees them from 0.6 m away (~4 deg of parallax), so each adds ~1.5 px along its epipolar
+  // line, mostly in the direction PnP's translation already is loosest in (1.2x here).
+  config.point_depth_sigma_fraction = 0.05;
+  const GeometricVerifier depth_aware(config);
+  const VerificationOutcome loose =
+      depth_aware.verify(pair.query, pair.candidate, pair.matches, pair.R_query, pair.R_candidate);
+  ASSERT_TRUE(loose.loop) << loose.rejection;
+  EXPECT_GT(sigma_m(*loose.loop), 1.12 * sigma_m(*all.loop)) << sigma_m(*loose.loop) << " vs " << sigma_m(*all.loop);
 }
 
 TEST(GeometricVerifier, RefusesRandomMatches) {

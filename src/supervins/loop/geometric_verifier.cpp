@@ -37,20 +37,41 @@ Eigen::Vector4d edgeMeasurement(const Eigen::Isometry3d& T_candidate_query, cons
   return m;
 }
 
-// sigma^2 (J^T J)^-1 of the PnP pose (rvec, tvec) on the inliers, propagated to the edge's
-// measurement by central differences. sigma on the normalised plane.
+// The PnP pose's covariance (rvec, tvec) on the inliers, (sum J_i^T W_i J_i)^-1, propagated to
+// the edge's measurement by central differences. W_i^-1 = sigma^2 I + the image covariance of the
+// point's own error, `depth_fraction` of its distance from the candidate camera along its ray
+// (triangulation is uncertain in depth). sigma on the normalised plane.
 Eigen::Matrix4d edgeCovariance(const std::vector<cv::Point3f>& object, const cv::Mat& rvec, const cv::Mat& tvec,
-                               double sigma, const Eigen::Isometry3d& T_body_cam,
-                               const Eigen::Matrix3d& R_world_candidate) {
+                               double sigma, double depth_fraction, const Eigen::Vector3d& candidate_camera,
+                               const Eigen::Isometry3d& T_body_cam, const Eigen::Matrix3d& R_world_candidate) {
   std::vector<cv::Point2f> projected;
   cv::Mat jacobian;
   cv::projectPoints(object, rvec, tvec, cv::Matx33d::eye(), cv::noArray(), projected, jacobian);
-  Eigen::MatrixXd J(jacobian.rows, 6);
-  for (int r = 0; r < jacobian.rows; ++r)
-    for (int c = 0; c < 6; ++c) J(r, c) = jacobian.at<double>(r, c);
-  const Eigen::Matrix<double, 6, 6> JtJ = J.transpose() * J;
-  const Eigen::Matrix<double, 6, 6> pose_covariance =
-      sigma * sigma * JtJ.completeOrthogonalDecomposition().pseudoInverse();
+  cv::Mat R_cv;
+  cv::Rodrigues(rvec, R_cv);
+  Eigen::Matrix3d R;
+  Eigen::Vector3d t;
+  cv::cv2eigen(R_cv, R);
+  cv::cv2eigen(tvec, t);
+  Eigen::Matrix<double, 6, 6> H = Eigen::Matrix<double, 6, 6>::Zero();
+  for (std::size_t i = 0; i < object.size(); ++i) {
+    Eigen::Matrix<double, 2, 6> J;
+    for (int r = 0; r < 2; ++r)
+      for (int c = 0; c < 6; ++c) J(r, c) = jacobian.at<double>(static_cast<int>(2 * i) + r, c);
+    const Eigen::Vector3d P(object[i].x, object[i].y, object[i].z);
+    Eigen::Matrix2d C = sigma * sigma * Eigen::Matrix2d::Identity();
+    const Eigen::Vector3d Pc = R * P + t;
+    const Eigen::Vector3d ray = P - candidate_camera;
+    if (depth_fraction > 0.0 && Pc.z() > 1e-6 && ray.norm() > 1e-9) {
+      Eigen::Matrix<double, 2, 3> dx_dPc;
+      dx_dPc << 1.0 / Pc.z(), 0.0, -Pc.x() / (Pc.z() * Pc.z()), 0.0, 1.0 / Pc.z(), -Pc.y() / (Pc.z() * Pc.z());
+      const Eigen::Vector2d along = dx_dPc * R * ray.normalized();
+      const double s = depth_fraction * ray.norm();
+      C += s * s * along * along.transpose();
+    }
+    H += J.transpose() * C.inverse() * J;
+  }
+  const Eigen::Matrix<double, 6, 6> pose_covariance = H.completeOrthogonalDecomposition().pseudoInverse();
   Eigen::Matrix<double, 4, 6> A;
   constexpr double h = 1e-6;
   for (int k = 0; k < 6; ++k) {
@@ -177,7 +198,8 @@ VerificationOutcome GeometricVerifier::verify(const LoopKeyframe& query, const L
     const double dof = std::max(1.0, 2.0 * static_cast<double>(inliers.size()) - 6.0);
     loop.rms_reprojection_px = std::sqrt(squared / dof) * config_.focal_length_px;
     const double sigma = std::max(loop.rms_reprojection_px, config_.min_pixel_sigma_px) / config_.focal_length_px;
-    loop.covariance = edgeCovariance(inlier_object, rvec, tvec, sigma, query.T_body_cam, R_world_candidate_vio);
+    loop.covariance = edgeCovariance(inlier_object, rvec, tvec, sigma, config_.point_depth_sigma_fraction,
+                                     candidate.T_body_cam.translation(), query.T_body_cam, R_world_candidate_vio);
   }
   loop.matches = outcome.matches;
   loop.inliers = outcome.inliers;

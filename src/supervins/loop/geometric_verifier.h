@@ -35,6 +35,10 @@ struct GeometricVerifierConfig {
   /// The loop's covariance (VerifiedLoop::covariance) assumes an image noise of the inliers'
   /// RMS reprojection error, but at least this many pixels (a few inliers can fit by chance).
   double min_pixel_sigma_px = 1.0;
+  /// ... and that each 3D point of the candidate is uncertain along its ray by this fraction of
+  /// its distance from the candidate's camera (triangulated points are uncertain in depth; the
+  /// reprojection residuals cannot show an error PnP absorbs into its pose).
+  double point_depth_sigma_fraction = 0.0;
 };
 
 struct VerifiedLoop {
@@ -44,8 +48,9 @@ struct VerifiedLoop {
   int inliers = 0;
   std::vector<KeyframeMatch> inlier_matches;
   /// Covariance of the loop edge's measurement [x, y, z of T_candidate_query.translation(),
-  /// relative yaw (rad)] from the refined PnP: sigma^2 (J^T J)^-1 over the inliers, sigma the
-  /// inliers' RMS reprojection error (at least min_pixel_sigma_px), propagated to the edge.
+  /// relative yaw (rad)] from the refined PnP: (sum J^T W J)^-1 over the inliers, W^-1 = sigma^2
+  /// (the inliers' RMS reprojection error, at least min_pixel_sigma_px) plus the point's depth
+  /// uncertainty as seen in the query (point_depth_sigma_fraction), propagated to the edge.
   Eigen::Matrix4d covariance = Eigen::Matrix4d::Identity();
   double rms_reprojection_px = 0.0;
 };
