@@ -78,6 +78,12 @@ void addLoopOptions(CLI::App& cmd, LoopArguments& args) {
                  "Covariance weighting: each candidate 3D point's sigma along its ray, as a fraction of its depth")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
+  cmd.add_flag("--loop-both-directions,!--loop-one-direction", args.loop_both_directions,
+               "Verify a loop in both directions (each keyframe's 3D points in the other's image) and fuse the poses");
+  cmd.add_option("--loop-max-sigma", args.loop_max_sigma_m,
+                 "Refuse a loop whose PnP translation sigma [m] exceeds this (0: no limit)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   cmd.add_option("--loop-robust", args.loop_robust_sigmas,
                  "Cauchy kernel on loop edges at this many sigmas (0: none)")
       ->check(CLI::NonNegativeNumber)
@@ -144,6 +150,8 @@ std::unique_ptr<LoopStage> makeLoopStage(const DatasetSource& dataset, const Vin
   options.loop.pose_graph.yaw_sigma_deg = args.sequential_sigma_m * 10.0;
   options.loop.verifier.min_pixel_sigma_px = args.loop_pixel_sigma_px;
   options.loop.verifier.point_depth_sigma_fraction = args.loop_point_sigma;
+  options.loop.both_directions = args.loop_both_directions;
+  options.loop.verifier.max_translation_sigma_m = args.loop_max_sigma_m;
   options.loop.matcher.only_candidate_points = args.match == "points";
   options.loop.matcher.use_direct_index = args.match == "direct-index";
   options.loop.descriptor_storage =

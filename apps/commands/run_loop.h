@@ -38,6 +38,8 @@ struct LoopArguments {
   double loop_drift_fraction = loop::PoseGraphConfig{}.consistency_drift_fraction;
   double sequential_sigma_m = loop::PoseGraphConfig{}.translation_sigma_m;
   double loop_pixel_sigma_px = loop::GeometricVerifierConfig{}.min_pixel_sigma_px;
+  bool loop_both_directions = loop::LoopClosureConfig{}.both_directions;
+  double loop_max_sigma_m = loop::GeometricVerifierConfig{}.max_translation_sigma_m;
   double loop_point_sigma = loop::GeometricVerifierConfig{}.point_depth_sigma_fraction;
   std::string match = "points";  ///< putative matches: points, direct-index or all (--loop-match)
   std::string descriptors = "int8";  ///< how keyframes keep their descriptors: int8 or float (--loop-descriptors)

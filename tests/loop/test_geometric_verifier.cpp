@@ -89,6 +89,7 @@ TEST(GeometricVerifier, TheLoopCovarianceGrowsWithFewerInliersAndCoversTheError)
   GeometricVerifierConfig config;
   config.focal_length_px = synthetic::CameraModel{}.focal_px;
   config.min_pixel_sigma_px = 0.1;  // let the residuals speak
+  config.max_translation_sigma_m = 0.0;  // no limit (30 matches of points 9 m away are loose)
   const GeometricVerifier verifier(config);
   const auto verify = [&](std::size_t count) {
     std::vector<KeyframeMatch> some(pair.matches.begin(), pair.matches.begin() + static_cast<long>(count));
@@ -128,6 +129,61 @@ TEST(GeometricVerifier, TheLoopCovarianceGrowsWithFewerInliersAndCoversTheError)
       depth_aware.verify(pair.query, pair.candidate, pair.matches, pair.R_query, pair.R_candidate);
   ASSERT_TRUE(loose.loop) << loose.rejection;
   EXPECT_GT(sigma_m(*loose.loop), 1.12 * sigma_m(*all.loop)) << sigma_m(*loose.loop) << " vs " << sigma_m(*all.loop);
+  // A limit between the two refuses the loose 30-match loop and keeps the precise one.
+  config.point_depth_sigma_fraction = 0.0;
+  config.max_translation_sigma_m = 0.5 * (sigma_m(*few.loop) + sigma_m(*all.loop));
+  const GeometricVerifier limited(config);
+  EXPECT_TRUE(limited.verify(pair.query, pair.candidate, pair.matches, pair.R_query, pair.R_candidate).loop);
+  std::vector<KeyframeMatch> some(pair.matches.begin(), pair.matches.begin() + 30);
+  const VerificationOutcome refused = limited.verify(pair.query, pair.candidate, some, pair.R_query, pair.R_candidate);
+  EXPECT_FALSE(refused.loop);
+  EXPECT_NE(refused.rejection.find("too uncertain"), std::string::npos) << refused.rejection;
+}
+
+// Both directions: the query's points in the candidate image give a second, independent pose;
+// fused, the loop is tighter than either and no less accurate. A reverse pose that contradicts
+// the forward one is not fused.
+TEST(GeometricVerifier, BothDirectionsFuseIntoATighterLoopAndADisagreeingOneIsRefused) {
+  const Pair pair = makePair(0.0, 8);
+  GeometricVerifierConfig config;
+  config.focal_length_px = synthetic::CameraModel{}.focal_px;
+  config.point_depth_sigma_fraction = 0.01;
+  config.max_translation_sigma_m = 0.0;  // no limit: 40 matches of points 9 m away are loose
+  const GeometricVerifier verifier(config);
+  std::vector<KeyframeMatch> forward_matches(pair.matches.begin(), pair.matches.begin() + 40);
+  std::vector<KeyframeMatch> reverse_matches;
+  for (std::size_t k = 40; k < 80 && k < pair.matches.size(); ++k)
+    reverse_matches.push_back({pair.matches[k].candidate, pair.matches[k].query});
+  const VerificationOutcome forward =
+      verifier.verify(pair.query, pair.candidate, forward_matches, pair.R_query, pair.R_candidate);
+  const VerificationOutcome reverse =
+      verifier.verify(pair.candidate, pair.query, reverse_matches, pair.R_candidate, pair.R_query);
+  ASSERT_TRUE(forward.loop) << forward.rejection;
+  ASSERT_TRUE(reverse.loop) << reverse.rejection;
+  double chi2 = -1.0;
+  const auto fused = fuseDirections(*forward.loop, *reverse.loop, pair.R_query, pair.R_candidate, 18.5, &chi2);
+  ASSERT_TRUE(fused) << "chi2 " << chi2;
+  EXPECT_EQ(fused->reverse_inliers, reverse.inliers);
+  const auto sigma = [](const VerifiedLoop& l) { return std::sqrt(l.covariance.topLeftCorner<3, 3>().trace()); };
+  EXPECT_LT(sigma(*fused), sigma(*forward.loop));
+  EXPECT_LT(fused->covariance(3, 3), forward.loop->covariance(3, 3));
+  const auto error = [&](const Eigen::Isometry3d& T) {
+    return (T.translation() - pair.T_candidate_query_true.translation()).norm();
+  };
+  const double reverse_error = error(reverse.loop->T_candidate_query.inverse());
+  // The fused pose lies between the two (information-weighted), so it is no worse than the worse.
+  EXPECT_LE(error(fused->T_candidate_query), std::max(error(forward.loop->T_candidate_query), reverse_error) + 1e-3);
+  EXPECT_LT(error(fused->T_candidate_query), 0.05);
+  // Roll and pitch of the relative rotation stay the forward ones'.
+  const Eigen::Matrix3d R_f = pair.R_candidate * forward.loop->T_candidate_query.linear();
+  const Eigen::Matrix3d R_u = pair.R_candidate * fused->T_candidate_query.linear();
+  EXPECT_NEAR(yawPitchRoll(R_f).pitch, yawPitchRoll(R_u).pitch, 1e-9);
+  EXPECT_NEAR(yawPitchRoll(R_f).roll, yawPitchRoll(R_u).roll, 1e-9);
+  // A reverse pose 0.5 m off (as a wrong match set would give): refused.
+  VerifiedLoop wrong = *reverse.loop;
+  wrong.T_candidate_query.translation() += Eigen::Vector3d(0.5, 0.0, 0.0);
+  EXPECT_FALSE(fuseDirections(*forward.loop, wrong, pair.R_query, pair.R_candidate, 18.5, &chi2));
+  EXPECT_GT(chi2, 18.5);
 }
 
 TEST(GeometricVerifier, RefusesRandomMatches) {

@@ -91,6 +91,51 @@ Eigen::Matrix4d edgeCovariance(const std::vector<cv::Point3f>& object, const cv:
 
 }  // namespace
 
+std::optional<VerifiedLoop> fuseDirections(const VerifiedLoop& forward, const VerifiedLoop& reverse,
+                                           const Eigen::Matrix3d& R_world_query_vio,
+                                           const Eigen::Matrix3d& R_world_candidate_vio, double max_chi2,
+                                           double* chi2_out) {
+  // The reverse measurement n = [t of Y, yaw of Y] (Y = T_query_candidate, in the query frame)
+  // as a forward one m = [t of Y^-1, yaw of Y^-1] (in the candidate frame); its Jacobian by
+  // central differences, Y's roll and pitch held.
+  const Eigen::Isometry3d Y0 = reverse.T_candidate_query;
+  const auto toForward = [&](const Eigen::Vector4d& dn) {
+    Eigen::Isometry3d Y = Y0;
+    Y.translation() += dn.head<3>();
+    Y.linear() = R_world_query_vio.transpose() * yawRotation(dn[3]) * R_world_query_vio * Y0.linear();
+    return edgeMeasurement(Y.inverse(), R_world_candidate_vio);
+  };
+  const Eigen::Vector4d m_reverse = toForward(Eigen::Vector4d::Zero());
+  Eigen::Matrix4d B;
+  constexpr double h = 1e-6;
+  for (int k = 0; k < 4; ++k) {
+    Eigen::Vector4d d = Eigen::Vector4d::Zero();
+    d[k] = h;
+    Eigen::Vector4d diff = toForward(d) - toForward(-d);
+    diff[3] = normalizeAngle(diff[3]);
+    B.col(k) = diff / (2.0 * h);
+  }
+  const Eigen::Matrix4d cov_reverse = B * reverse.covariance * B.transpose();
+  const Eigen::Vector4d m_forward = edgeMeasurement(forward.T_candidate_query, R_world_candidate_vio);
+  Eigen::Vector4d difference = m_reverse - m_forward;
+  difference[3] = normalizeAngle(difference[3]);
+  const double chi2 = difference.dot((forward.covariance + cov_reverse).ldlt().solve(difference));
+  if (chi2_out) *chi2_out = chi2;
+  if (!(chi2 <= max_chi2)) return std::nullopt;
+  const Eigen::Matrix4d info_f = forward.covariance.inverse();
+  const Eigen::Matrix4d info_r = cov_reverse.inverse();
+  const Eigen::Matrix4d covariance = (info_f + info_r).inverse();
+  const Eigen::Vector4d delta = covariance * (info_r * difference);  // from m_forward
+  VerifiedLoop fused = forward;
+  fused.covariance = 0.5 * (covariance + covariance.transpose());
+  fused.T_candidate_query.translation() = forward.T_candidate_query.translation() + delta.head<3>();
+  // The fused yaw as a world-z rotation of the query seen from the candidate (its roll and pitch stay).
+  fused.T_candidate_query.linear() = R_world_candidate_vio.transpose() * yawRotation(delta[3]) *
+                                     R_world_candidate_vio * forward.T_candidate_query.linear();
+  fused.reverse_inliers = reverse.inliers;
+  return fused;
+}
+
 VerificationOutcome GeometricVerifier::verify(const LoopKeyframe& query, const LoopKeyframe& candidate,
                                               const std::vector<KeyframeMatch>& matches,
                                               const Eigen::Matrix3d& R_world_query_vio,
@@ -200,6 +245,12 @@ VerificationOutcome GeometricVerifier::verify(const LoopKeyframe& query, const L
     const double sigma = std::max(loop.rms_reprojection_px, config_.min_pixel_sigma_px) / config_.focal_length_px;
     loop.covariance = edgeCovariance(inlier_object, rvec, tvec, sigma, config_.point_depth_sigma_fraction,
                                      candidate.T_body_cam.translation(), query.T_body_cam, R_world_candidate_vio);
+  }
+  const double sigma_m = std::sqrt(std::max(0.0, loop.covariance.topLeftCorner<3, 3>().trace()));
+  if (config_.max_translation_sigma_m > 0.0 && !(sigma_m <= config_.max_translation_sigma_m)) {
+    outcome.rejection = fmt::format("PnP pose too uncertain: sigma {:.3f} m > {:.3f} m", sigma_m,
+                                    config_.max_translation_sigma_m);
+    return outcome;
   }
   loop.matches = outcome.matches;
   loop.inliers = outcome.inliers;

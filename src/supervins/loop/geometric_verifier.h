@@ -39,6 +39,11 @@ struct GeometricVerifierConfig {
   /// its distance from the candidate's camera (triangulated points are uncertain in depth; the
   /// reprojection residuals cannot show an error PnP absorbs into its pose).
   double point_depth_sigma_fraction = 0.0;
+  /// A loop whose PnP pose is this uncertain (sqrt of the translation covariance's trace) is
+  /// refused: it would say little to the pose graph, and such poses come from a few inliers
+  /// clustered in a corner or far away, the ones that land the right place with a wrong pose
+  /// (V1_01 stereo: 0.45 m / 7 deg off with sigma 0.10 m). 0: no limit.
+  double max_translation_sigma_m = 0.05;
 };
 
 struct VerifiedLoop {
@@ -53,6 +58,8 @@ struct VerifiedLoop {
   /// uncertainty as seen in the query (point_depth_sigma_fraction), propagated to the edge.
   Eigen::Matrix4d covariance = Eigen::Matrix4d::Identity();
   double rms_reprojection_px = 0.0;
+  /// Inliers of the reverse direction when fused with it (fuseDirections), else 0.
+  int reverse_inliers = 0;
 };
 
 struct VerificationOutcome {
@@ -62,6 +69,17 @@ struct VerificationOutcome {
   int matches = 0;
   int inliers = 0;
 };
+
+/// Both directions of one loop: `forward` verified the candidate's 3D points in the query
+/// image, `reverse` the query's points in the candidate image (verify() with the roles
+/// swapped: its T_candidate_query is the candidate's pose in the query frame). Their edge
+/// measurements are fused by their information (the two keyframes' points err
+/// independently). Returns nothing when they disagree beyond their covariances (chi-square of
+/// the difference > `max_chi2`, 4 dof).
+std::optional<VerifiedLoop> fuseDirections(const VerifiedLoop& forward, const VerifiedLoop& reverse,
+                                           const Eigen::Matrix3d& R_world_query_vio,
+                                           const Eigen::Matrix3d& R_world_candidate_vio, double max_chi2,
+                                           double* chi2 = nullptr);
 
 class GeometricVerifier {
  public:

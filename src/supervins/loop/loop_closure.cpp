@@ -231,7 +231,21 @@ void LoopClosure::process(const LoopKeyframeInput& input) {
       R_old = graph_.node(candidate->keyframe).T_world_body_vio.linear();
       ++stats_.candidates;
     }
-    const VerificationOutcome outcome = verifier_.verify(query, old, matches_, R_query, R_old);
+    VerificationOutcome outcome = verifier_.verify(query, old, matches_, R_query, R_old);
+    if (outcome.loop && config_.both_directions) {
+      matcher_->match(old, database_.direct(candidate->keyframe), query, database_.direct(index), reverse_matches_);
+      const VerificationOutcome reverse = verifier_.verify(old, query, reverse_matches_, R_old, R_query);
+      double chi2 = 0.0;
+      std::optional<VerifiedLoop> fused;
+      if (reverse.loop)
+        fused = fuseDirections(*outcome.loop, *reverse.loop, R_query, R_old, config_.max_direction_chi2, &chi2);
+      if (fused) {
+        outcome.loop = std::move(fused);
+      } else {
+        spdlog::debug("loop: keyframe {} vs {}: reverse direction {}; forward pose kept", index, candidate->keyframe,
+                      reverse.loop ? fmt::format("disagrees (chi2 {:.1f})", chi2) : reverse.rejection);
+      }
+    }
     record.matches = outcome.matches;
     record.inliers = outcome.inliers;
     record.outcome = LoopQueryRecord::Outcome::kRejected;
@@ -253,6 +267,7 @@ void LoopClosure::process(const LoopKeyframeInput& input) {
       event.T_candidate_query = outcome.loop->T_candidate_query;
       event.covariance = outcome.loop->covariance;
       event.rms_reprojection_px = outcome.loop->rms_reprojection_px;
+      event.reverse_inliers = outcome.loop->reverse_inliers;
       std::optional<std::string> implausible;
       {
         std::lock_guard lock(graph_mutex_);

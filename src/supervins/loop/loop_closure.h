@@ -42,6 +42,12 @@ struct LoopClosureConfig {
   LoopDetectorConfig detector;
   NearestNeighbourMatcherConfig matcher;  ///< used when no matcher is given
   GeometricVerifierConfig verifier;
+  /// Verify a candidate in both directions too (the query's 3D points in the candidate image)
+  /// and fuse the two poses (fuseDirections); the loop needs the forward direction to pass, the
+  /// reverse one only refines it. A reverse pose that disagrees beyond this chi-square leaves
+  /// the loop with its forward pose.
+  bool both_directions = false;
+  double max_direction_chi2 = 18.5;
   PoseGraphConfig pose_graph;
   /// How keyframes keep their descriptors: int8 (a quarter of the memory; the default) or float.
   DescriptorStorage descriptor_storage = DescriptorStorage::kInt8;
@@ -70,6 +76,7 @@ struct LoopEvent {
   /// Of [position, yaw] of the loop edge, from PnP (VerifiedLoop::covariance).
   Eigen::Matrix4d covariance = Eigen::Matrix4d::Identity();
   double rms_reprojection_px = 0.0;
+  int reverse_inliers = 0;  ///< of the reverse direction when both were fused, else 0
   /// The pose graph switched the loop edge off as inconsistent with the others (events()).
   bool rejected = false;
 };
@@ -165,6 +172,7 @@ class LoopClosure {
   std::vector<LoopKeyframe> keyframes_;
   KeyframeIndex session_start_ = 0;  ///< first keyframe of this run
   std::vector<KeyframeMatch> matches_;
+  std::vector<KeyframeMatch> reverse_matches_;
 
   // Shared with the VIO thread (short critical sections only).
   mutable std::mutex graph_mutex_;
