@@ -65,6 +65,7 @@ TEST(CompactDescriptors, NearestNeighbourMatchesAreThoseOfFloat) {
   NearestNeighbourMatcherConfig config;
   config.only_candidate_points = false;
   config.use_direct_index = false;
+  config.ratio = 0.8f;  // the noise is sized for this ratio: it refuses some (0.9 refuses fewer)
   const auto matches = [&](DescriptorStorage storage) {
     LoopKeyframe query, candidate;
     query.descriptors = CompactDescriptors::fromFloat(d.b, storage);

@@ -198,7 +198,9 @@ TEST(GeometricVerifier, RefusesRandomMatches) {
 TEST(GeometricVerifier, RefusesTooFewMatchesWithPoints) {
   Pair pair = makePair(0.0, 5);
   pair.matches.resize(20);
-  const GeometricVerifier verifier;
+  GeometricVerifierConfig config;
+  config.min_inliers = 25;
+  const GeometricVerifier verifier(config);
   const VerificationOutcome outcome =
       verifier.verify(pair.query, pair.candidate, pair.matches, pair.R_query, pair.R_candidate);
   EXPECT_FALSE(outcome.loop);

@@ -138,12 +138,12 @@ TEST(PoseGraph, ALooseLoopEdgeMovesTheGraphLessThanAPreciseOne) {
     return (graph.pose(last).translation() - circle.truth[last].p).norm();
   };
   const double vio = (circle.vio[last].p - circle.truth[last].p).norm();
-  const double precise = endError(0.01);
-  const double loose = endError(5.0);
+  const double precise = endError(0.001);
+  const double loose = endError(0.5);
   EXPECT_LT(precise, vio / 20.0) << "precise " << precise << ", vio " << vio;
-  // 5 m against the chain's ~0.6 m: the loop gets ~1 % of the say.
+  // 0.5 m against the chain's ~3 cm (120 edges of 5 mm): the loop gets ~0.4 % of the say.
   EXPECT_GT(loose, 0.9 * vio) << "loose " << loose << ", vio " << vio;
-  // With covariance weighting off, the same edge gets the fixed 1 cm sigma.
+  // With covariance weighting off, the same edge gets the fixed 0.5 mm sigma.
   PoseGraphConfig fixed;
   fixed.loop_covariance = false;
   PoseGraph graph(fixed);

@@ -23,8 +23,11 @@ struct GeometricVerifierConfig {
   double focal_length_px = 460.0;
   /// PnP RANSAC inlier threshold, pixels.
   double reprojection_threshold_px = 3.0;
-  /// Minimum inliers to accept (VINS-Fusion's MIN_LOOP_NUM is 25).
-  int min_inliers = 25;
+  /// Minimum inliers to accept (VINS-Fusion's MIN_LOOP_NUM is 25). The candidate's points are
+  /// only the estimator's triangulated features (~100-150 with KLT), and true revisits verify
+  /// with 9-30 of them; with max_translation_sigma_m, 12 accepted no false loop on the loop
+  /// recall benchmark (docs/benchmarks.md, "Loop recall (issue 20)").
+  int min_inliers = 12;
   int ransac_iterations = 200;
   double ransac_confidence = 0.999;
   /// Largest angle between gravity in the query body as the VIO sees it and as PnP implies.

@@ -25,8 +25,9 @@ class KeyframeMatcher {
 };
 
 struct NearestNeighbourMatcherConfig {
-  /// Lowe's ratio: best distance < ratio * second best (L2 distances).
-  float ratio = 0.8f;
+  /// Lowe's ratio: best distance < ratio * second best (L2 distances). 0.9: PnP RANSAC sorts
+  /// out the extra wrong matches, and a revisit 20-30 deg turned keeps more right ones.
+  float ratio = 0.9f;
   /// Compare only features that fell in the same vocabulary node (the direct index, as DBoW
   /// does): ~k^level fewer comparisons. Off: all pairs.
   bool use_direct_index = true;

@@ -234,7 +234,7 @@ PoseGraphSummary PoseGraph::optimize() {
     }
   };
   while (loopEdgeCount() > 0 && solve(summary)) {
-    if (worstSequentialResidual() <= config_.sequential_residual_gate ||
+    if (worstSequentialResidual() <= 1.0 ||
         summary.rejected_loops >= config_.max_rejected_loops) {
       break;
     }
@@ -263,14 +263,14 @@ PoseGraphSummary PoseGraph::optimize() {
 }
 
 double PoseGraph::worstSequentialResidual() const {
-  const double sigma_yaw = config_.yaw_sigma_deg * kDegToRad;
+  const double gate_yaw = config_.sequential_gate_deg * kDegToRad;
   double worst = 0.0;
   for (const PoseGraphEdge& e : edges_) {
     if (e.loop) continue;
     const Eigen::Isometry3d T_i = nodes_[e.from].pose();
     const PoseGraphEdge now = relativeEdge(e.from, e.to, T_i, T_i.inverse() * nodes_[e.to].pose(), false);
-    worst = std::max({worst, (now.relative_position - e.relative_position).norm() / config_.translation_sigma_m,
-                      std::abs(normalizeAngle(now.relative_yaw - e.relative_yaw)) / sigma_yaw});
+    worst = std::max({worst, (now.relative_position - e.relative_position).norm() / config_.sequential_gate_m,
+                      std::abs(normalizeAngle(now.relative_yaw - e.relative_yaw)) / gate_yaw});
   }
   return worst;
 }

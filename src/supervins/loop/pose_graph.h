@@ -28,15 +28,20 @@ struct PoseGraphConfig {
   /// Each keyframe gets a sequential edge to this many predecessors (VINS-Fusion: 4).
   int sequential_edges = 4;
   /// Standard deviations that whiten the sequential residuals (VINS-Fusion weighs 10 deg of
-  /// yaw like 1 m; these keep that ratio).
-  double translation_sigma_m = 0.1;
-  double yaw_sigma_deg = 1.0;
-  /// Loop residuals are 10x tighter. A loop measures the accumulated drift at once, while the
+  /// yaw like 1 m; these keep that ratio). 5 mm per edge (keyframes 0.2-1 m apart): what the
+  /// VIO's relative poses are good to on the simulator's EuRoC motions, where it drifts 1-4 cm
+  /// over 60-90 s. Looser sequential edges let the loops' own errors (2-10 cm from PnP on
+  /// 12-30 points) drag a good VIO: at 0.1 m the loop-corrected ATE was 0.83-1.15x the VIO's
+  /// on V1_02 motion, at 5 mm 0.62-0.70x (docs/benchmarks.md, "Loop recall (issue 20)").
+  double translation_sigma_m = 0.005;
+  double yaw_sigma_deg = 0.05;
+  /// Loop edges without a covariance (or with loop_covariance off) get fixed sigmas 10x tighter
+  /// than a sequential edge's. A loop measures the accumulated drift at once, while the
   /// errors of the sequential edges are correlated (bias-driven drift), so white noise per
   /// edge underrates the loop: with equal weights, 4 sequential edges per keyframe keep ~20 %
   /// of the drift of a 120-keyframe loop uncorrected (tests/loop/test_pose_graph.cpp).
-  double loop_translation_sigma_m = 0.01;
-  double loop_yaw_sigma_deg = 0.1;
+  double loop_translation_sigma_m = 0.0005;
+  double loop_yaw_sigma_deg = 0.005;
   /// Loop edges that carry a covariance (PnP's, geometric_verifier.h) are whitened by it
   /// instead of the fixed sigmas above, with these floors added (as variances) for what the
   /// PnP covariance cannot see (the candidate's own 3D points are not exact). Off: every loop
@@ -55,12 +60,13 @@ struct PoseGraphConfig {
   double consistency_drift_fraction = 0.01;
   double consistency_drift_yaw_deg_per_m = 0.1;
   /// A wrong loop that passed verification bends the graph: after a solve, a sequential edge
-  /// whose whitened residual exceeds this (5 sigma: 0.5 m or 5 deg off the VIO's relative
-  /// pose between two nearby keyframes) means a loop forced it. Then each loop edge is left
+  /// that is more than `sequential_gate_m` or `sequential_gate_deg` off the VIO's relative
+  /// pose between two nearby keyframes means a loop forced it. Then each loop edge is left
   /// out in turn and the one whose removal leaves the lowest cost is switched off, up to
-  /// `max_rejected_loops` times per optimisation. (No robust loss instead: with one loop per
+  /// `max_rejected_loops` times per optimisation. (No robust loss by default: with one loop per
   /// revisit, a Huber kernel would leave part of the drift uncorrected.)
-  double sequential_residual_gate = 5.0;
+  double sequential_gate_m = 0.5;
+  double sequential_gate_deg = 5.0;
   int max_rejected_loops = 3;
   /// A new loop must be explainable by VIO drift: the correction it asks for may be at most
   /// this much plus `max_drift_fraction` of the distance travelled since the keyframe it
@@ -167,7 +173,7 @@ class PoseGraph {
   void updateDrifts();
   /// One Ceres solve over the active edges; returns false when nothing can move.
   bool solve(PoseGraphSummary& summary);
-  /// Largest whitened residual of a sequential edge at the current estimates.
+  /// Largest error of a sequential edge at the current estimates, in units of the gate.
   double worstSequentialResidual() const;
 
   PoseGraphConfig config_;
