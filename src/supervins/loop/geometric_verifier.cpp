@@ -14,17 +14,22 @@ namespace supervins::loop {
 
 namespace {
 
-Eigen::Isometry3d candidateQueryFromPnp(const cv::Mat& rvec, const cv::Mat& tvec, const Eigen::Isometry3d& T_body_cam) {
+// PnP's (rvec, tvec): the candidate body's pose in the query camera.
+Eigen::Isometry3d queryCameraFromCandidate(const cv::Mat& rvec, const cv::Mat& tvec) {
   cv::Mat R_cv;
   cv::Rodrigues(rvec, R_cv);
-  Eigen::Matrix3d R_cam_candidate;
-  Eigen::Vector3d t_cam_candidate;
-  cv::cv2eigen(R_cv, R_cam_candidate);
-  cv::cv2eigen(tvec, t_cam_candidate);
-  Eigen::Isometry3d T_querycam_candidate = Eigen::Isometry3d::Identity();
-  T_querycam_candidate.linear() = R_cam_candidate;
-  T_querycam_candidate.translation() = t_cam_candidate;
-  return T_querycam_candidate.inverse() * T_body_cam.inverse();
+  Eigen::Matrix3d R;
+  Eigen::Vector3d t;
+  cv::cv2eigen(R_cv, R);
+  cv::cv2eigen(tvec, t);
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = R;
+  T.translation() = t;
+  return T;
+}
+
+Eigen::Isometry3d candidateQueryFromPnp(const cv::Mat& rvec, const cv::Mat& tvec, const Eigen::Isometry3d& T_body_cam) {
+  return queryCameraFromCandidate(rvec, tvec).inverse() * T_body_cam.inverse();
 }
 
 // What a loop edge measures (pose_graph.h): the query's position in the candidate body and the
@@ -47,12 +52,9 @@ Eigen::Matrix4d edgeCovariance(const std::vector<cv::Point3f>& object, const cv:
   std::vector<cv::Point2f> projected;
   cv::Mat jacobian;
   cv::projectPoints(object, rvec, tvec, cv::Matx33d::eye(), cv::noArray(), projected, jacobian);
-  cv::Mat R_cv;
-  cv::Rodrigues(rvec, R_cv);
-  Eigen::Matrix3d R;
-  Eigen::Vector3d t;
-  cv::cv2eigen(R_cv, R);
-  cv::cv2eigen(tvec, t);
+  const Eigen::Isometry3d T_cam_candidate = queryCameraFromCandidate(rvec, tvec);
+  const Eigen::Matrix3d R = T_cam_candidate.linear();
+  const Eigen::Vector3d t = T_cam_candidate.translation();
   Eigen::Matrix<double, 6, 6> H = Eigen::Matrix<double, 6, 6>::Zero();
   for (std::size_t i = 0; i < object.size(); ++i) {
     Eigen::Matrix<double, 2, 6> J;
