@@ -78,7 +78,7 @@ void addLoopOptions(CLI::App& cmd, LoopArguments& args) {
                  "Covariance weighting: each candidate 3D point's sigma along its ray, as a fraction of its depth")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
-  cmd.add_flag("--loop-both-directions,!--loop-one-direction", args.loop_both_directions,
+  cmd.add_flag("--loop-both-directions", args.loop_both_directions,
                "Verify a loop in both directions (each keyframe's 3D points in the other's image) and fuse the poses");
   cmd.add_option("--loop-max-sigma", args.loop_max_sigma_m,
                  "Refuse a loop whose PnP translation sigma [m] exceeds this (0: no limit)")
