@@ -231,7 +231,21 @@ void LoopClosure::process(const LoopKeyframeInput& input) {
       R_old = graph_.node(candidate->keyframe).T_world_body_vio.linear();
       ++stats_.candidates;
     }
-    const VerificationOutcome outcome = verifier_.verify(query, old, matches_, R_query, R_old);
+    VerificationOutcome outcome = verifier_.verify(query, old, matches_, R_query, R_old);
+    if (outcome.loop && config_.both_directions) {
+      matcher_->match(old, database_.direct(candidate->keyframe), query, database_.direct(index), reverse_matches_);
+      const VerificationOutcome reverse = verifier_.verify(old, query, reverse_matches_, R_old, R_query);
+      double chi2 = 0.0;
+      std::optional<VerifiedLoop> fused;
+      if (reverse.loop)
+        fused = fuseDirections(*outcome.loop, *reverse.loop, R_query, R_old, config_.max_direction_chi2, &chi2);
+      if (fused) {
+        outcome.loop = std::move(fused);
+      } else {
+        spdlog::debug("loop: keyframe {} vs {}: reverse direction {}; forward pose kept", index, candidate->keyframe,
+                      reverse.loop ? fmt::format("disagrees (chi2 {:.1f})", chi2) : reverse.rejection);
+      }
+    }
     record.matches = outcome.matches;
     record.inliers = outcome.inliers;
     record.outcome = LoopQueryRecord::Outcome::kRejected;
@@ -251,6 +265,9 @@ void LoopClosure::process(const LoopKeyframeInput& input) {
       event.matches = outcome.matches;
       event.inliers = outcome.inliers;
       event.T_candidate_query = outcome.loop->T_candidate_query;
+      event.covariance = outcome.loop->covariance;
+      event.rms_reprojection_px = outcome.loop->rms_reprojection_px;
+      event.reverse_inliers = outcome.loop->reverse_inliers;
       std::optional<std::string> implausible;
       {
         std::lock_guard lock(graph_mutex_);
@@ -262,10 +279,10 @@ void LoopClosure::process(const LoopKeyframeInput& input) {
           ++graph_generation_;
           event.kind = LoopEvent::Kind::kRelocalisation;
         } else {
-          implausible = graph_.implausibleLoop(candidate->keyframe, index, event.T_candidate_query);
+          implausible = graph_.implausibleLoop(candidate->keyframe, index, event.T_candidate_query, event.covariance);
         }
         if (!implausible) {
-          graph_.addLoopEdge(candidate->keyframe, index, event.T_candidate_query);
+          graph_.addLoopEdge(candidate->keyframe, index, event.T_candidate_query, event.covariance);
           events_.push_back(event);
           ++stats_.accepted;
           record.outcome = LoopQueryRecord::Outcome::kAccepted;
@@ -312,7 +329,14 @@ Trajectory LoopClosure::keyframeTrajectory() const {
 
 std::vector<LoopEvent> LoopClosure::events() const {
   std::lock_guard lock(graph_mutex_);
-  return events_;
+  std::vector<LoopEvent> events = events_;
+  // Which loop edges the graph has switched off since (matched by their two nodes).
+  for (LoopEvent& e : events) {
+    for (const PoseGraphEdge& edge : graph_.edges()) {
+      if (edge.loop && edge.from == e.candidate && edge.to == e.query) e.rejected = edge.rejected;
+    }
+  }
+  return events;
 }
 
 std::vector<LoopQueryRecord> LoopClosure::queryRecords() const {
