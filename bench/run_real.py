@@ -12,7 +12,8 @@
     IMU from the ground truth), then `supervins run --mono` with each front end's EuRoC config, --runs
     runs each, ATE (posyaw, se3) and the tracking status, into OUT/semi_real/<frontend>/mono/.
 Resumable: a ruler JSON or a run whose result JSON is complete is not run again (--rerun: all
-again). The tables go to stdout, --markdown, and OUT/results.json.
+again). The tables go to stdout, --markdown, and OUT/results.json; each table also alone to
+OUT/ruler.md and OUT/semi_real.md (docs/benchmarks.md's generated blocks, `make bench-tables`).
 """
 
 import argparse
@@ -235,6 +236,11 @@ def main():
             f"{'bf16' if args.bf16 else 'fp32'}, load average "
             f"{os.getloadavg()[0]:.1f} at the end\n")
     print(text)
+    # Each table also on its own, for docs/benchmarks.md's generated blocks (make bench-tables).
+    for name, table in (("ruler.md", ruler_table(rulers, missing)),
+                        ("semi_real.md", semi_table(cells, missing, args.runs))):
+        with open(os.path.join(args.out, name), "w") as fh:
+            fh.write(table + "\n")
     if args.markdown:
         with open(args.markdown, "w") as fh:
             fh.write(text)

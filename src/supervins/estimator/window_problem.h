@@ -76,9 +76,6 @@ class WindowProblem {
 
   PriorInspection inspectPrior() const;
 
-  const WindowParameters& parameters() const { return parameters_; }
-  const MarginalizationPrior& prior() const { return prior_; }
-
  private:
   void addStateBlocks(ceres::Problem& problem, const WindowState& state);
   void addImuFactors(ceres::Problem& problem, const WindowState& state);
