@@ -89,7 +89,7 @@ def main() -> int:
         log(f"homographic adaptation: {output} exists")
         return 0
     model = sm.SuperPoint(widths=common.SUPERPOINT_WIDTHS, descriptor_dim=common.SUPERPOINT_DESCRIPTOR_DIM)
-    model.load_state_dict(torch.load(args.detector, map_location="cpu"))
+    model.load_state_dict(common.load_weights(args.detector))
     model = model.to(device).to(memory_format=torch.channels_last).eval()
 
     chunk = 100

@@ -59,7 +59,7 @@ from supervins_training import batchnorm_encoder, common, homographies, losses, 
 from supervins_training.synthetic_shapes import ShapesConfig  # noqa: E402
 
 
-def make_pair(image: np.ndarray, kmap: np.ndarray, rng: np.random.Generator, degrade_p: float):
+def make_pair(image: np.ndarray, kmap: np.ndarray, rng: np.random.Generator, degrade_p: float, hard: bool = False):
     h, w = image.shape
     r = homographies.VIO_MOTION if rng.uniform() < 0.5 else homographies.WIDE
     H = homographies.sample_homography(rng, w, h, r)
@@ -73,9 +73,12 @@ def make_pair(image: np.ndarray, kmap: np.ndarray, rng: np.random.Generator, deg
     kmap1 = np.zeros_like(kmap)
     kmap1[p[inside, 1], p[inside, 0]] = True
     out = []
-    for img in (img0, img1):
-        if rng.uniform() < degrade_p:
-            img = photometric.degrade(img, photometric.random_degradation(rng), rng)
+    for view, img in enumerate((img0, img1)):
+        d = photometric.random_degradation(rng, hard) if rng.uniform() < degrade_p else None
+        if hard and view == 1 and rng.uniform() < 0.5:  # an auto-exposure step between the two images
+            d = photometric.exposure_step(rng, d if d is not None else photometric.Degradation())
+        if d is not None:
+            img = photometric.degrade(img, d, rng)
         out.append(img / 255.0)
     # A cell counts for the detector loss of view 1 only if all its pixels see the source.
     cells1 = seen1.reshape(h // 8, 8, w // 8, 8).min(axis=(1, 3)).astype(bool)
@@ -90,16 +93,21 @@ def make_pair(image: np.ndarray, kmap: np.ndarray, rng: np.random.Generator, deg
         return (q[:, 0] >= margin) & (q[:, 0] < w - margin) & (q[:, 1] >= margin) & (q[:, 1] < h - margin)
 
     return (out[0], out[1], kmap, kmap1, cells1, p01, inside_view(p01), p10, inside_view(p10) & seen1.reshape(
-        ch, 8, cw, 8)[:, 3, :, 3].reshape(-1).astype(bool))
+        ch, 8, cw, 8)[:, 3, :, 3].reshape(-1).astype(bool), img0 / 255.0, img1 / 255.0)
 
 
-def batch(data, rng, size, degrade_p):
+def batch(data, rng, size, degrade_p, hard=False, clean=False):
+    """A batch of pairs: img0, img1 [B,1,H,W] (degraded), label maps, cells1, the cell warps; with
+    `clean`, also the two views before degradation (the teacher's input) at the end."""
     idx = rng.integers(0, len(data["images"]), size)
-    items = [make_pair(data["images"][i], data["keypoints"][i], rng, degrade_p) for i in idx]
+    items = [make_pair(data["images"][i], data["keypoints"][i], rng, degrade_p, hard) for i in idx]
     cols = list(zip(*items))
     t = [torch.from_numpy(np.stack(c)) for c in cols]
     img0, img1 = t[0].float()[:, None], t[1].float()[:, None]
-    return img0, img1, t[2], t[3], t[4], t[5].float(), t[6], t[7].float(), t[8]
+    out = [img0, img1, t[2], t[3], t[4], t[5].float(), t[6], t[7].float(), t[8]]
+    if clean:
+        out += [t[9].float()[:, None], t[10].float()[:, None]]
+    return out
 
 
 def tile_2x2(images: torch.Tensor, keypoints: torch.Tensor, height: int, width: int):
@@ -140,14 +148,34 @@ def main() -> int:
     parser.add_argument("--l2sp", type=float, default=0.0,
                         help="weight of the L2-SP penalty sum ||w - w_init||^2 over the encoder weights (0: off)")
     parser.add_argument("--log-activations", action="store_true", help="log the RMS of conv4b's output and the logits")
+    parser.add_argument("--init-descriptor", action="store_true",
+                        help="keep the descriptor head of --init too (continuing a SuperPoint, not a MagicPoint)")
+    parser.add_argument("--hard-augment", action="store_true",
+                        help="round 5: shadows, flicker bands and auto-exposure steps between the views too")
+    parser.add_argument("--teacher", default="",
+                        help="distil from this XFeat ONNX file (e.g. ../shared/weights/xfeat_lightglue_onnx/"
+                             "xfeat_1024_640x360.onnx); it sees the clean views, the student the degraded ones")
+    parser.add_argument("--distill-detector-weight", type=float, default=1.0,
+                        help="weight of KL(teacher || student) of the 65-way cell distributions")
+    parser.add_argument("--distill-descriptor-weight", type=float, default=1.0,
+                        help="weight of the relational descriptor loss (cross-view similarity distributions)")
+    parser.add_argument("--distill-temperature", type=float, default=0.1)
     args = parser.parse_args()
     device = common.setup(args)
     ckpt_path = os.path.join(args.run_dir, "checkpoint.pt")
 
     net = sm.SuperPoint(widths=common.SUPERPOINT_WIDTHS, descriptor_dim=common.SUPERPOINT_DESCRIPTOR_DIM)
-    init = torch.load(args.init, map_location="cpu")
-    # The descriptor head keeps its random initialisation (MagicPoint never trained it).
-    net.load_state_dict({k: v for k, v in init.items() if not k.startswith("convD")}, strict=False)
+    init = common.load_weights(args.init)
+    # The descriptor head keeps its random initialisation (MagicPoint never trained it), unless
+    # --init-descriptor (a trained SuperPoint, e.g. the shipped safetensors file).
+    if args.init_descriptor:
+        net.load_state_dict(init)
+    else:
+        net.load_state_dict({k: v for k, v in init.items() if not k.startswith("convD")}, strict=False)
+    teacher = None
+    if args.teacher:
+        from supervins_training import distill
+        teacher = distill.load_xfeat_teacher(args.teacher).to(device)
     encoder_names = batchnorm_encoder.ENCODER_CONVS
     encoder_init = {k: v.detach().clone().to(device) for k, v in net.state_dict().items()
                     if k.startswith(encoder_names) and k.endswith(".weight")}
@@ -176,7 +204,7 @@ def main() -> int:
         start = state["step"]
     elif args.batchnorm:
         # Identity BNs on a calibration batch of the training distribution (seed apart from the steps').
-        cal = batch(data, np.random.default_rng([args.seed, 10**6]), 8, args.degrade_p)
+        cal = batch(data, np.random.default_rng([args.seed, 10**6]), 8, args.degrade_p, args.hard_augment)
         model.calibrate(torch.cat([cal[0], cal[1]]).to(device))
     progress = common.Progress(args.steps, start, os.path.join(args.run_dir, "log.txt"))
     progress.message(f"superpoint: steps {start}..{args.steps}, {args.batch} pairs/step, device {device}, "
@@ -185,14 +213,19 @@ def main() -> int:
                      f"L2-SP {args.l2sp:g}, clip {args.clip_grad:g}")
     progress.message(f"superpoint: {len(data['images'])} crops, {data['keypoints'].sum() / len(data['images']):.0f} "
                      f"labelled keypoints per crop; frozen: {frozen or 'none'}; synthetic images per step: {args.synthetic}")
+    progress.message(f"superpoint: init {args.init} (descriptor head too: {args.init_descriptor}); hard augmentation "
+                     f"{args.hard_augment}; teacher {args.teacher or 'none'}"
+                     + (f" (detector KL x{args.distill_detector_weight:g}, relational descriptors "
+                        f"x{args.distill_descriptor_weight:g}, tau {args.distill_temperature:g})" if teacher else ""))
     shapes = (train_magicpoint.shapes_dataset(args.synthetic_images, 0, ShapesConfig(), progress.message)
               if args.synthetic > 0 else None)
 
     model.train()
     for step in range(start, args.steps):
         rng = np.random.default_rng([args.seed, step])
-        img0, img1, k0, k1, cells1, p01, v01, p10, v10 = [x.to(device) for x in batch(data, rng, args.batch,
-                                                                                       args.degrade_p)]
+        items = [x.to(device) for x in batch(data, rng, args.batch, args.degrade_p, args.hard_augment,
+                                             clean=teacher is not None)]
+        img0, img1, k0, k1, cells1, p01, v01, p10, v10 = items[:9]
         images = torch.cat([img0, img1])
         skp = None
         if shapes is not None:
@@ -224,6 +257,13 @@ def main() -> int:
                     slogits = model.forward_heads(simg.to(device).to(memory_format=torch.channels_last))["logits"]
             syn = losses.detector_loss(slogits.float(), losses.cell_labels(skp))
             loss = loss + args.synthetic_weight * syn
+        kd_det, kd_desc = torch.zeros(()), torch.zeros(())
+        if teacher is not None:
+            target = distill.teacher_targets(teacher, torch.cat(items[9:11]))
+            kd_det = distill.detector_kl(logits[:2 * b], target["prob"])
+            kd_desc = distill.descriptor_relational(d0, d1, target["desc"][:b], target["desc"][b:], v01,
+                                                    args.distill_temperature)
+            loss = loss + args.distill_detector_weight * kd_det + args.distill_descriptor_weight * kd_desc
         l2sp = torch.zeros(())
         if args.l2sp > 0:
             params = dict(net.named_parameters())
@@ -239,6 +279,9 @@ def main() -> int:
         sched.step()
         values = {"loss": float(loss), "det": float(det), "desc": float(des), "syn": float(syn),
                   "gnorm": float(gnorm)}
+        if teacher is not None:
+            values["kd_det"] = float(kd_det)
+            values["kd_desc"] = float(kd_desc)
         if args.l2sp > 0:
             values["l2sp"] = float(l2sp)
         if record is not None:
@@ -252,7 +295,7 @@ def main() -> int:
         torch.save(model.state_dict(), os.path.join(args.run_dir, "model_bn.pt"))
         folded = sm.SuperPoint(widths=common.SUPERPOINT_WIDTHS, descriptor_dim=common.SUPERPOINT_DESCRIPTOR_DIM)
         folded.load_state_dict(batchnorm_encoder.fold({k: v.cpu() for k, v in model.state_dict().items()}))
-        check = batch(data, np.random.default_rng([args.seed, 10**6 + 1]), 2, args.degrade_p)
+        check = batch(data, np.random.default_rng([args.seed, 10**6 + 1]), 2, args.degrade_p, args.hard_augment)
         diff = batchnorm_encoder.check_fold(model.cpu().float(), folded, torch.cat([check[0], check[1]]))
         progress.message(f"superpoint: BN folded into the convs (relative difference to the BN model {diff:.2g})")
         torch.save(folded.state_dict(), os.path.join(args.run_dir, "model.pt"))

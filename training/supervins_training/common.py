@@ -56,6 +56,16 @@ def write_json_atomically(path: str, data) -> None:
     os.replace(tmp, path)
 
 
+def load_weights(path: str) -> Dict[str, torch.Tensor]:
+    """A state dict from a torch file (.pt) or a safetensors file (e.g. the shipped models/*.safetensors)."""
+    if not os.path.exists(path):
+        sys.exit(f"{path}: no such weights file")
+    if path.endswith(".safetensors"):
+        from supervins_models.safetensors_io import load_file
+        return {k: torch.from_numpy(v.copy()) for k, v in load_file(path).items()}
+    return torch.load(path, map_location="cpu")
+
+
 def save_checkpoint(path: str, state: Dict) -> None:
     """Atomic: a run killed while saving keeps the previous checkpoint."""
     tmp = path + ".tmp"
