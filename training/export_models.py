@@ -45,7 +45,7 @@ def main() -> int:
     os.makedirs(args.out_dir, exist_ok=True)
 
     sp = sm.SuperPoint(widths=common.SUPERPOINT_WIDTHS, descriptor_dim=common.SUPERPOINT_DESCRIPTOR_DIM)
-    sp_state = torch.load(args.superpoint, map_location="cpu")
+    sp_state = common.load_weights(args.superpoint)
     if batchnorm_encoder.has_batchnorm(sp_state):
         bn_model = batchnorm_encoder.BatchNormSuperPoint(
             sm.SuperPoint(widths=common.SUPERPOINT_WIDTHS, descriptor_dim=common.SUPERPOINT_DESCRIPTOR_DIM))
@@ -63,7 +63,7 @@ def main() -> int:
 
     lg = sm.LightGlue(input_dim=common.SUPERPOINT_DESCRIPTOR_DIM, descriptor_dim=train_lightglue.LIGHTGLUE_DIM,
                       n_layers=train_lightglue.LIGHTGLUE_LAYERS, num_heads=train_lightglue.LIGHTGLUE_HEADS)
-    lg.load_state_dict(torch.load(args.lightglue, map_location="cpu"))
+    lg.load_state_dict(common.load_weights(args.lightglue))
     write(lg.state_dict(), os.path.join(args.out_dir, "lightglue_supervins.safetensors"), {
         "model": "lightglue", "input_dim": str(common.SUPERPOINT_DESCRIPTOR_DIM),
         "descriptor_dim": str(train_lightglue.LIGHTGLUE_DIM), "n_layers": str(train_lightglue.LIGHTGLUE_LAYERS),

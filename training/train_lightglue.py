@@ -129,7 +129,7 @@ def main() -> int:
 
     sp = sm.SuperPoint(widths=common.SUPERPOINT_WIDTHS, descriptor_dim=common.SUPERPOINT_DESCRIPTOR_DIM,
                        keypoint_threshold=0.005)
-    sp.load_state_dict(torch.load(args.superpoint, map_location="cpu"))
+    sp.load_state_dict(common.load_weights(args.superpoint))
     sp = sp.to(device).to(memory_format=torch.channels_last).eval()
     model = sm.LightGlue(input_dim=common.SUPERPOINT_DESCRIPTOR_DIM, descriptor_dim=LIGHTGLUE_DIM,
                          n_layers=LIGHTGLUE_LAYERS, num_heads=LIGHTGLUE_HEADS).to(device)
@@ -145,7 +145,7 @@ def main() -> int:
         sched.load_state_dict(state["scheduler"])
         start = state["step"]
     elif args.init:
-        model.load_state_dict(torch.load(args.init, map_location="cpu"))
+        model.load_state_dict(common.load_weights(args.init))
     progress = common.Progress(args.steps, start, os.path.join(args.run_dir, "log.txt"))
     progress.message(f"lightglue: steps {start}..{args.steps}, {args.batch} pairs/step, {args.keypoints} keypoints, "
                      f"device {device}, bf16 {bf16}")

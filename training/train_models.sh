@@ -12,6 +12,11 @@
 #   ROUND=4 make train-models              # round 3 + the matcher continued on simulator frame pairs
 #                                          # (needs the built `supervins` binary: $SUPERVINS, default
 #                                          # build/bin/supervins; about 10 min of simulation + 25 min)
+#   ROUND=5 make train-models              # round 3 + distillation from XFeat (the teacher read from
+#                                          # ../shared/weights at training time, never copied), hard
+#                                          # augmentations, round 3's matcher (about 1.2 hours after
+#                                          # round 3's chain on the shared 2-core machine); writes
+#                                          # training/runs/round5/, not models/ (not shipped)
 #
 # Every stage is resumable: run it again after an interruption and it goes on from its last
 # checkpoint (training/runs/<stage>/checkpoint.pt). FRESH=1 starts every stage over.
@@ -75,6 +80,41 @@ elif [ "${ROUND}" = 2 ]; then
     --run-dir $RUNS/lightglue2 --steps 400 --lr 5e-4
   echo "== 5/5 export, checks of the evaluation, evaluation (models/MODEL_CARD.md), golden output"
   $PY training/export_models.py --superpoint $RUNS/superpoint2c/model.pt --lightglue $RUNS/lightglue2/model.pt
+elif [ "${ROUND}" = 5 ]; then
+  # Round 5 (models/MODEL_CARD.md, "Rounds"): from round 3's SuperPoint (R3_SUPERPOINT, default round
+  # 3's run; the figures were measured from models/superpoint_supervins.safetensors at commit ec70e7e,
+  # which is that file) and round 3's matcher (R3_LIGHTGLUE).
+  R3_SUPERPOINT=${R3_SUPERPOINT:-$RUNS/superpoint3a/model.pt}
+  R3_LIGHTGLUE=${R3_LIGHTGLUE:-$RUNS/lightglue3b/model.pt}
+  if [ ! -f "$R3_SUPERPOINT" ] || [ ! -f "$R3_LIGHTGLUE" ]; then
+    ROUND=3 "$0"  # round 3 first (resumable; as ROUND=3 does, it writes models/ and the golden output)
+  fi
+  TEACHER=${TEACHER:-../shared/weights/xfeat_lightglue_onnx/xfeat_1024_640x360.onnx}
+  if [ ! -f "$TEACHER" ]; then
+    echo "ROUND=5 needs the teacher $TEACHER (../shared/weights, Apache-2.0; see models/MODEL_CARD.md)" >&2
+    exit 2
+  fi
+  $PY training/test_distill.py --teacher "$TEACHER"
+  echo "== 5a pseudo labels of round 3's detector on the training photographs (the self-supervised detector term)"
+  $PY training/homographic_adaptation.py "${COMMON[@]}" --detector "$R3_SUPERPOINT" \
+    --run-dir $RUNS/homographic_adaptation5 --crops-per-photo 30 --crop-min 0.15 --crop-max 0.5 \
+    --homographies 10 --threshold 0.005 --max-keypoints 300 --output training/data/ha5_labels.npz --threads 1
+  echo "== 5b SuperPoint distilled from XFeat (detector KL x3, relational descriptors x2) + round 3's losses, hard augmentations"
+  $PY training/train_superpoint.py "${COMMON[@]}" --labels training/data/ha5_labels.npz --init "$R3_SUPERPOINT" \
+    --init-descriptor --run-dir $RUNS/superpoint5 --steps 500 --batch 4 --synthetic 8 --batchnorm \
+    --encoder-lr 1e-4 --lr 3e-4 --clip-grad 5 --hard-augment --teacher "$TEACHER" \
+    --distill-detector-weight 3 --distill-descriptor-weight 2 --log-activations --threads 2
+  # The matcher stays round 3's (R3_LIGHTGLUE): a LightGlue continuation on round 5's descriptors
+  # (train_lightglue.py --init "$R3_LIGHTGLUE" --superpoint $RUNS/superpoint5/model.pt) did not fit
+  # in the session that trained round 5 (models/MODEL_CARD.md, "Rounds", round 5).
+  echo "== 5c export to training/runs/round5 and the rulers (models/ is not touched: round 5 is not shipped)"
+  $PY training/export_models.py --superpoint $RUNS/superpoint5/model_bn.pt --lightglue "$R3_LIGHTGLUE" \
+    --out-dir $RUNS/round5
+  $PY training/eval_features.py --superpoint $RUNS/round5/superpoint_supervins.safetensors \
+    --lightglue $RUNS/round5/lightglue_supervins.safetensors --results $RUNS/round5/eval_results.json --card ''
+  $PY training/eval_corner_localisation.py --superpoint $RUNS/round5/superpoint_supervins.safetensors \
+    --json $RUNS/round5/corners.json
+  exit 0
 elif [ "${ROUND}" = 3 ] || [ "${ROUND}" = 4 ]; then
   LABELS=training/data/ha2_labels.npz
   round1_chain     # its matcher initialises round 3's
@@ -123,7 +163,7 @@ elif [ "${ROUND}" = 3 ] || [ "${ROUND}" = 4 ]; then
       --json models/eval_sim_pairs.json
   fi
 else
-  echo "ROUND must be 1, 2, 3 or 4" >&2
+  echo "ROUND must be 1, 2, 3, 4 or 5" >&2
   exit 2
 fi
 $PY training/check_evaluation.py
