@@ -14,8 +14,8 @@
    shipped SuperPoint to it is finite and positive. If the file is present but python3-onnx is
    missing or the conversion fails, the test FAILS (it does not skip). Absent file: skipped,
    said so.
-4. The trainer end to end: 4 steps of train_superpoint.py with --teacher and --hard-augment on 2
-   tiny crops; the saved model.pt has exactly the official SuperPoint's tensor names and shapes
+4. The trainer end to end: 3 steps (--stop-after) of a 4-step schedule of train_superpoint.py with
+   --teacher and --hard-augment on 2 tiny crops; the saved model.pt has exactly the official SuperPoint's tensor names and shapes
    (no teacher weights, nothing training-only), and its log records the distillation losses.
 5. Hard augmentations: hard=False never draws a shadow or flicker; the shadow mask lies in
    [1 - strength, 1] and darkens some pixels; flicker bands have the requested depth; an exposure
@@ -113,7 +113,7 @@ def main() -> int:
             run = os.path.join(tmp, "run")
             cmd = [sys.executable, os.path.join(HERE, "train_superpoint.py"), "--labels", os.path.join(tmp, "labels.npz"),
                    "--init", os.path.join(common.REPO_DIR, "models", "superpoint_supervins.safetensors"),
-                   "--init-descriptor", "--run-dir", run, "--steps", "4", "--batch", "2", "--batchnorm",
+                   "--init-descriptor", "--run-dir", run, "--steps", "4", "--stop-after", "3", "--batch", "2", "--batchnorm",
                    "--hard-augment", "--teacher", args.teacher, "--threads", "1", "--no-bf16"]
             r = subprocess.run(cmd, capture_output=True, text=True)
             check(r.returncode == 0, f"train_superpoint.py --teacher runs (rc {r.returncode}) {r.stderr[-400:]}")
@@ -125,6 +125,9 @@ def main() -> int:
                 check(same_keys, f"exported model.pt has the official tensors only ({len(state)} of {len(ref)})")
                 log = open(os.path.join(run, "log.txt")).read()
                 check("kd_det" in log and "kd_desc" in log, "the log records kd_det and kd_desc")
+                step = torch.load(os.path.join(run, "checkpoint.pt"), map_location="cpu")["step"]
+                check(step == 3 and "stopped after step 3 of the 4-step schedule" in log,
+                      f"--stop-after 3 of a 4-step schedule ends at step {step}")
 
     # 5. augmentations
     rng = np.random.default_rng(3)

@@ -100,8 +100,10 @@ elif [ "${ROUND}" = 5 ]; then
     --run-dir $RUNS/homographic_adaptation5 --crops-per-photo 30 --crop-min 0.15 --crop-max 0.5 \
     --homographies 10 --threshold 0.005 --max-keypoints 300 --output training/data/ha5_labels.npz --threads 1
   echo "== 5b SuperPoint distilled from XFeat (detector KL x3, relational descriptors x2) + round 3's losses, hard augmentations"
+  # A 500-step one-cycle schedule ended after step 400 (the session's time; the LR was down to ~10 %
+  # of its peak): the figures in models/MODEL_CARD.md are of that state.
   $PY training/train_superpoint.py "${COMMON[@]}" --labels training/data/ha5_labels.npz --init "$R3_SUPERPOINT" \
-    --init-descriptor --run-dir $RUNS/superpoint5 --steps 500 --batch 4 --synthetic 8 --batchnorm \
+    --init-descriptor --run-dir $RUNS/superpoint5 --steps 500 --stop-after 400 --batch 4 --synthetic 8 --batchnorm \
     --encoder-lr 1e-4 --lr 3e-4 --clip-grad 5 --hard-augment --teacher "$TEACHER" \
     --distill-detector-weight 3 --distill-descriptor-weight 2 --log-activations --threads 2
   # The matcher stays round 3's (R3_LIGHTGLUE): a LightGlue continuation on round 5's descriptors

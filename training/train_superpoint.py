@@ -160,6 +160,9 @@ def main() -> int:
     parser.add_argument("--distill-descriptor-weight", type=float, default=1.0,
                         help="weight of the relational descriptor loss (cross-view similarity distributions)")
     parser.add_argument("--distill-temperature", type=float, default=0.1)
+    parser.add_argument("--stop-after", type=int, default=0,
+                        help="end after this many steps of the --steps schedule (its LR schedule unchanged) and "
+                             "write the weights as at the end (0: run the whole schedule)")
     args = parser.parse_args()
     device = common.setup(args)
     ckpt_path = os.path.join(args.run_dir, "checkpoint.pt")
@@ -206,7 +209,8 @@ def main() -> int:
         # Identity BNs on a calibration batch of the training distribution (seed apart from the steps').
         cal = batch(data, np.random.default_rng([args.seed, 10**6]), 8, args.degrade_p, args.hard_augment)
         model.calibrate(torch.cat([cal[0], cal[1]]).to(device))
-    progress = common.Progress(args.steps, start, os.path.join(args.run_dir, "log.txt"))
+    end = min(args.steps, args.stop_after) if args.stop_after > 0 else args.steps  # the last step of this run
+    progress = common.Progress(end, start, os.path.join(args.run_dir, "log.txt"))
     progress.message(f"superpoint: steps {start}..{args.steps}, {args.batch} pairs/step, device {device}, "
                      f"bf16 {not args.no_bf16}")
     progress.message(f"superpoint: batchnorm {args.batchnorm}, LR heads {args.lr:g} encoder {encoder_lr:g}, "
@@ -221,7 +225,7 @@ def main() -> int:
               if args.synthetic > 0 else None)
 
     model.train()
-    for step in range(start, args.steps):
+    for step in range(start, end):
         rng = np.random.default_rng([args.seed, step])
         items = [x.to(device) for x in batch(data, rng, args.batch, args.degrade_p, args.hard_augment,
                                              clean=teacher is not None)]
@@ -288,9 +292,11 @@ def main() -> int:
             values["act4b"] = float(record["conv4b"])
             values["logit"] = float(record["logits"])
         progress.update(step, values)
-        if (step + 1) % args.checkpoint_every == 0 or step + 1 == args.steps:
+        if (step + 1) % args.checkpoint_every == 0 or step + 1 == end:
             common.save_checkpoint(ckpt_path, {"model": model.state_dict(), "optimizer": opt.state_dict(),
                                                "scheduler": sched.state_dict(), "step": step + 1})
+    if end < args.steps:
+        progress.message(f"superpoint: stopped after step {end} of the {args.steps}-step schedule (--stop-after)")
     if args.batchnorm:
         torch.save(model.state_dict(), os.path.join(args.run_dir, "model_bn.pt"))
         folded = sm.SuperPoint(widths=common.SUPERPOINT_WIDTHS, descriptor_dim=common.SUPERPOINT_DESCRIPTOR_DIM)

@@ -10,6 +10,9 @@ when a GPU is available):
 4. train_lightglue.py         LightGlue-architecture matcher on pairs of our descriptors
 5. export_models.py / eval_features.py  shipped weights and the model card's metrics
 
+Round 5 adds distill.py (train_superpoint.py --teacher: XFeat from ../shared/weights as a
+training-time teacher) and the hard augmentations of photometric.py (--hard-augment).
+
 The models themselves are the reference definitions in training/supervins_models (shared with
 the C++ parity tests); this package only trains them.
 """
