@@ -79,7 +79,9 @@ def config_for(args, frontend, mode, real):
 
 def xfeat_weights(args):
     """XFeat + LighterGlue-L3 from ../shared/weights converted to safetensors in OUT/weights."""
-    out_dir = os.path.join(args.out, "weights")
+    # Absolute: the config that names them lies in OUT/configs, and a config's relative paths
+    # resolve against its own folder, not against the working directory.
+    out_dir = os.path.abspath(os.path.join(args.out, "weights"))
     os.makedirs(out_dir, exist_ok=True)
     out = []
     for onnx, name in (("xfeat_1024_640x360.onnx", "xfeat.safetensors"), ("lighterglue_L3.onnx", "lighterglue_l3.safetensors")):

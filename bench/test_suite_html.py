@@ -8,7 +8,8 @@ hand-made summaries shows each cell's ATE, its ratio to KLT and the target's ver
 0.50x <= 0.7x, missed at 2.50x), the lost runs, escaped names and no script or outside link;
 `run_suite.py --table-only --html` on a hand-made OUT folder (two sequences, klt and superpoint,
 one run each) writes a page whose ratio is the two result files' ATEs divided; an unwritable
---html path exits 2 naming it before anything runs.
+--html path exits 2 naming it before anything runs; the xfeat config written for a relative OUT
+names weight files that resolve from its own folder.
 With --chromium: the same page loaded in headless Chromium (network cut off) has every section
 and plot, and the browser logs no console message; exits 77 (skipped) when Chromium is absent.
 Exits non-zero on a failure.
@@ -198,6 +199,32 @@ def check_in_chromium(chromium, html, tmp):
           f"the ratio plot has a size and its two dots and a legend dot ({plot})")
 
 
+def check_xfeat_config_paths(tmp):
+    """The xfeat config run_suite.py writes into OUT/configs names weights that resolve from that
+    folder (a config's relative paths resolve against its own folder) also when OUT is relative:
+    with `--out build/...` it named `build/.../weights/...`, which the run looked up under
+    OUT/configs/build/... and exited 1 on every xfeat run."""
+    import argparse
+    import run_suite
+    cwd = os.getcwd()
+    os.chdir(tmp)
+    try:
+        rel_out = os.path.join("rel", "out")
+        os.makedirs(os.path.join(rel_out, "weights"))
+        for name in ("xfeat.safetensors", "lighterglue_l3.safetensors"):  # present: nothing to convert
+            open(os.path.join(rel_out, "weights", name), "w").close()
+        args = argparse.Namespace(out=rel_out, shared_weights=os.path.join(tmp, "absent"))
+        config = run_suite.config_for(args, "xfeat", "mono", False)
+        text = open(config).read()
+        named = re.findall(r'^(?:xfeat|lighterglue)_weight_path: "([^"]+)"', text, re.M)
+        check(len(named) == 2, f"the xfeat config names both weight files ({named})")
+        for path in named:
+            resolved = os.path.join(os.path.dirname(os.path.abspath(config)), path)
+            check(os.path.exists(resolved), f"{path} resolves from the config's folder")
+    finally:
+        os.chdir(cwd)
+
+
 def main():
     tmp = tempfile.mkdtemp(prefix="suite_html_")
     try:
@@ -214,6 +241,7 @@ def main():
             check_colours()
             check_rendered_page()
             check_run_suite(tmp)
+            check_xfeat_config_paths(tmp)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     if FAILURES:
