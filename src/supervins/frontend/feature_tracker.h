@@ -10,6 +10,7 @@
 
 #include "supervins/camera/camera_model.h"
 #include "supervins/types/feature_frame.h"
+#include "supervins/types/frame_features.h"
 #include "supervins/frontend/stereo_images.h"
 
 namespace supervins {
@@ -49,6 +50,14 @@ class FeatureTracker {
   virtual FeatureFrame track(const StereoImages& images) = 0;
 
   virtual const TrackingStats& lastStats() const = 0;
+
+  /// Asks the tracker to keep, from the next track() call on, what its network computes on each
+  /// cam0 image (frameFeatures()), so that loop closure need not run a network again. Returns
+  /// false when the tracker has no network (KLT): frameFeatures() then stays null.
+  virtual bool keepFrameFeatures() { return false; }
+  /// What the network computed on the last track() call's cam0 image, or null (not kept, or the
+  /// network did not run on that frame). Valid until the next track() call.
+  virtual const FrameFeatures* frameFeatures() const { return nullptr; }
 };
 
 }  // namespace supervins

@@ -43,6 +43,17 @@ int LearnedExtractor::descriptorDim() const {
   return superpoint_ ? superpoint_->config().descriptor_dim : 64;
 }
 
+std::string LearnedExtractor::descriptorSpace() const {
+  return superpoint_ ? nn::descriptorSpaceName(superpoint_->config()) : "xfeat";
+}
+
+const float* LearnedExtractor::denseDescriptors() const {
+  return superpoint_ ? superpoint_->denseDescriptors() : nullptr;
+}
+
+int LearnedExtractor::cellsHigh() const { return superpoint_ ? superpoint_->cellsHigh() : 0; }
+int LearnedExtractor::cellsWide() const { return superpoint_ ? superpoint_->cellsWide() : 0; }
+
 cv::Size LearnedExtractor::networkSize(cv::Size size) const {
   const int long_side = std::max(size.width, size.height);
   if (options_.long_side <= 0 || options_.long_side >= long_side) return size;

@@ -8,6 +8,7 @@
 
 #include <filesystem>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include <Eigen/Core>
@@ -61,6 +62,15 @@ class LearnedExtractor {
 
   /// The size the network sees for an image of `size` (the long side scaled to long_side).
   cv::Size networkSize(cv::Size size) const;
+
+  /// The descriptor space's name as the loop's DescriptorKind spells it ("superpoint",
+  /// "superpoint-16-32-64-64-128", "xfeat").
+  std::string descriptorSpace() const;
+  /// SuperPoint's dense descriptor map of the last extract() ((cellsHigh, cellsWide, dim)), null
+  /// for XFeat; overwritten by the next extract().
+  const float* denseDescriptors() const;
+  int cellsHigh() const;
+  int cellsWide() const;
 
  private:
   LearnedExtractorOptions options_;

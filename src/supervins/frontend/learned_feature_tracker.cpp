@@ -86,6 +86,7 @@ LearnedFeatureTracker::LearnedFeatureTracker(const FrontendConfig& config, Track
       temporal_klt_(temporalKltOptions(config)),
       stereo_klt_(stereoKltOptions(config)) {
   if (!cameras_.cam0) throw std::invalid_argument("LearnedFeatureTracker: cam0 is required");
+  extractor_weights_ = networks.extractor_weights.string();
   if (matcher_.config().input_dim != extractor_.descriptorDim())
     throw ConfigError(
         networks.matcher_weights.string(), "matcher_weight_path",
@@ -131,6 +132,8 @@ FeatureFrame LearnedFeatureTracker::track(const StereoImages& images) {
   extractor_.extract(left, current_);
   learned_stats_.extract_ms = msSince(t0);
   learned_stats_.keypoints = static_cast<int>(current_.size());
+  frame_features_valid_ = false;
+  if (keep_frame_features_) copyFrameFeatures(images.t, left.size());
 
   // KLT (refinement, the hybrid's tracking and stereo) sees the raw images, what the refinement
   // was measured with; only the networks see the equalised ones when `equalize` is set.
@@ -171,6 +174,32 @@ FeatureFrame LearnedFeatureTracker::track(const StereoImages& images) {
   if (hybrid) keepPyramidHistory();
   previous_t_ = images.t;
   return frame;
+}
+
+void LearnedFeatureTracker::copyFrameFeatures(TimestampNs t, cv::Size image_size) {
+  FrameFeatures& f = frame_features_;
+  f.t = t;
+  if (f.extractor.empty()) {
+    f.extractor = extractor_.descriptorSpace();
+    f.weights = extractor_weights_;
+  }
+  f.descriptor_dim = extractor_.descriptorDim();
+  f.image_size = {image_size.width, image_size.height};
+  f.network_size = current_.net_size;
+  f.keypoints.resize(current_.size());
+  for (std::size_t i = 0; i < current_.size(); ++i) f.keypoints[i] = current_.uv[i].cast<float>();
+  f.scores.assign(current_.net.scores.begin(), current_.net.scores.end());
+  f.descriptors.assign(current_.net.descriptors.begin(), current_.net.descriptors.end());
+  const float* dense = extractor_.denseDescriptors();
+  f.cells_high = dense != nullptr ? extractor_.cellsHigh() : 0;
+  f.cells_wide = dense != nullptr ? extractor_.cellsWide() : 0;
+  const auto n = static_cast<std::size_t>(f.cells_high) * static_cast<std::size_t>(f.cells_wide) *
+                 static_cast<std::size_t>(f.descriptor_dim);
+  if (dense != nullptr)
+    f.dense.assign(dense, dense + n);
+  else
+    f.dense.clear();
+  frame_features_valid_ = true;
 }
 
 void LearnedFeatureTracker::clearTracks() {

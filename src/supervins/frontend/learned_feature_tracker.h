@@ -93,8 +93,18 @@ class LearnedFeatureTracker final : public FeatureTracker {
   FeatureFrame track(const StereoImages& images) override;
   const TrackingStats& lastStats() const override { return stats_; }
   const LearnedTrackingStats& lastLearnedStats() const { return learned_stats_; }
+  /// From the next frame on, keeps the left image's keypoints, descriptors and (SuperPoint)
+  /// dense descriptor map in original-image pixels (frameFeatures()); costs a copy per frame.
+  bool keepFrameFeatures() override {
+    keep_frame_features_ = true;
+    return true;
+  }
+  const FrameFeatures* frameFeatures() const override { return frame_features_valid_ ? &frame_features_ : nullptr; }
 
  private:
+  /// Copies the left extraction into frame_features_ (before the right image's extraction
+  /// reuses the network's buffers).
+  void copyFrameFeatures(TimestampNs t, cv::Size image_size);
   void checkImage(const cv::Mat& image, const camera::CameraModel& camera, const char* which) const;
   const cv::Mat& prepare(const cv::Mat& image, cv::Mat& buffer) const;
   /// Empties the current tracks and marks every previous and lost track unmatched.
@@ -152,6 +162,11 @@ class LearnedFeatureTracker final : public FeatureTracker {
   /// tracks were last seen.
   std::vector<features::ImagePyramid> older_pyramids_;
   cv::Ptr<cv::CLAHE> clahe_;  // null unless config.equalize
+
+  std::string extractor_weights_;
+  bool keep_frame_features_ = false;
+  bool frame_features_valid_ = false;
+  FrameFeatures frame_features_;
 
   FeatureId next_id_ = 0;
   std::optional<TimestampNs> previous_t_;

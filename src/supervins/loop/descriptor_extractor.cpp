@@ -54,8 +54,7 @@ class SuperPointExtractor final : public DescriptorExtractor {
       : network_(weights, configFor(weights, max_features)) {
     const auto& c = network_.config();
     // Lighter variants live in other descriptor spaces: their widths are part of the name.
-    const bool official = c.widths == std::array<int, 5>{64, 64, 128, 128, 256};
-    kind_.extractor = official ? "superpoint" : fmt::format("superpoint-{}", fmt::join(c.widths, "-"));
+    kind_.extractor = nn::descriptorSpaceName(c);
     kind_.dimension = c.descriptor_dim;
   }
   const DescriptorKind& kind() const override { return kind_; }
@@ -71,19 +70,8 @@ class SuperPointExtractor final : public DescriptorExtractor {
     out.resize(pixels.size() * static_cast<std::size_t>(dim));
     if (pixels.empty()) return true;
     if (image_width_ == 0) throw std::logic_error("SuperPointExtractor::describeAt before extract");
-    const int hc = network_.cellsHigh(), wc = network_.cellsWide();
-    constexpr float kCell = 8.f;
-    const float sx = static_cast<float>(wc) * kCell - kCell / 2 - 0.5f;
-    const float sy = static_cast<float>(hc) * kCell - kCell / 2 - 0.5f;
-    for (std::size_t i = 0; i < pixels.size(); ++i) {
-      const float x = std::clamp(pixels[i].x(), 0.f, static_cast<float>(image_width_ - 1));
-      const float y = std::clamp(pixels[i].y(), 0.f, static_cast<float>(image_height_ - 1));
-      const float gx = ((x - kCell / 2 + 0.5f) / sx) * 2.f - 1.f;
-      const float gy = ((y - kCell / 2 + 0.5f) / sy) * 2.f - 1.f;
-      nn::gridSampleBilinear(network_.denseDescriptors(), hc, wc, dim, gx, gy, true,
-                             out.data() + i * static_cast<std::size_t>(dim));
-    }
-    nn::l2NormalizeRows(out.data(), static_cast<std::int64_t>(pixels.size()), dim);
+    nn::sampleDenseDescriptors(network_.denseDescriptors(), network_.cellsHigh(), network_.cellsWide(), dim,
+                               image_width_, image_height_, pixels.data(), pixels.size(), out.data());
     return true;
   }
 

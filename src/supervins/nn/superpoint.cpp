@@ -274,4 +274,28 @@ void SuperPoint::refineSubpixel(Features& out) {
   }
 }
 
+std::string descriptorSpaceName(const SuperPointConfig& config) {
+  if (config.widths == std::array<int, 5>{64, 64, 128, 128, 256}) return "superpoint";
+  return fmt::format("superpoint-{}-{}-{}-{}-{}", config.widths[0], config.widths[1], config.widths[2],
+                     config.widths[3], config.widths[4]);
+}
+
+void sampleDenseDescriptors(const float* dense, int cells_high, int cells_wide, int dim, int image_width,
+                            int image_height, const Eigen::Vector2f* pixels, std::size_t n, float* out) {
+  if (n == 0) return;
+  if (dense == nullptr || cells_high <= 0 || cells_wide <= 0 || image_width <= 0 || image_height <= 0)
+    throw std::invalid_argument("sampleDenseDescriptors: no descriptor map");
+  constexpr float kCell = 8.f;
+  const float sx = static_cast<float>(cells_wide) * kCell - kCell / 2 - 0.5f;
+  const float sy = static_cast<float>(cells_high) * kCell - kCell / 2 - 0.5f;
+  for (std::size_t i = 0; i < n; ++i) {
+    const float x = std::clamp(pixels[i].x(), 0.f, static_cast<float>(image_width - 1));
+    const float y = std::clamp(pixels[i].y(), 0.f, static_cast<float>(image_height - 1));
+    const float gx = ((x - kCell / 2 + 0.5f) / sx) * 2.f - 1.f;
+    const float gy = ((y - kCell / 2 + 0.5f) / sy) * 2.f - 1.f;
+    gridSampleBilinear(dense, cells_high, cells_wide, dim, gx, gy, true, out + i * static_cast<std::size_t>(dim));
+  }
+  l2NormalizeRows(out, static_cast<std::int64_t>(n), dim);
+}
+
 }  // namespace supervins::nn

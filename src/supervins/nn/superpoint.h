@@ -72,6 +72,19 @@ struct SuperPointConfig {
   static SuperPointConfig fromWeights(const std::filesystem::path& weights);
 };
 
+/// The name of the descriptor space of a SuperPoint network, as the loop's DescriptorKind spells
+/// it: "superpoint" for the official widths, "superpoint-16-32-64-64-128" for a lighter variant
+/// (its own space even where the descriptor lengths agree).
+std::string descriptorSpaceName(const SuperPointConfig& config);
+
+/// Descriptors at arbitrary pixels (x, y) of an image of image_width x image_height from the
+/// dense descriptor map SuperPoint computed on it ((cells_high, cells_wide, dim) row-major, as
+/// SuperPoint::denseDescriptors()): the same bilinear sampling detectAndDescribe applies at its
+/// own keypoints, so both kinds of point share one space. Pixels are clamped into the image;
+/// `out` gets n x dim floats, each row L2-normalised.
+void sampleDenseDescriptors(const float* dense, int cells_high, int cells_wide, int dim, int image_width,
+                            int image_height, const Eigen::Vector2f* pixels, std::size_t n, float* out);
+
 class SuperPoint {
  public:
   /// Loads and checks the weights (InputError naming the tensor on a missing tensor, wrong shape
