@@ -400,6 +400,9 @@ def one_run(args, name, seq_dir, mode, run_index):
         "skipped": int(m.group(4)) if m and m.group(4) else 0,
         "thinned": int(thinned.group(1)) if thinned else 0,
         "hz": stats.get("processed_hz") or stats.get("rate_hz"),
+        # How keyframes were described: the learned front end's own features, or a second extraction.
+        "described_from_frontend": stats.get("loop", {}).get("described_from_frontend"),
+        "extracted": stats.get("loop", {}).get("extracted"),
         "ate_vio": evaluate_ate(args.supervins, gt_csv, files["vio"], os.path.join(out, "vio.ate.json"),
                                 os.path.join(out, "vio.eval.log")),
         "ate_loop": evaluate_ate(args.supervins, gt_csv, files["loop"], os.path.join(out, "loop.ate.json"),
@@ -429,12 +432,12 @@ def fmt(v, spec):
 
 def markdown(results, command):
     lines = [f"`{command}`", "",
-             "| sequence | mode | keyframes (thinned) | skipped | ms/kf (extraction + detection) | GT places | recalled | place recall | "
+             "| sequence | mode | keyframes (thinned) | from front end / extracted | skipped | ms/kf (description + detection) | GT places | recalled | place recall | "
              "accepted | correct | worst loop error | median loop error (PnP sigma) | score recall @ P=1 | ATE VIO [m] | ATE loop [m] | ratio |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in results:
         if r.get("exit_code"):
-            lines.append(f"| {r['name']} | {r['mode']} | run failed (exit {r['exit_code']}) |" + " |" * 13)
+            lines.append(f"| {r['name']} | {r['mode']} | run failed (exit {r['exit_code']}) |" + " |" * 14)
             continue
         worst = max(r["loops"], key=lambda l: l["error_m"]) if r["loops"] else None
         ratio = r["ate_loop"] / r["ate_vio"] if r["ate_vio"] and r["ate_loop"] is not None else None
@@ -443,7 +446,8 @@ def markdown(results, command):
         median = (f"{errors[len(errors) // 2]:.3f} m" + (f" ({sigmas[len(sigmas) // 2]:.3f} m)" if sigmas else "")
                   if errors else "—")
         lines.append(
-            f"| {r['name']} | {r['mode']} | {r['keyframes']} ({r['thinned']}) | {r['skipped']} | "
+            f"| {r['name']} | {r['mode']} | {r['keyframes']} ({r['thinned']}) | "
+            f"{fmt(r.get('described_from_frontend'), 'd')} / {fmt(r.get('extracted'), 'd')} | {r['skipped']} | "
             f"{fmt(r['extraction_ms_per_keyframe'], '.0f')} + {fmt(r['ms_per_keyframe'], '.0f')} | {r['places']} | {r['places_recalled']} | "
             f"{fmt(r['place_recall'] and 100 * r['place_recall'], '.0f')} % | {r['accepted']} | {r['correct']} | "
             + (f"{worst['error_m']:.3f} m / {worst['error_deg']:.1f} deg" if worst else "—") +

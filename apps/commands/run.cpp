@@ -115,6 +115,7 @@ void runOdometry(const RunArguments& args) {
   if (args.loop.enabled()) {
     loop_stage = makeLoopStage(dataset, config, args.loop, args.deterministic);
     options.on_estimator_update = [&loop_stage](const EstimatorUpdate& update) { loop_stage->observe(update); };
+    options.frame_features = loop_stage->frameFeatures();
   }
 
   spdlog::info("run: {} ({} frames{}), {} + IMU, {} front end, {}", dataset.name(), dataset.frames().size(),
@@ -126,7 +127,9 @@ void runOdometry(const RunArguments& args) {
   fmt::print("{}", formatRunReport(result));
 
   if (!args.stats.empty()) {
-    writeFileAtomically(args.stats, [&](std::ostream& os) { os << runResultToJson(result).dump(2) << "\n"; });
+    nlohmann::json stats = runResultToJson(result);
+    if (loop_stage) stats["loop"] = loopStatsJson(*loop_stage);
+    writeFileAtomically(args.stats, [&](std::ostream& os) { os << stats.dump(2) << "\n"; });
     fmt::print("wrote {}\n", args.stats);
   }
   if (!args.states.empty()) {

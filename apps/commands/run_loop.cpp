@@ -106,6 +106,12 @@ void addLoopOptions(CLI::App& cmd, LoopArguments& args) {
                  "direct-index (within vocabulary nodes, DBoW) or all (every pair)")
       ->check(CLI::IsMember({"points", "direct-index", "all"}))
       ->capture_default_str();
+  cmd.add_option("--loop-describe", args.describe,
+                 "Where loop keyframes' keypoints and descriptors come from: frontend (the learned front end's own, "
+                 "when they are in the vocabulary's descriptor space: no second network pass; otherwise, as with KLT, "
+                 "the loop extractor) or extractor (always run the loop extractor on the keyframe image)")
+      ->check(CLI::IsMember({"frontend", "extractor"}))
+      ->capture_default_str();
   cmd.add_option("--loop-descriptors", args.descriptors,
                  "How loop keyframes keep their descriptors: int8 (a quarter of float's memory) or float")
       ->check(CLI::IsMember({"int8", "float"}))
@@ -134,6 +140,7 @@ std::unique_ptr<LoopStage> makeLoopStage(const DatasetSource& dataset, const Vin
   options.load_map = args.load_map;
   options.deterministic = deterministic;
   options.thinning = args.thinning;
+  options.use_frontend_features = args.describe == "frontend";
   options.loop.record_queries = !args.loop_queries.empty();
   options.loop.verifier.min_inliers = args.min_inliers;
   options.loop.matcher.ratio = args.ratio;
@@ -159,6 +166,25 @@ std::unique_ptr<LoopStage> makeLoopStage(const DatasetSource& dataset, const Vin
   auto stage = std::make_unique<LoopStage>(dataset, config, options);
   spdlog::info("loop closure: vocabulary {}, {} descriptors", args.vocabulary, stage->kind().describe());
   return stage;
+}
+
+nlohmann::json loopStatsJson(const LoopStage& stage) {
+  const loop::LoopClosureStats s = stage.stats();
+  nlohmann::json j;
+  j["keyframes"] = s.keyframes;
+  j["map_keyframes"] = s.map_keyframes;
+  j["thinned"] = stage.thinnedKeyframes();
+  j["skipped"] = stage.skippedKeyframes();
+  j["described_from_frontend"] = stage.describedFromFrontend();
+  j["extracted"] = stage.extracted();
+  j["frontend_ms_per_keyframe"] = stage.frontendMsPerKeyframe();
+  j["extraction_ms_per_keyframe"] = stage.extractionMsPerKeyframe();
+  j["detection_ms_per_keyframe"] =
+      s.keyframes > 0 ? s.detection_ms_total / static_cast<double>(s.keyframes) : 0.0;
+  j["candidates"] = s.candidates;
+  j["accepted"] = s.accepted;
+  j["descriptors"] = stage.kind().describe();
+  return j;
 }
 
 void writeLoopOutputs(LoopStage& stage, const RunResult& result, const Trajectory& tracked, const LoopArguments& args) {

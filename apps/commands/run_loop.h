@@ -8,6 +8,7 @@
 #include <string>
 
 #include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
 
 #include "supervins/config/vins_config.h"
 #include "supervins/io/euroc_dataset.h"
@@ -42,6 +43,9 @@ struct LoopArguments {
   double loop_max_sigma_m = loop::GeometricVerifierConfig{}.max_translation_sigma_m;
   double loop_point_sigma = loop::GeometricVerifierConfig{}.point_depth_sigma_fraction;
   std::string match = "points";  ///< putative matches: points, direct-index or all (--loop-match)
+  /// Where keyframe descriptors come from: frontend (the learned front end's, where they are in
+  /// the vocabulary's space; else the extractor) or extractor (--loop-describe).
+  std::string describe = "frontend";
   std::string descriptors = "int8";  ///< how keyframes keep their descriptors: int8 or float (--loop-descriptors)
   bool enabled() const { return !out_loop.empty() || !loop_events.empty() || !load_map.empty() || !save_map.empty() || !loop_queries.empty();
   }
@@ -58,6 +62,8 @@ std::unique_ptr<LoopStage> makeLoopStage(const DatasetSource& dataset, const Vin
 /// Prints the summary line and writes --out-loop, the events CSV and --save-map.
 /// `tracked`: the run's tracked poses (the ones written to --out), which the loop-corrected
 /// trajectory corrects.
+/// The loop stage's figures for the run's --stats JSON ("loop").
+nlohmann::json loopStatsJson(const LoopStage& stage);
 void writeLoopOutputs(LoopStage& stage, const RunResult& result, const Trajectory& tracked, const LoopArguments& args);
 
 }  // namespace supervins::app

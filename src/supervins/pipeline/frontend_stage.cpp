@@ -39,6 +39,12 @@ FrontendStage::FrontendStage(const DatasetSource& dataset, std::vector<CameraCal
     throw std::invalid_argument("FrontendStage: one calibration per camera is required");
 }
 
+bool FrontendStage::shareFrameFeatures(std::shared_ptr<FrameFeatureRing> ring) {
+  if (!ring || !tracker_->keepFrameFeatures()) return false;
+  frame_features_ = std::move(ring);
+  return true;
+}
+
 bool FrontendStage::load(const CameraFrameRef& frame, int camera, cv::Mat& image, FrontendOutput& out) {
   const std::filesystem::path& path = camera == 0 ? frame.left : *frame.right;
   LoadedImage loaded = dataset_.tryLoadFrameImage(frame, camera, cameras_[static_cast<std::size_t>(camera)]);
@@ -108,6 +114,9 @@ std::optional<FrontendOutput> FrontendStage::next() {
 
     const auto track_start = std::chrono::steady_clock::now();
     FeatureFrame frame = tracker_->track(images);
+    if (frame_features_) {
+      if (const FrameFeatures* features = tracker_->frameFeatures()) frame_features_->put(*features);
+    }
     out.track_ms = millisecondsSince(track_start);
     out.t = ref.t;
     out.tracked = true;

@@ -12,6 +12,7 @@
 
 #include "supervins/frontend/feature_tracker.h"
 #include "supervins/io/euroc_dataset.h"
+#include "supervins/pipeline/frame_feature_ring.h"
 
 namespace supervins {
 
@@ -48,6 +49,11 @@ class FrontendStage {
 
   const FeatureTracker& tracker() const { return *tracker_; }
 
+  /// Puts what the tracker's network computes on each cam0 frame into `ring` (before the frame
+  /// is handed on), for loop closure. Returns false, and puts nothing, when the tracker has no
+  /// network (KLT).
+  bool shareFrameFeatures(std::shared_ptr<FrameFeatureRing> ring);
+
  private:
   /// Decodes camera `camera`'s image of `frame` into `image`; false (and counted in `out`) when
   /// it cannot be used.
@@ -69,6 +75,7 @@ class FrontendStage {
   std::size_t frames_ = 0;
   std::optional<TimestampNs> last_forwarded_;
   bool finished_ = false;
+  std::shared_ptr<FrameFeatureRing> frame_features_;
 };
 
 }  // namespace supervins

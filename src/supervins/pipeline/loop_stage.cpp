@@ -11,6 +11,7 @@
 #include "supervins/common/error.h"
 #include "supervins/loop/four_dof.h"
 #include "supervins/loop/vocabulary.h"
+#include "supervins/nn/superpoint.h"
 
 namespace supervins {
 
@@ -30,6 +31,7 @@ LoopStage::LoopStage(const DatasetSource& dataset, const VinsConfig& config, Loo
       thinning_(options_.thinning) {
   cam0_ = camera::makeCameraModel(cam0_calibration_);
   T_body_cam_ = config.estimator.T_body_cam.at(0);
+  window_frames_ = static_cast<std::size_t>(std::max(config.estimator.window_size, 0)) + 1;
   auto vocabulary = loadVocabulary(options_.vocabulary);
   extractor_ = loop::makeDescriptorExtractor(options_.extractor);
   if (!(vocabulary->kind() == extractor_->kind()))
@@ -47,6 +49,7 @@ LoopStage::LoopStage(const DatasetSource& dataset, const VinsConfig& config, Loo
     loop_->loadMap(options_.load_map);
     spdlog::info("loop: loaded map {} ({} keyframes)", options_.load_map.string(), loop_->stats().map_keyframes);
   }
+  if (options_.use_frontend_features) frame_features_ = std::make_shared<FrameFeatureRing>();
   if (!options_.deterministic) {
     queue_.emplace(options_.queue_capacity);
     worker_ = std::thread([this] { workerLoop(); });
@@ -67,11 +70,23 @@ void LoopStage::observe(const EstimatorUpdate& update) {
     // No trustworthy window (initialising, or a failure: its poses are dead reckoning). The
     // keyframes of the last good window that were never marginalised are dropped with it.
     previous_window_.clear();
+    // The initialising window is not reported, but its frames may become keyframes: keep
+    // as many of the newest frames as it holds, and the front end's lead.
+    if (frame_features_) frame_features_->retainNewest(window_frames_ + kFrontendLead);
     return;
   }
   T_body_cam_ = update.T_body_cam0;
   emitLeaving(previous_window_, update.window.front().t);
   previous_window_ = update.window;  // copy-assignment reuses the elements' storage
+  if (frame_features_) {
+    // The front end's features are needed for the frames still in the window (one of them may
+    // become a loop keyframe when it leaves) and for those the front end is ahead with.
+    window_times_.clear();
+    for (const WindowKeyframe& k : update.window) window_times_.push_back(k.t);
+    // The window leaves out its newest frame (and the one before when it goes): keep from
+    // this update's frame on.
+    frame_features_->retain(window_times_, update.t - 1);
+  }
 }
 
 void LoopStage::emitLeaving(const std::vector<WindowKeyframe>& previous, TimestampNs oldest_now) {
@@ -90,8 +105,16 @@ void LoopStage::submit(const WindowKeyframe& keyframe, bool may_drop) {
     ++thinned_;
     return;
   }
+  std::shared_ptr<const FrameFeatures> features;
+  if (frame_features_) {
+    features = frame_features_->find(keyframe.t);
+    if (features && !usable(*features)) {
+      ++not_usable_;
+      features.reset();
+    }
+  }
   if (options_.deterministic) {
-    describe(PendingKeyframe{keyframe, T_body_cam_});
+    describe(PendingKeyframe{keyframe, T_body_cam_, std::move(features)});
     return;
   }
   // The VIO must not wait for loop closure: when the worker is a full queue behind, this
@@ -106,7 +129,7 @@ void LoopStage::submit(const WindowKeyframe& keyframe, bool may_drop) {
     return;
   }
   in_flight_.fetch_add(1, std::memory_order_acq_rel);
-  if (!queue_->push(PendingKeyframe{keyframe, T_body_cam_})) rethrowWorkerError();
+  if (!queue_->push(PendingKeyframe{keyframe, T_body_cam_, std::move(features)})) rethrowWorkerError();
 }
 
 void LoopStage::finish() {
@@ -150,29 +173,95 @@ const CameraFrameRef& LoopStage::frameAt(TimestampNs t) const {
   return *it;
 }
 
+bool LoopStage::usable(const FrameFeatures& features) {
+  if (features.weights == checked_weights_ && !checked_weights_.empty()) return checked_usable_;
+  checked_weights_ = features.weights;
+  const loop::DescriptorKind& kind = extractor_->kind();
+  std::error_code error;
+  const bool same_weights =
+      !options_.extractor.weights.empty() &&
+      std::filesystem::equivalent(features.weights, options_.extractor.weights, error) && !error;
+  const loop::DescriptorKind front_end{features.extractor, features.descriptor_dim};
+  checked_usable_ = front_end == kind && same_weights;
+  if (checked_usable_) {
+    spdlog::info("loop closure: keyframes are described with the front end's {} features ({}), no second extraction",
+                 kind.describe(), features.weights);
+  } else {
+    spdlog::info(
+        "loop closure: the front end's features are {} from {}, the vocabulary's space is {} from {}: keyframes "
+        "are extracted again",
+        front_end.describe(), features.weights, kind.describe(), options_.extractor.weights.string());
+  }
+  return checked_usable_;
+}
+
 void LoopStage::describe(const PendingKeyframe& pending) {
   const auto start = std::chrono::steady_clock::now();
   const WindowKeyframe& keyframe = pending.keyframe;
-  image_ = dataset_.loadFrameImage(frameAt(keyframe.t), 0, cam0_calibration_);
-  extractor_->extract(image_, features_);
-  const int dim = extractor_->kind().dimension;
-
-  // The estimator's triangulated features: their pixels and 3D points.
   landmark_pixels_.clear();
   for (const WindowLandmarkObservation& o : keyframe.landmarks) landmark_pixels_.push_back(o.uv.cast<float>());
-  const bool sampled = extractor_->describeAt(landmark_pixels_, landmark_descriptors_);
+
+  if (const FrameFeatures* f = pending.features.get()) {
+    // The front end's network output: keypoints already in original pixels; the landmarks are
+    // sampled in its dense map, whose pixels are the network image's (u = (x + 0.5) W / w - 0.5).
+    const double sx = static_cast<double>(f->network_size.x()) / f->image_size.x();
+    const double sy = static_cast<double>(f->network_size.y()) / f->image_size.y();
+    bool sampled = false;
+    if (f->hasDenseMap()) {
+      network_pixels_.resize(landmark_pixels_.size());
+      for (std::size_t j = 0; j < landmark_pixels_.size(); ++j)
+        network_pixels_[j] = Eigen::Vector2f(static_cast<float>((landmark_pixels_[j].x() + 0.5) * sx - 0.5),
+                                             static_cast<float>((landmark_pixels_[j].y() + 0.5) * sy - 0.5));
+      landmark_descriptors_.resize(network_pixels_.size() * static_cast<std::size_t>(f->descriptor_dim));
+      nn::sampleDenseDescriptors(f->dense.data(), f->cells_high, f->cells_wide, f->descriptor_dim,
+                                 f->network_size.x(), f->network_size.y(), network_pixels_.data(),
+                                 network_pixels_.size(), landmark_descriptors_.data());
+      sampled = true;
+    }
+    // The duplicate radius is one descriptor cell: 8 network pixels, more original ones when
+    // the network saw a downscaled image.
+    const double cell_scale = std::max(1.0, 1.0 / std::min(sx, sy));
+    buildInput(pending, f->image_size, f->keypoints, f->descriptors.data(), sampled,
+               options_.duplicate_radius_px * cell_scale);
+    const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+    frontend_ms_total_ += ms;
+    described_ms_total_ += ms;
+    from_frontend_.fetch_add(1, std::memory_order_relaxed);
+  } else {
+    image_ = dataset_.loadFrameImage(frameAt(keyframe.t), 0, cam0_calibration_);
+    extractor_->extract(image_, features_);
+    const bool sampled = extractor_->describeAt(landmark_pixels_, landmark_descriptors_);
+    buildInput(pending, Eigen::Vector2i(image_.cols, image_.rows), features_.keypoints, features_.descriptors.data(),
+               sampled, options_.duplicate_radius_px);
+    const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+    extraction_ms_total_ += ms;
+    described_ms_total_ += ms;
+    extracted_.fetch_add(1, std::memory_order_relaxed);
+  }
+  ++described_;
+  loop_->addKeyframe(input_);
+  keyframe_vio_.push_back(keyframe.T_world_body);
+  keyframe_vio_.back().t = keyframe.t;
+}
+
+void LoopStage::buildInput(const PendingKeyframe& pending, Eigen::Vector2i image_size,
+                           const std::vector<Eigen::Vector2f>& keypoints, const float* descriptors, bool sampled,
+                           double duplicate_radius_px) {
+  const WindowKeyframe& keyframe = pending.keyframe;
+  const int dim = extractor_->kind().dimension;
+  const auto descriptor = [&](std::size_t i) { return descriptors + i * static_cast<std::size_t>(dim); };
 
   loop::LoopKeyframeInput& in = input_;
   in.t = keyframe.t;
   in.T_world_body = keyframe.T_world_body.isometry();
   in.T_body_cam = pending.T_body_cam;
-  in.image_size = Eigen::Vector2i(image_.cols, image_.rows);
+  in.image_size = image_size;
   in.pixels.clear();
   in.normalized.clear();
   in.points_world.clear();
   std::vector<float>& rows = rows_;
   rows.clear();
-  const double r2 = options_.duplicate_radius_px * options_.duplicate_radius_px;
+  const double r2 = duplicate_radius_px * duplicate_radius_px;
   constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
   // Keypoints within the radius of a landmark are dropped (duplicates of it), and the nearest
@@ -180,11 +269,11 @@ void LoopStage::describe(const PendingKeyframe& pending) {
   std::vector<int>& nearest = nearest_;
   std::vector<char>& taken = taken_;
   nearest.assign(keyframe.landmarks.size(), -1);
-  taken.assign(features_.size(), 0);
+  taken.assign(keypoints.size(), 0);
   for (std::size_t j = 0; j < keyframe.landmarks.size(); ++j) {
     double best = r2;
-    for (std::size_t i = 0; i < features_.size(); ++i) {
-      const double d2 = (features_.keypoints[i] - landmark_pixels_[j]).cast<double>().squaredNorm();
+    for (std::size_t i = 0; i < keypoints.size(); ++i) {
+      const double d2 = (keypoints[i] - landmark_pixels_[j]).cast<double>().squaredNorm();
       if (d2 > r2) continue;
       taken[i] = 1;
       if (d2 <= best) {
@@ -200,7 +289,7 @@ void LoopStage::describe(const PendingKeyframe& pending) {
     if (sampled) {
       d = landmark_descriptors_.data() + j * static_cast<std::size_t>(dim);
     } else if (nearest[j] >= 0) {
-      d = features_.descriptor(static_cast<std::size_t>(nearest[j])).data();
+      d = descriptor(static_cast<std::size_t>(nearest[j]));
     } else {
       continue;  // nothing describes this spot
     }
@@ -210,23 +299,18 @@ void LoopStage::describe(const PendingKeyframe& pending) {
     in.points_world.push_back(o.p_world);
     rows.insert(rows.end(), d, d + dim);
   }
-  for (std::size_t i = 0; i < features_.size(); ++i) {
+  for (std::size_t i = 0; i < keypoints.size(); ++i) {
     if (taken[i] != 0) continue;
-    const Eigen::Vector3d ray = cam0_->unproject(features_.keypoints[i].cast<double>());
+    const Eigen::Vector3d ray = cam0_->unproject(keypoints[i].cast<double>());
     if (!(ray.z() > 1e-6)) continue;  // not on the normalised plane (wide fisheye edge)
-    in.pixels.push_back(features_.keypoints[i]);
+    in.pixels.push_back(keypoints[i]);
     in.normalized.push_back(ray.head<2>() / ray.z());
     in.points_world.emplace_back(kNaN, kNaN, kNaN);
-    const auto d = features_.descriptor(i);
-    rows.insert(rows.end(), d.begin(), d.end());
+    const float* d = descriptor(i);
+    rows.insert(rows.end(), d, d + dim);
   }
   in.descriptors =
       Eigen::Map<const loop::DescriptorMatrix>(rows.data(), static_cast<Eigen::Index>(in.pixels.size()), dim);
-  described_ms_total_ += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
-  ++described_;
-  loop_->addKeyframe(in);
-  keyframe_vio_.push_back(keyframe.T_world_body);
-  keyframe_vio_.back().t = keyframe.t;
 }
 
 Trajectory LoopStage::correctedTrajectory(const Trajectory& vio) const {
@@ -258,20 +342,31 @@ Trajectory LoopStage::correctedTrajectory(const Trajectory& vio) const {
   return out;
 }
 
+double LoopStage::frontendMsPerKeyframe() const {
+  const std::size_t n = from_frontend_.load();
+  return n > 0 ? frontend_ms_total_ / static_cast<double>(n) : 0.0;
+}
+
+double LoopStage::extractionMsPerKeyframe() const {
+  const std::size_t n = extracted_.load();
+  return n > 0 ? extraction_ms_total_ / static_cast<double>(n) : 0.0;
+}
+
 std::string LoopStage::summary() const {
   const loop::LoopClosureStats s = loop_->stats();
   const double per_keyframe = s.keyframes > 0 ? s.detection_ms_total / static_cast<double>(s.keyframes) : 0.0;
   return fmt::format(
       "loop closure: {} keyframes{}{}, {} candidates, {} loops accepted, {} implausible rejected, {} pose-graph "
       "optimisations (last {:.1f} ms), {:.1f} ms extraction + {:.1f} ms detection per keyframe{}{}, {:.1f} MB of "
-      "keyframes ({} descriptors)",
+      "keyframes ({} descriptors), {} described from the front end's features, {} extracted",
       s.keyframes, s.map_keyframes > 0 ? fmt::format(" (+{} from the map)", s.map_keyframes) : "",
       thinned_ > 0 ? fmt::format(" ({} thinned out)", thinned_) : "", s.candidates,
       s.accepted, s.implausible, s.optimisations, s.last_optimisation_ms,
       described_ > 0 ? described_ms_total_ / static_cast<double>(described_) : 0.0, per_keyframe,
       dropped_ > 0 ? fmt::format(", {} keyframes skipped (extraction behind)", dropped_) : "",
       options_.load_map.empty() ? "" : (loop_->relocalised() ? ", relocalised in the map" : ", NOT relocalised"),
-      static_cast<double>(s.keyframe_bytes) / 1e6, loop::toString(options_.loop.descriptor_storage));
+      static_cast<double>(s.keyframe_bytes) / 1e6, loop::toString(options_.loop.descriptor_storage),
+      from_frontend_.load(), extracted_.load());
 }
 
 }  // namespace supervins

@@ -1,10 +1,15 @@
 #pragma once
 // Loop closure in a run: the arrow Estimator -> Loop. It watches the estimator's window after
 // every frame; a keyframe that has left the window (marginalised: its pose is as final as the
-// VIO gets) is described and handed to loop::LoopClosure. Descriptors come from the loop
-// extractor run on the keyframe's cam0 image (re-read from the dataset, so the front end needs
-// no change and works with any tracker): all its keypoints, plus descriptors sampled at the
-// estimator's triangulated features, which carry the 3D points PnP verification needs.
+// VIO gets) is described and handed to loop::LoopClosure: keypoints with descriptors, plus
+// descriptors sampled at the estimator's triangulated features, which carry the 3D points PnP
+// verification needs. Where they come from:
+//  - the learned front end's own network output for that frame (FrameFeatures, kept in
+//    frameFeatures() by the pipeline until the keyframe gets here), when it is in the
+//    vocabulary's descriptor space (same extractor, dimension and weights file): no second
+//    network pass; the landmarks are sampled in its dense descriptor map;
+//  - otherwise (KLT, another network, a frame without them) the loop extractor run on the
+//    keyframe's cam0 image, re-read from the dataset.
 //
 // Threads: in a normal run the estimator thread only copies the window (observe()); one
 // worker thread loads the image and extracts, and LoopClosure detects and optimises in its own
@@ -37,6 +42,7 @@
 #include "supervins/loop/loop_closure.h"
 #include "supervins/nn/features.h"
 #include "supervins/pipeline/bounded_queue.h"
+#include "supervins/pipeline/frame_feature_ring.h"
 
 namespace supervins {
 
@@ -59,6 +65,9 @@ struct LoopStageOptions {
   /// rather than make the VIO wait (the summary counts them). Extraction takes tens of ms and
   /// keyframes come at a few Hz; the queue only absorbs bursts.
   std::size_t queue_capacity = 16;
+  /// Describe keyframes with the learned front end's features where they are in the
+  /// vocabulary's descriptor space (frameFeatures()); off: always run the loop extractor.
+  bool use_frontend_features = true;
   /// Keyframe thinning (loop/keyframe_thinning.h): the pose graph sees a few keyframes per
   /// second while moving, none while hovering. All zero: every keyframe.
   loop::KeyframeThinningConfig thinning;
@@ -97,15 +106,34 @@ class LoopStage {
   std::string summary() const;
   const loop::DescriptorKind& kind() const { return extractor_->kind(); }
 
+  /// Where the pipeline puts the front end's per-frame features (PipelineOptions::
+  /// frame_features); null when options.use_frontend_features is off.
+  std::shared_ptr<FrameFeatureRing> frameFeatures() const { return frame_features_; }
+  /// Keyframes described from the front end's features / by running the loop extractor.
+  std::size_t describedFromFrontend() const { return from_frontend_; }
+  std::size_t extracted() const { return extracted_; }
+  /// Mean wall time of describing one keyframe each way [ms] (0 when none).
+  double frontendMsPerKeyframe() const;
+  double extractionMsPerKeyframe() const;
+
  private:
   struct PendingKeyframe {
     WindowKeyframe keyframe;
     Eigen::Isometry3d T_body_cam = Eigen::Isometry3d::Identity();
+    /// The front end's features of this frame, or null: extract.
+    std::shared_ptr<const FrameFeatures> features;
   };
 
   void emitLeaving(const std::vector<WindowKeyframe>& previous, TimestampNs oldest_now);
   void submit(const WindowKeyframe& keyframe, bool may_drop);
   void describe(const PendingKeyframe& pending);
+  /// Whether `features` are in the vocabulary's descriptor space (checked once per weights file).
+  bool usable(const FrameFeatures& features);
+  /// The loop input from `keypoints` (original pixels) with `descriptors` (row-major) and the
+  /// landmarks' descriptors (landmark_descriptors_ when `sampled`, else the nearest keypoint's).
+  void buildInput(const PendingKeyframe& pending, Eigen::Vector2i image_size,
+                  const std::vector<Eigen::Vector2f>& keypoints, const float* descriptors, bool sampled,
+                  double duplicate_radius_px);
   void workerLoop();
   void rethrowWorkerError();
   const CameraFrameRef& frameAt(TimestampNs t) const;
@@ -116,9 +144,19 @@ class LoopStage {
   LoopStageOptions options_;
   std::unique_ptr<loop::DescriptorExtractor> extractor_;
   std::unique_ptr<loop::LoopClosure> loop_;
+  std::shared_ptr<FrameFeatureRing> frame_features_;
+  /// The weights file of the last features checked by usable(), and the verdict.
+  std::string checked_weights_;
+  bool checked_usable_ = false;
+  std::size_t not_usable_ = 0;  ///< keyframes whose front-end features were of another space
 
   // Estimator-thread state.
   std::vector<WindowKeyframe> previous_window_;
+  std::vector<TimestampNs> window_times_;
+  std::size_t window_frames_ = 11;  ///< frames the estimator's window holds (window_size + 1)
+  /// Frames the front end may be ahead of the estimator (PipelineOptions::queue_capacity and
+  /// the frame being tracked), with room to spare.
+  static constexpr std::size_t kFrontendLead = 8;
   Eigen::Isometry3d T_body_cam_ = Eigen::Isometry3d::Identity();
   TimestampNs last_submitted_t_ = 0;
   std::size_t dropped_ = 0;  ///< keyframes skipped because extraction was a full queue behind
@@ -135,8 +173,11 @@ class LoopStage {
   std::vector<char> taken_;   ///< per keypoint: a landmark stands for it
   std::vector<float> rows_;   ///< the keyframe's descriptors, row-major
   loop::LoopKeyframeInput input_;
-  double described_ms_total_ = 0.0;  ///< loading + extraction + building the input, all keyframes
+  std::vector<Eigen::Vector2f> network_pixels_;  ///< landmark pixels in the front end's network image
+  double described_ms_total_ = 0.0;  ///< loading + extraction (or sampling) + building the input, all keyframes
   std::size_t described_ = 0;
+  double frontend_ms_total_ = 0.0, extraction_ms_total_ = 0.0;
+  std::atomic<std::size_t> from_frontend_{0}, extracted_{0};
   /// VIO body poses of the keyframes handed on, in time order (for correctedTrajectory).
   Trajectory keyframe_vio_;
 

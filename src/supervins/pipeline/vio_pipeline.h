@@ -12,6 +12,7 @@
 
 #include <cstddef>
 #include <functional>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -20,6 +21,7 @@
 #include "supervins/config/vins_config.h"
 #include "supervins/estimator/estimator_update.h"
 #include "supervins/io/euroc_dataset.h"
+#include "supervins/pipeline/frame_feature_ring.h"
 #include "supervins/pipeline/frame_record.h"
 #include "supervins/pipeline/timing_series.h"
 #include "supervins/pipeline/track_snapshots.h"
@@ -45,6 +47,10 @@ struct PipelineOptions {
   /// Called in the estimator's thread after every estimator update (loop closure watches the
   /// window through it); must be quick. Empty: nothing is called.
   std::function<void(const EstimatorUpdate&)> on_estimator_update;
+  /// Where a learned front end puts what its network computed on each cam0 frame (loop
+  /// closure describes keyframes with it: LoopStage::frameFeatures()). Null, or a tracker
+  /// without a network (KLT): nothing is kept.
+  std::shared_ptr<FrameFeatureRing> frame_features;
   /// Keep the tracks of a few frames (evenly spaced and the worst moments) for the run report
   /// (track_snapshots.h). Off: nothing is kept.
   bool track_snapshots = false;
