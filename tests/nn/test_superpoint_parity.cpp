@@ -9,8 +9,10 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <set>
 #include <utility>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
@@ -233,6 +235,42 @@ TEST_F(SuperPointParity, WidthsAreReadFromTheWeights) {
   const auto config = SuperPointConfig::fromWeights(dir / "weights.safetensors");
   EXPECT_EQ(config.widths, (std::array<int, 5>{8, 16, 24, 32, 40}));
   EXPECT_EQ(config.descriptor_dim, 48);
+}
+
+// The keypoints moreKeypoints() adds from the last pass are the ones a larger budget would have
+// returned: same positions, scores and descriptors, without running the network again (the
+// learned front end hands them to loop closure).
+TEST(SuperPointMoreKeypoints, AreWhatALargerBudgetReturns) {
+  SUPERVINS_REQUIRE_SHARED(clip, "data/real/kimera_micro_euroc_V1_01");
+  std::vector<std::filesystem::path> images;
+  for (const auto& e : std::filesystem::directory_iterator(clip / "mav0/cam0/data")) images.push_back(e.path());
+  ASSERT_FALSE(images.empty());
+  std::sort(images.begin(), images.end());
+  const cv::Mat image = cv::imread(images.front().string(), cv::IMREAD_GRAYSCALE);
+  ASSERT_FALSE(image.empty());
+  const auto weights = supervins::test::sourceDir() / "models/superpoint_supervins.safetensors";
+  SuperPointConfig small = SuperPointConfig::fromWeights(weights), large = small;
+  small.max_keypoints = 100;
+  large.max_keypoints = 400;
+  SuperPoint a(weights, small), b(weights, large);
+  const Features fa = a.detectAndDescribe(image), fb = b.detectAndDescribe(image);
+  ASSERT_EQ(fa.size(), 100u);
+  ASSERT_GT(fb.size(), 300u);
+  Features more;
+  a.moreKeypoints(fa, 400, more);
+  ASSERT_EQ(more.size(), fb.size());
+  ASSERT_EQ(more.descriptors.size(), fb.descriptors.size());
+  for (std::size_t i = 0; i < fb.size(); ++i) {
+    ASSERT_EQ(more.keypoints[i], fb.keypoints[i]) << i;
+    ASSERT_EQ(more.scores[i], fb.scores[i]) << i;
+  }
+  double worst = 0.0;
+  for (std::size_t i = 0; i < fb.descriptors.size(); ++i)
+    worst = std::max(worst, static_cast<double>(std::abs(more.descriptors[i] - fb.descriptors[i])));
+  EXPECT_LT(worst, 1e-6);
+  // A budget below what the pass returned keeps what it returned.
+  a.moreKeypoints(fa, 50, more);
+  EXPECT_EQ(more.size(), fa.size());
 }
 
 }  // namespace

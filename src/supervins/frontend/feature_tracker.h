@@ -52,9 +52,10 @@ class FeatureTracker {
   virtual const TrackingStats& lastStats() const = 0;
 
   /// Asks the tracker to keep, from the next track() call on, what its network computes on each
-  /// cam0 image (frameFeatures()), so that loop closure need not run a network again. Returns
-  /// false when the tracker has no network (KLT): frameFeatures() then stays null.
-  virtual bool keepFrameFeatures() { return false; }
+  /// cam0 image (frameFeatures()), so that loop closure need not run a network again: up to
+  /// `max_keypoints` keypoints (its own, then the next strongest of the same pass; 0: its own).
+  /// Returns false when the tracker has no network (KLT): frameFeatures() then stays null.
+  virtual bool keepFrameFeatures(int /*max_keypoints*/) { return false; }
   /// What the network computed on the last track() call's cam0 image, or null (not kept, or the
   /// network did not run on that frame). Valid until the next track() call.
   virtual const FrameFeatures* frameFeatures() const { return nullptr; }

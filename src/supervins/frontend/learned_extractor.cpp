@@ -47,6 +47,14 @@ std::string LearnedExtractor::descriptorSpace() const {
   return superpoint_ ? nn::descriptorSpaceName(superpoint_->config()) : "xfeat";
 }
 
+void LearnedExtractor::moreKeypoints(const LearnedKeypoints& last, std::size_t max_keypoints, nn::Features& out) const {
+  if (superpoint_) {
+    superpoint_->moreKeypoints(last.net, max_keypoints, out);
+  } else {
+    out = last.net;
+  }
+}
+
 const float* LearnedExtractor::denseDescriptors() const {
   return superpoint_ ? superpoint_->denseDescriptors() : nullptr;
 }

@@ -66,6 +66,9 @@ class LearnedExtractor {
   /// The descriptor space's name as the loop's DescriptorKind spells it ("superpoint",
   /// "superpoint-16-32-64-64-128", "xfeat").
   std::string descriptorSpace() const;
+  /// Up to `max_keypoints` keypoints of the last extract() (its own, then SuperPoint's next
+  /// strongest peaks; XFeat: its own only) in network pixels, without a second network pass.
+  void moreKeypoints(const LearnedKeypoints& last, std::size_t max_keypoints, nn::Features& out) const;
   /// SuperPoint's dense descriptor map of the last extract() ((cellsHigh, cellsWide, dim)), null
   /// for XFeat; overwritten by the next extract().
   const float* denseDescriptors() const;

@@ -186,10 +186,25 @@ void LearnedFeatureTracker::copyFrameFeatures(TimestampNs t, cv::Size image_size
   f.descriptor_dim = extractor_.descriptorDim();
   f.image_size = {image_size.width, image_size.height};
   f.network_size = current_.net_size;
-  f.keypoints.resize(current_.size());
-  for (std::size_t i = 0; i < current_.size(); ++i) f.keypoints[i] = current_.uv[i].cast<float>();
-  f.scores.assign(current_.net.scores.begin(), current_.net.scores.end());
-  f.descriptors.assign(current_.net.descriptors.begin(), current_.net.descriptors.end());
+  if (static_cast<std::size_t>(frame_feature_keypoints_) > current_.size()) {
+    // More keypoints than tracking keeps, from the same forward pass (loop keyframes).
+    extractor_.moreKeypoints(current_, static_cast<std::size_t>(frame_feature_keypoints_), more_keypoints_);
+    const double sx = static_cast<double>(image_size.width) / current_.net_size.x();
+    const double sy = static_cast<double>(image_size.height) / current_.net_size.y();
+    f.keypoints.resize(more_keypoints_.size());
+    for (std::size_t i = 0; i < more_keypoints_.size(); ++i) {
+      const Eigen::Vector2f& k = more_keypoints_.keypoints[i];
+      f.keypoints[i] = Eigen::Vector2f(static_cast<float>((k.x() + 0.5) * sx - 0.5),
+                                       static_cast<float>((k.y() + 0.5) * sy - 0.5));
+    }
+    f.scores.assign(more_keypoints_.scores.begin(), more_keypoints_.scores.end());
+    f.descriptors.assign(more_keypoints_.descriptors.begin(), more_keypoints_.descriptors.end());
+  } else {
+    f.keypoints.resize(current_.size());
+    for (std::size_t i = 0; i < current_.size(); ++i) f.keypoints[i] = current_.uv[i].cast<float>();
+    f.scores.assign(current_.net.scores.begin(), current_.net.scores.end());
+    f.descriptors.assign(current_.net.descriptors.begin(), current_.net.descriptors.end());
+  }
   const float* dense = extractor_.denseDescriptors();
   f.cells_high = dense != nullptr ? extractor_.cellsHigh() : 0;
   f.cells_wide = dense != nullptr ? extractor_.cellsWide() : 0;

@@ -26,6 +26,7 @@
 //     (`lightglue`, the paper's), then the calibrated epipolar check (`stereo_epipolar_threshold`).
 // All per-frame buffers are members and are reused; the networks reuse theirs.
 
+#include <algorithm>
 #include <cstdint>
 #include <filesystem>
 #include <memory>
@@ -95,8 +96,9 @@ class LearnedFeatureTracker final : public FeatureTracker {
   const LearnedTrackingStats& lastLearnedStats() const { return learned_stats_; }
   /// From the next frame on, keeps the left image's keypoints, descriptors and (SuperPoint)
   /// dense descriptor map in original-image pixels (frameFeatures()); costs a copy per frame.
-  bool keepFrameFeatures() override {
+  bool keepFrameFeatures(int max_keypoints) override {
     keep_frame_features_ = true;
+    frame_feature_keypoints_ = std::max(max_keypoints, 0);
     return true;
   }
   const FrameFeatures* frameFeatures() const override { return frame_features_valid_ ? &frame_features_ : nullptr; }
@@ -165,6 +167,8 @@ class LearnedFeatureTracker final : public FeatureTracker {
 
   std::string extractor_weights_;
   bool keep_frame_features_ = false;
+  int frame_feature_keypoints_ = 0;  ///< 0: the tracker's own keypoints
+  nn::Features more_keypoints_;      ///< scratch: the exported keypoints in network pixels
   bool frame_features_valid_ = false;
   FrameFeatures frame_features_;
 

@@ -217,14 +217,16 @@ void SuperPoint::detectAndDescribe(const cv::Mat& gray, Features& out) {
   }
   const float* s = nms_.data();
   std::stable_sort(candidates_.begin(), candidates_.end(), [s](std::int64_t a, std::int64_t c) { return s[a] > s[c]; });
-  if (config_.max_keypoints >= 0 && candidates_.size() > static_cast<std::size_t>(config_.max_keypoints))
-    candidates_.resize(static_cast<std::size_t>(config_.max_keypoints));
+  // All candidates stay (moreKeypoints() hands on the next strongest); the first n are returned.
+  const std::size_t n =
+      config_.max_keypoints >= 0 ? std::min(candidates_.size(), static_cast<std::size_t>(config_.max_keypoints))
+                                 : candidates_.size();
+  returned_ = n;
 
   // Descriptors: normalise the map, sample bilinearly at the keypoints, normalise again.
   const int dim = config_.descriptor_dim;
   auto* desc_map = const_cast<float*>(graph_.outputData(desc_out_));
   l2NormalizeRows(desc_map, static_cast<std::int64_t>(hc) * wc, dim);
-  const std::size_t n = candidates_.size();
   out.descriptor_dim = dim;
   out.image_width = w;
   out.image_height = h;
@@ -248,6 +250,38 @@ void SuperPoint::detectAndDescribe(const cv::Mat& gray, Features& out) {
   }
   l2NormalizeRows(out.descriptors.data(), static_cast<std::int64_t>(n), dim);
   postprocess_ms_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t1).count();
+}
+
+void SuperPoint::moreKeypoints(const Features& last, std::size_t max_keypoints, Features& out) const {
+  const std::size_t n = std::min(last.size(), returned_);
+  const std::size_t total = std::max(n, std::min(max_keypoints, candidates_.size()));
+  const int dim = config_.descriptor_dim;
+  const auto d = static_cast<std::size_t>(dim);
+  out.descriptor_dim = dim;
+  out.image_width = last.image_width;
+  out.image_height = last.image_height;
+  out.keypoints.assign(last.keypoints.begin(), last.keypoints.begin() + static_cast<std::ptrdiff_t>(n));
+  out.scores.assign(last.scores.begin(), last.scores.begin() + static_cast<std::ptrdiff_t>(n));
+  out.descriptors.assign(last.descriptors.begin(), last.descriptors.begin() + static_cast<std::ptrdiff_t>(n * d));
+  if (total == n) return;
+  const int wp = graph_width_;
+  const int hc = graph_.height(desc_out_), wc = graph_.width(desc_out_);
+  const float* desc_map = graph_.outputData(desc_out_);  // normalised by detectAndDescribe
+  constexpr float kCell = 8.f;
+  const float sx = static_cast<float>(wc) * kCell - kCell / 2 - 0.5f;
+  const float sy = static_cast<float>(hc) * kCell - kCell / 2 - 0.5f;
+  out.keypoints.resize(total);
+  out.scores.resize(total);
+  out.descriptors.resize(total * d);
+  for (std::size_t i = n; i < total; ++i) {
+    const int y = static_cast<int>(candidates_[i] / wp), x = static_cast<int>(candidates_[i] % wp);
+    out.keypoints[i] = Eigen::Vector2f(static_cast<float>(x), static_cast<float>(y));
+    out.scores[i] = nms_.data()[candidates_[i]];
+    const float gx = ((static_cast<float>(x) - kCell / 2 + 0.5f) / sx) * 2.f - 1.f;
+    const float gy = ((static_cast<float>(y) - kCell / 2 + 0.5f) / sy) * 2.f - 1.f;
+    gridSampleBilinear(desc_map, hc, wc, dim, gx, gy, true, out.descriptors.data() + i * d);
+  }
+  l2NormalizeRows(out.descriptors.data() + n * d, static_cast<std::int64_t>(total - n), dim);
 }
 
 void SuperPoint::refineSubpixel(Features& out) {

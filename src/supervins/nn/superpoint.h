@@ -97,6 +97,12 @@ class SuperPoint {
   void detectAndDescribe(const cv::Mat& gray, Features& out);
 
   const SuperPointConfig& config() const { return config_; }
+  /// Up to `max_keypoints` keypoints of the last call without running the network again: the
+  /// ones it returned (`last`, refined as configured), then the next strongest NMS peaks above
+  /// the threshold that max_keypoints cut off (integer pixels), their descriptors sampled the
+  /// same way. For a consumer that wants more keypoints than tracking does (loop closure's
+  /// keyframes). `out` reuses its storage; `last` must be the last call's output.
+  void moreKeypoints(const Features& last, std::size_t max_keypoints, Features& out) const;
   /// Detector probabilities before NMS, image size (H x W, row-major), of the last call.
   const float* denseScores() const { return dense_scores_.data(); }
   /// L2-normalised descriptor map of the last call, (H/8, W/8, D) of the padded image.
@@ -127,7 +133,8 @@ class SuperPoint {
   Tensor sampled_;
   cv::Mat input_image_;                   ///< the network's input (h x w, [0, 1]) for corner refinement
   std::vector<cv::Point2f> corner_work_;  ///< keypoints handed to cv::cornerSubPix
-  std::vector<std::int64_t> candidates_;
+  std::vector<std::int64_t> candidates_;  ///< every NMS peak of the last call, strongest first
+  std::size_t returned_ = 0;              ///< how many of them it returned
   std::size_t graph_builds_ = 0;
   double network_ms_ = 0, postprocess_ms_ = 0;
 };
