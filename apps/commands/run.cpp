@@ -116,6 +116,8 @@ void runOdometry(const RunArguments& args) {
     loop_stage = makeLoopStage(dataset, config, args.loop, args.deterministic);
     options.on_estimator_update = [&loop_stage](const EstimatorUpdate& update) { loop_stage->observe(update); };
     options.frame_features = loop_stage->frameFeatures();
+    // The same keypoint budget as the loop extractor's (--loop-features), from the front end's pass.
+    options.frame_feature_keypoints = args.loop.extractor.max_features;
   }
 
   spdlog::info("run: {} ({} frames{}), {} + IMU, {} front end, {}", dataset.name(), dataset.frames().size(),

@@ -43,9 +43,12 @@ struct LoopArguments {
   double loop_max_sigma_m = loop::GeometricVerifierConfig{}.max_translation_sigma_m;
   double loop_point_sigma = loop::GeometricVerifierConfig{}.point_depth_sigma_fraction;
   std::string match = "points";  ///< putative matches: points, direct-index or all (--loop-match)
-  /// Where keyframe descriptors come from: frontend (the learned front end's, where they are in
-  /// the vocabulary's space; else the extractor) or extractor (--loop-describe).
-  std::string describe = "frontend";
+  /// Where keyframe descriptors come from: extractor (the loop extractor on the keyframe image,
+  /// the default: on the two-lap circle the front end's half-resolution 300 keypoints recalled
+  /// fewer places and once accepted a loop 6 deg off, docs/benchmarks.md) or frontend (the
+  /// learned front end's, where they are in the vocabulary's space; else the extractor)
+  /// (--loop-describe).
+  std::string describe = "extractor";
   std::string descriptors = "int8";  ///< how keyframes keep their descriptors: int8 or float (--loop-descriptors)
   bool enabled() const { return !out_loop.empty() || !loop_events.empty() || !load_map.empty() || !save_map.empty() || !loop_queries.empty();
   }

@@ -3,6 +3,8 @@
 // and `supervins run` on the EuRoC V1_01 clip: with the learned front end no keyframe is
 // extracted again and a true loop (the clip against its own map) is still accepted, a false one
 // (another room, MH_05, against that map) is not; with KLT every keyframe is extracted as before.
+// (The first keyframes after a monocular initialisation may still be extracted: the initialising
+// window is spread over more frames than the ring keeps while no window is reported.)
 
 #include <filesystem>
 #include <string>
@@ -102,16 +104,17 @@ struct LoopRun {
 };
 
 LoopRun runLoop(const fs::path& dataset, const fs::path& dir, const std::string& name, const std::string& frontend,
-                const std::string& extra) {
-  const std::string config = frontend == "klt" ? "config/euroc_stereo_imu.yaml" : "config/euroc_stereo_imu_superpoint.yaml";
+                const std::string& extra, const std::string& mode = "stereo", int frames = 50) {
+  const std::string config =
+      fmt::format("config/euroc_{}_imu{}.yaml", mode, frontend == "klt" ? "" : "_" + frontend);
   const fs::path stats = dir / (name + ".stats.json");
   // Every keyframe (no thinning): the clip moves too little in 2.5 s for the default thinning
   // to leave more than one or two.
   const std::string line = fmt::format(
-      "{} run --dataset {} --config {} --frontend {} --progress 0 --deterministic --max-frames 50 --out {} "
+      "{} run --dataset {} --config {} --frontend {} --progress 0 --deterministic --max-frames {} --out {} "
       "--out-loop {} --stats {} --loop-min-distance 0 --loop-min-angle 0 --loop-min-interval 0 {}",
       supervins::test::supervinsBinary().string(), dataset.string(), (supervins::test::sourceDir() / config).string(),
-      frontend, (dir / (name + ".vio.tum")).string(), (dir / (name + ".loop.tum")).string(), stats.string(), extra);
+      frontend, frames, (dir / (name + ".vio.tum")).string(), (dir / (name + ".loop.tum")).string(), stats.string(), extra);
   const auto r = runCommand(line);
   LoopRun run{r.exit_code, r.output, {}};
   if (r.exit_code == 0 && fs::exists(stats)) run.loop = nlohmann::json::parse(supervins::test::readText(stats)).at("loop");
@@ -127,7 +130,8 @@ TEST(LoopFrontendFeatures, TheLearnedFrontEndDescribesEveryKeyframeAndTheTrueLoo
   const auto dir = supervins::test::scratchDir("loop_frontend_features");
   const fs::path map = dir / "clip.map";
 
-  const LoopRun first = runLoop(clip, dir, "first", "superpoint", "--save-map " + map.string());
+  const std::string frontend = "--loop-describe frontend ";
+  const LoopRun first = runLoop(clip, dir, "first", "superpoint", frontend + "--save-map " + map.string());
   ASSERT_EQ(first.exit_code, 0) << first.output;
   ASSERT_FALSE(first.loop.is_null()) << first.output;
   const auto keyframes = first.loop.at("keyframes").get<std::size_t>();
@@ -138,34 +142,42 @@ TEST(LoopFrontendFeatures, TheLearnedFrontEndDescribesEveryKeyframeAndTheTrueLoo
   EXPECT_NE(first.output.find("no second extraction"), std::string::npos) << first.output;
 
   // The true loop: the same frames again, against the first run's map.
-  const LoopRun second = runLoop(clip, dir, "second", "superpoint", "--load-map " + map.string());
+  const LoopRun second = runLoop(clip, dir, "second", "superpoint", frontend + "--load-map " + map.string());
   ASSERT_EQ(second.exit_code, 0) << second.output;
   EXPECT_NE(second.output.find("relocalised in the map"), std::string::npos) << second.output;
   EXPECT_EQ(second.loop.at("extracted").get<std::size_t>(), 0u) << second.loop.dump();
   EXPECT_GT(second.loop.at("accepted").get<std::size_t>(), 0u) << second.loop.dump();
   EXPECT_NE(supervins::test::readText(dir / "second.loop.loops.csv").find("relocalisation"), std::string::npos);
 
-  // The false loop: another room (MH_05) against the V1_01 map: no loop is accepted.
-  const LoopRun third = runLoop(other, dir, "third", "superpoint", "--load-map " + map.string());
+  // The false loop: another room (MH_05's machine hall, cam0 only: a synthetic IMU from its
+  // ground truth, mono) against the V1_01 map: its keyframes query the map, no loop is accepted.
+  const fs::path other_imu = dir / "mh05";
+  const auto added = runCommand(fmt::format("{} add-imu --dataset {} --out {} --overwrite",
+                                            supervins::test::supervinsBinary().string(), other.string(),
+                                            other_imu.string()));
+  ASSERT_EQ(added.exit_code, 0) << added.output;
+  const LoopRun third =
+      runLoop(other_imu, dir, "third", "superpoint", frontend + "--load-map " + map.string(), "mono", 100);
   ASSERT_EQ(third.exit_code, 0) << third.output;
+  EXPECT_GT(third.loop.at("keyframes").get<std::size_t>(), 3u) << third.output;
+  EXPECT_GT(third.loop.at("described_from_frontend").get<std::size_t>(), 0u) << third.loop.dump();
   EXPECT_NE(third.output.find("NOT relocalised"), std::string::npos) << third.output;
   EXPECT_EQ(third.loop.at("accepted").get<std::size_t>(), 0u) << third.loop.dump();
-  EXPECT_EQ(third.loop.at("extracted").get<std::size_t>(), 0u) << third.loop.dump();
 }
 
-// KLT has no network: every keyframe is extracted, as before; and with the learned front end,
-// --loop-describe extractor brings the extraction back.
-TEST(LoopFrontendFeatures, KltAndLoopDescribeExtractorExtractEveryKeyframe) {
+// KLT has no network: every keyframe is extracted, as before, even when the front end's features
+// are asked for; and with the learned front end the default (--loop-describe extractor) extracts.
+TEST(LoopFrontendFeatures, KltAndTheDefaultExtractEveryKeyframe) {
   SUPERVINS_REQUIRE_SHARED(clip, kClip);
   const auto dir = supervins::test::scratchDir("loop_frontend_features_klt");
-  const LoopRun klt = runLoop(clip, dir, "klt", "klt", "");
+  const LoopRun klt = runLoop(clip, dir, "klt", "klt", "--loop-describe frontend");
   ASSERT_EQ(klt.exit_code, 0) << klt.output;
   const auto keyframes = klt.loop.at("keyframes").get<std::size_t>();
   ASSERT_GT(keyframes, 3u) << klt.output;
   EXPECT_EQ(klt.loop.at("extracted").get<std::size_t>(), keyframes) << klt.loop.dump();
   EXPECT_EQ(klt.loop.at("described_from_frontend").get<std::size_t>(), 0u) << klt.loop.dump();
 
-  const LoopRun forced = runLoop(clip, dir, "forced", "superpoint", "--loop-describe extractor");
+  const LoopRun forced = runLoop(clip, dir, "forced", "superpoint", "");
   ASSERT_EQ(forced.exit_code, 0) << forced.output;
   const auto forced_keyframes = forced.loop.at("keyframes").get<std::size_t>();
   ASSERT_GT(forced_keyframes, 3u) << forced.output;

@@ -39,8 +39,8 @@ FrontendStage::FrontendStage(const DatasetSource& dataset, std::vector<CameraCal
     throw std::invalid_argument("FrontendStage: one calibration per camera is required");
 }
 
-bool FrontendStage::shareFrameFeatures(std::shared_ptr<FrameFeatureRing> ring) {
-  if (!ring || !tracker_->keepFrameFeatures()) return false;
+bool FrontendStage::shareFrameFeatures(std::shared_ptr<FrameFeatureRing> ring, int max_keypoints) {
+  if (!ring || !tracker_->keepFrameFeatures(max_keypoints)) return false;
   frame_features_ = std::move(ring);
   return true;
 }

@@ -50,9 +50,9 @@ class FrontendStage {
   const FeatureTracker& tracker() const { return *tracker_; }
 
   /// Puts what the tracker's network computes on each cam0 frame into `ring` (before the frame
-  /// is handed on), for loop closure. Returns false, and puts nothing, when the tracker has no
-  /// network (KLT).
-  bool shareFrameFeatures(std::shared_ptr<FrameFeatureRing> ring);
+  /// is handed on), for loop closure, with up to `max_keypoints` keypoints (0: the tracker's
+  /// own). Returns false, and puts nothing, when the tracker has no network (KLT).
+  bool shareFrameFeatures(std::shared_ptr<FrameFeatureRing> ring, int max_keypoints);
 
  private:
   /// Decodes camera `camera`'s image of `frame` into `image`; false (and counted in `out`) when

@@ -74,7 +74,7 @@ RunResult runVioPipeline(const DatasetSource& dataset, const VinsConfig& config,
   FrontendStage frontend(dataset, config.cameras,
                          makeFeatureTracker(options.frontend, config.frontend, trackerCameras(config, stereo)), stereo,
                          config.freq, options.max_frames);
-  frontend.shareFrameFeatures(options.frame_features);
+  frontend.shareFrameFeatures(options.frame_features, options.frame_feature_keypoints);
   const std::size_t total =
       options.max_frames == 0 ? dataset.frames().size() : std::min(options.max_frames, dataset.frames().size());
   EstimatorStage estimator(estimatorConfigFor(config.estimator, options), options, total);

@@ -51,6 +51,9 @@ struct PipelineOptions {
   /// closure describes keyframes with it: LoopStage::frameFeatures()). Null, or a tracker
   /// without a network (KLT): nothing is kept.
   std::shared_ptr<FrameFeatureRing> frame_features;
+  /// Keypoints per frame in frame_features: the tracker's own, then the next strongest of the
+  /// same network pass up to this many (0: its own only).
+  int frame_feature_keypoints = 0;
   /// Keep the tracks of a few frames (evenly spaced and the worst moments) for the run report
   /// (track_snapshots.h). Off: nothing is kept.
   bool track_snapshots = false;
