@@ -107,10 +107,10 @@ void addLoopOptions(CLI::App& cmd, LoopArguments& args) {
       ->check(CLI::IsMember({"points", "direct-index", "all"}))
       ->capture_default_str();
   cmd.add_option("--loop-describe", args.describe,
-                 "Where loop keyframes' keypoints and descriptors come from: extractor (run the loop extractor on "
-                 "the keyframe image) or frontend (the learned front end's own, when they are in the vocabulary's "
-                 "descriptor space: no second network pass, fewer places recalled on the circle benchmark; otherwise, "
-                 "as with KLT, the loop extractor)")
+                 "Where loop keyframes' keypoints and descriptors come from: frontend (the learned front end's own, "
+                 "--loop-features of them from its network pass, when they are in the vocabulary's descriptor space: "
+                 "no second network pass; otherwise, as with KLT, the loop extractor) or extractor (always run the "
+                 "loop extractor on the keyframe image)")
       ->check(CLI::IsMember({"frontend", "extractor"}))
       ->capture_default_str();
   cmd.add_option("--loop-descriptors", args.descriptors,

@@ -43,12 +43,12 @@ struct LoopArguments {
   double loop_max_sigma_m = loop::GeometricVerifierConfig{}.max_translation_sigma_m;
   double loop_point_sigma = loop::GeometricVerifierConfig{}.point_depth_sigma_fraction;
   std::string match = "points";  ///< putative matches: points, direct-index or all (--loop-match)
-  /// Where keyframe descriptors come from: extractor (the loop extractor on the keyframe image,
-  /// the default: on the two-lap circle the front end's half-resolution 300 keypoints recalled
-  /// fewer places and once accepted a loop 6 deg off, docs/benchmarks.md) or frontend (the
-  /// learned front end's, where they are in the vocabulary's space; else the extractor)
-  /// (--loop-describe).
-  std::string describe = "extractor";
+  /// Where keyframe descriptors come from (--loop-describe): frontend (the default: the learned
+  /// front end's, --loop-features of them from its pass, where they are in the vocabulary's
+  /// space; else, and with KLT, the extractor) or extractor (the loop extractor on the keyframe
+  /// image). On the two-lap circle the front end's 600 recalled the places the extractor did
+  /// with no wrong loop and a better ATE, its 300 tracking keypoints did not (docs/benchmarks.md).
+  std::string describe = "frontend";
   std::string descriptors = "int8";  ///< how keyframes keep their descriptors: int8 or float (--loop-descriptors)
   bool enabled() const { return !out_loop.empty() || !loop_events.empty() || !load_map.empty() || !save_map.empty() || !loop_queries.empty();
   }

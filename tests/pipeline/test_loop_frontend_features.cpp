@@ -130,7 +130,7 @@ TEST(LoopFrontendFeatures, TheLearnedFrontEndDescribesEveryKeyframeAndTheTrueLoo
   const auto dir = supervins::test::scratchDir("loop_frontend_features");
   const fs::path map = dir / "clip.map";
 
-  const std::string frontend = "--loop-describe frontend ";
+  const std::string frontend = "";  // the default: --loop-describe frontend
   const LoopRun first = runLoop(clip, dir, "first", "superpoint", frontend + "--save-map " + map.string());
   ASSERT_EQ(first.exit_code, 0) << first.output;
   ASSERT_FALSE(first.loop.is_null()) << first.output;
@@ -166,8 +166,8 @@ TEST(LoopFrontendFeatures, TheLearnedFrontEndDescribesEveryKeyframeAndTheTrueLoo
 }
 
 // KLT has no network: every keyframe is extracted, as before, even when the front end's features
-// are asked for; and with the learned front end the default (--loop-describe extractor) extracts.
-TEST(LoopFrontendFeatures, KltAndTheDefaultExtractEveryKeyframe) {
+// are asked for; and with the learned front end --loop-describe extractor brings the extraction back.
+TEST(LoopFrontendFeatures, KltAndLoopDescribeExtractorExtractEveryKeyframe) {
   SUPERVINS_REQUIRE_SHARED(clip, kClip);
   const auto dir = supervins::test::scratchDir("loop_frontend_features_klt");
   const LoopRun klt = runLoop(clip, dir, "klt", "klt", "--loop-describe frontend");
@@ -177,7 +177,7 @@ TEST(LoopFrontendFeatures, KltAndTheDefaultExtractEveryKeyframe) {
   EXPECT_EQ(klt.loop.at("extracted").get<std::size_t>(), keyframes) << klt.loop.dump();
   EXPECT_EQ(klt.loop.at("described_from_frontend").get<std::size_t>(), 0u) << klt.loop.dump();
 
-  const LoopRun forced = runLoop(clip, dir, "forced", "superpoint", "");
+  const LoopRun forced = runLoop(clip, dir, "forced", "superpoint", "--loop-describe extractor");
   ASSERT_EQ(forced.exit_code, 0) << forced.output;
   const auto forced_keyframes = forced.loop.at("keyframes").get<std::size_t>();
   ASSERT_GT(forced_keyframes, 3u) << forced.output;

@@ -223,6 +223,8 @@ void LoopStage::describe(const PendingKeyframe& pending) {
     const double cell_scale = std::max(1.0, 1.0 / std::min(sx, sy));
     buildInput(pending, f->image_size, f->keypoints, f->descriptors.data(), sampled,
                options_.duplicate_radius_px * cell_scale);
+    spdlog::debug("loop: keyframe t = {} from the front end: {} keypoints, {} landmarks, {} features", keyframe.t,
+                  f->size(), keyframe.landmarks.size(), input_.pixels.size());
     const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
     frontend_ms_total_ += ms;
     described_ms_total_ += ms;

@@ -66,10 +66,9 @@ struct LoopStageOptions {
   /// keyframes come at a few Hz; the queue only absorbs bursts.
   std::size_t queue_capacity = 16;
   /// Describe keyframes with the learned front end's features where they are in the
-  /// vocabulary's descriptor space (frameFeatures()); off (the default: fewer places recalled
-  /// on the two-lap circle, docs/benchmarks.md "Keyframes described by the front end"): always
-  /// run the loop extractor.
-  bool use_frontend_features = false;
+  /// vocabulary's descriptor space (frameFeatures()); off: always run the loop extractor.
+  /// docs/benchmarks.md, "Keyframes described by the learned front end", measures both.
+  bool use_frontend_features = true;
   /// Keyframe thinning (loop/keyframe_thinning.h): the pose graph sees a few keyframes per
   /// second while moving, none while hovering. All zero: every keyframe.
   loop::KeyframeThinningConfig thinning;
