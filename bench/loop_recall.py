@@ -373,7 +373,9 @@ def evaluate_ate(supervins, gt_csv, traj, out_json, log_path):
 def one_run(args, name, seq_dir, mode, run_index):
     out = os.path.join(args.out, name, f"{mode}_{args.frontend}_{run_index}")
     os.makedirs(out, exist_ok=True)
-    config = os.path.join(REPO, "config", f"sim_{mode}_imu.yaml")
+    # A learned front end needs its weights: its own config (sim_mono_imu_superpoint.yaml, ...).
+    config = os.path.join(REPO, "config", f"sim_{mode}_imu.yaml" if args.frontend == "klt"
+                          else f"sim_{mode}_imu_{args.frontend}.yaml")
     files = {k: os.path.join(out, f) for k, f in
              [("vio", "vio.tum"), ("loop", "loop.tum"), ("queries", "queries.csv"), ("events", "loops.csv"),
               ("stats", "stats.json"), ("log", "run.log")]}
