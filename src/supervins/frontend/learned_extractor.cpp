@@ -43,6 +43,25 @@ int LearnedExtractor::descriptorDim() const {
   return superpoint_ ? superpoint_->config().descriptor_dim : 64;
 }
 
+std::string LearnedExtractor::descriptorSpace() const {
+  return superpoint_ ? nn::descriptorSpaceName(superpoint_->config()) : "xfeat";
+}
+
+void LearnedExtractor::moreKeypoints(const LearnedKeypoints& last, std::size_t max_keypoints, nn::Features& out) const {
+  if (superpoint_) {
+    superpoint_->moreKeypoints(last.net, max_keypoints, out);
+  } else {
+    out = last.net;
+  }
+}
+
+const float* LearnedExtractor::denseDescriptors() const {
+  return superpoint_ ? superpoint_->denseDescriptors() : nullptr;
+}
+
+int LearnedExtractor::cellsHigh() const { return superpoint_ ? superpoint_->cellsHigh() : 0; }
+int LearnedExtractor::cellsWide() const { return superpoint_ ? superpoint_->cellsWide() : 0; }
+
 cv::Size LearnedExtractor::networkSize(cv::Size size) const {
   const int long_side = std::max(size.width, size.height);
   if (options_.long_side <= 0 || options_.long_side >= long_side) return size;

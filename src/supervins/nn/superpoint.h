@@ -72,6 +72,19 @@ struct SuperPointConfig {
   static SuperPointConfig fromWeights(const std::filesystem::path& weights);
 };
 
+/// The name of the descriptor space of a SuperPoint network, as the loop's DescriptorKind spells
+/// it: "superpoint" for the official widths, "superpoint-16-32-64-64-128" for a lighter variant
+/// (its own space even where the descriptor lengths agree).
+std::string descriptorSpaceName(const SuperPointConfig& config);
+
+/// Descriptors at arbitrary pixels (x, y) of an image of image_width x image_height from the
+/// dense descriptor map SuperPoint computed on it ((cells_high, cells_wide, dim) row-major, as
+/// SuperPoint::denseDescriptors()): the same bilinear sampling detectAndDescribe applies at its
+/// own keypoints, so both kinds of point share one space. Pixels are clamped into the image;
+/// `out` gets n x dim floats, each row L2-normalised.
+void sampleDenseDescriptors(const float* dense, int cells_high, int cells_wide, int dim, int image_width,
+                            int image_height, const Eigen::Vector2f* pixels, std::size_t n, float* out);
+
 class SuperPoint {
  public:
   /// Loads and checks the weights (InputError naming the tensor on a missing tensor, wrong shape
@@ -84,6 +97,12 @@ class SuperPoint {
   void detectAndDescribe(const cv::Mat& gray, Features& out);
 
   const SuperPointConfig& config() const { return config_; }
+  /// Up to `max_keypoints` keypoints of the last call without running the network again: the
+  /// ones it returned (`last`, refined as configured), then the next strongest NMS peaks above
+  /// the threshold that max_keypoints cut off (integer pixels), their descriptors sampled the
+  /// same way. For a consumer that wants more keypoints than tracking does (loop closure's
+  /// keyframes). `out` reuses its storage; `last` must be the last call's output.
+  void moreKeypoints(const Features& last, std::size_t max_keypoints, Features& out) const;
   /// Detector probabilities before NMS, image size (H x W, row-major), of the last call.
   const float* denseScores() const { return dense_scores_.data(); }
   /// L2-normalised descriptor map of the last call, (H/8, W/8, D) of the padded image.
@@ -114,7 +133,8 @@ class SuperPoint {
   Tensor sampled_;
   cv::Mat input_image_;                   ///< the network's input (h x w, [0, 1]) for corner refinement
   std::vector<cv::Point2f> corner_work_;  ///< keypoints handed to cv::cornerSubPix
-  std::vector<std::int64_t> candidates_;
+  std::vector<std::int64_t> candidates_;  ///< every NMS peak of the last call, strongest first
+  std::size_t returned_ = 0;              ///< how many of them it returned
   std::size_t graph_builds_ = 0;
   double network_ms_ = 0, postprocess_ms_ = 0;
 };
