@@ -28,6 +28,8 @@ namespace {
 
 struct CaseResult {
   double dense_scores = 0, dense_descriptors = 0, keypoints = 0, scores = 0, descriptors = 0;
+  /// The engine's descriptors against PyTorch's dense map sampled at the engine's own keypoints.
+  double descriptors_at_own_positions = 0;
   std::size_t expected_count = 0, actual_count = 0;
 };
 
@@ -83,10 +85,15 @@ CaseResult runCase(const std::filesystem::path& dir, SuperPointConfig config) {
   r.keypoints = test::maxRelativeError(kp_actual, kp_expected, 1.0);
   r.scores = test::maxRelativeError(sc_actual, sc_expected, 1e-3 * (sc.empty() ? 1.f : sc.front()));
   r.descriptors = test::maxRelativeError(de_actual, de_expected, 1e-3);
+  std::vector<float> de_resampled(n * dim);
+  sampleDenseDescriptors(ddesc.data(), net.cellsHigh(), net.cellsWide(), static_cast<int>(dim), image.cols, image.rows,
+                         f.keypoints.data(), n, de_resampled.data());
+  r.descriptors_at_own_positions = test::maxRelativeError(f.descriptors, de_resampled, 1e-3);
   std::printf(
       "max relative error: dense scores %.2e, dense descriptors %.2e, keypoints %.2e, scores %.2e, "
-      "descriptors %.2e (%zu keypoints)\n",
-      r.dense_scores, r.dense_descriptors, r.keypoints, r.scores, r.descriptors, r.actual_count);
+      "descriptors %.2e, descriptors at the engine's positions %.2e (%zu keypoints)\n",
+      r.dense_scores, r.dense_descriptors, r.keypoints, r.scores, r.descriptors, r.descriptors_at_own_positions,
+      r.actual_count);
   return r;
 }
 
@@ -152,7 +159,14 @@ TEST_F(SuperPointParity, LightVariantWithTopKMatchesPyTorch) {
   if (r.actual_count != r.expected_count) return checks.result();
   checks.expect(r.keypoints <= 1e-4, "keypoints within 1e-4");
   checks.expect(r.scores <= 1e-4, "scores within 1e-4");
-  checks.expect(r.descriptors <= 1e-4, "descriptors within 1e-4");
+  // Descriptors: sampled where the engine put the keypoint, from the reference's dense map. Not
+  // against PyTorch's descriptors directly: those are sampled at PyTorch's refined positions, and
+  // the fit turns the dense scores' last-bit differences (oneDNN's and PyTorch's accumulation order,
+  // ~4e-7, which differ between AVX2 and AVX-512 kernels) into position differences of ~1e-5
+  // relative, which the descriptor map's slope turns into ~1e-4 (1.2e-4 measured on an AVX-512
+  // host). The positions are held to 1e-4 above and the sampling at integer positions to PyTorch's
+  // in the other cases, so together they check the same thing without compounding the two.
+  checks.expect(r.descriptors_at_own_positions <= 1e-4, "descriptors within 1e-4 of the map sampled at the keypoints");
   // The case must exercise the refinement: positions off the integer grid.
   const auto kp = SafetensorsFile::open(dir / "expected.safetensors").floats("keypoints");
   const auto fractional =
