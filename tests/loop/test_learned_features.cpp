@@ -6,6 +6,9 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <string>
+
+#include <unistd.h>
 
 #include <gtest/gtest.h>
 #include <opencv2/calib3d.hpp>
@@ -33,7 +36,10 @@ bool convert(const fs::path& onnx, const fs::path& out, std::string& why) {
     return false;
   }
   const auto script = supervins::test::sourceDir() / "training" / "onnx_to_safetensors.py";
-  const fs::path partial = out.string() + ".partial";
+  // Each process converts into its own file and renames it into place: ctest runs the tests of
+  // this file in parallel, and two of them converting into one shared ".partial" raced (one
+  // renamed the other's file away: "cannot rename: No such file or directory").
+  const fs::path partial = out.string() + ".partial." + std::to_string(::getpid());
   const auto r =
       supervins::test::runCommand("/usr/bin/python3 " + script.string() + " " + onnx.string() + " " + partial.string());
   why = r.output;
