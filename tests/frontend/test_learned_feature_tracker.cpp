@@ -17,6 +17,7 @@
 #include <memory>
 #include <optional>
 #include <set>
+#include <stdexcept>
 
 #include <fmt/format.h>
 #include <opencv2/imgcodecs.hpp>
@@ -82,7 +83,8 @@ std::unique_ptr<LearnedFeatureTracker> makeTracker(const FrontendConfig& c, cons
 }
 
 // XFeat + LighterGlue-L3 converted once per test run into a scratch folder; nullopt when
-// ../shared or Debian's python3-onnx is absent.
+// ../shared or Debian's python3-onnx is absent; throws (the test fails) when the conversion fails
+// although both are there.
 std::optional<FrontendConfig> xfeatConfig() {
   const auto shared = test::sharedDir();
   if (!shared) return std::nullopt;
@@ -95,7 +97,11 @@ std::optional<FrontendConfig> xfeatConfig() {
     if (std::filesystem::exists(dir / out)) continue;
     const auto r = test::runCommand("/usr/bin/python3 " + script + " " + (weights / onnx).string() + " " +
                                     (dir / out).string() + " 2>&1");
-    if (r.exit_code != 0) return std::nullopt;
+    if (r.exit_code != 0) {
+      // A skip only where the converter cannot run; with python3-onnx there, a failure.
+      if (test::runCommand("/usr/bin/python3 -c 'import onnx'").exit_code != 0) return std::nullopt;
+      throw std::runtime_error("converting " + (weights / onnx).string() + " failed: " + r.output);
+    }
   }
   FrontendConfig c = shippedConfig();
   c.learned.xfeat_weight_path = (dir / "xfeat.safetensors").string();

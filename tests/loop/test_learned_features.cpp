@@ -2,10 +2,11 @@
 // Apache-2.0, converted from their ONNX exports by training/onnx_to_safetensors.py): a
 // vocabulary trained on XFeat descriptors of the real V1_01 clip, and LighterGlue as the loop
 // matcher between two real frames. Skipped with a message when ../shared or Debian's python3
-// with onnx is absent.
+// with onnx is absent; with both present, a failed conversion is a failure.
 
 #include <algorithm>
 #include <filesystem>
+#include <optional>
 #include <string>
 
 #include <unistd.h>
@@ -26,15 +27,20 @@ namespace {
 
 namespace fs = std::filesystem;
 
+// Why the ONNX conversion cannot run here (Debian's python3 or python3-onnx absent: a skip), or
+// nothing when it can; then a failed conversion is a test failure, not a skip.
+std::optional<std::string> conversionUnavailable() {
+  if (!fs::exists("/usr/bin/python3")) return "/usr/bin/python3 is absent";
+  if (supervins::test::runCommand("/usr/bin/python3 -c 'import onnx'").exit_code != 0)
+    return "Debian's python3-onnx is not installed";
+  return std::nullopt;
+}
+
 // Converts an ONNX export to safetensors once per build folder (the conversion takes seconds,
-// the file never changes); returns false (and the reason) when it cannot.
+// the file never changes); returns false (and the reason) when it fails.
 bool convert(const fs::path& onnx, const fs::path& out, std::string& why) {
   if (fs::exists(out)) return true;
   fs::create_directories(out.parent_path());
-  if (!fs::exists("/usr/bin/python3")) {
-    why = "/usr/bin/python3 is absent";
-    return false;
-  }
   const auto script = supervins::test::sourceDir() / "training" / "onnx_to_safetensors.py";
   // Each process converts into its own file and renames it into place: ctest runs the tests of
   // this file in parallel, and two of them converting into one shared ".partial" raced (one
@@ -64,8 +70,9 @@ TEST(LearnedFeatures, XFeatVocabularyOnTheRealClip) {
   SUPERVINS_REQUIRE_SHARED(onnx, "weights/xfeat_lightglue_onnx/xfeat_1024_640x360.onnx");
   const auto dir = supervins::test::scratchDir("xfeat");
   const auto weights = weightCache() / "xfeat.safetensors";
+  if (const auto reason = conversionUnavailable()) GTEST_SKIP() << "cannot convert the XFeat weights: " << *reason;
   std::string why;
-  if (!convert(onnx, weights, why)) GTEST_SKIP() << "cannot convert the XFeat weights: " << why;
+  ASSERT_TRUE(convert(onnx, weights, why)) << "converting " << onnx << " failed: " << why;
   const auto voc = dir / "xfeat_voc.bin";
   const auto train =
       supervins::test::runCommand(supervins::test::supervinsBinary().string() + " vocab train --dataset " +
@@ -111,10 +118,10 @@ TEST(LearnedFeatures, LighterGlueMatchesTwoRealKeyframes) {
   SUPERVINS_REQUIRE_SHARED(glue_onnx, "weights/xfeat_lightglue_onnx/lighterglue_L3.onnx");
   const auto xfeat_weights = weightCache() / "xfeat.safetensors";
   const auto glue_weights = weightCache() / "lighterglue_L3.safetensors";
+  if (const auto reason = conversionUnavailable()) GTEST_SKIP() << "cannot convert the weights: " << *reason;
   std::string why;
-  if (!convert(xfeat_onnx, xfeat_weights, why) || !convert(glue_onnx, glue_weights, why)) {
-    GTEST_SKIP() << "cannot convert the weights: " << why;
-  }
+  ASSERT_TRUE(convert(xfeat_onnx, xfeat_weights, why)) << "converting " << xfeat_onnx << " failed: " << why;
+  ASSERT_TRUE(convert(glue_onnx, glue_weights, why)) << "converting " << glue_onnx << " failed: " << why;
   DescriptorExtractorOptions options;
   options.name = "xfeat";
   options.weights = xfeat_weights;
