@@ -225,22 +225,21 @@ void LoopStage::describe(const PendingKeyframe& pending) {
                options_.duplicate_radius_px * cell_scale);
     spdlog::debug("loop: keyframe t = {} from the front end: {} keypoints, {} landmarks, {} features", keyframe.t,
                   f->size(), keyframe.landmarks.size(), input_.pixels.size());
-    const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
-    frontend_ms_total_ += ms;
-    described_ms_total_ += ms;
-    from_frontend_.fetch_add(1, std::memory_order_relaxed);
   } else {
     image_ = dataset_.loadFrameImage(frameAt(keyframe.t), 0, cam0_calibration_);
     extractor_->extract(image_, features_);
     const bool sampled = extractor_->describeAt(landmark_pixels_, landmark_descriptors_);
     buildInput(pending, Eigen::Vector2i(image_.cols, image_.rows), features_.keypoints, features_.descriptors.data(),
                sampled, options_.duplicate_radius_px);
-    const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  }
+  const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  if (pending.features) {
+    frontend_ms_total_ += ms;
+    from_frontend_.fetch_add(1, std::memory_order_relaxed);
+  } else {
     extraction_ms_total_ += ms;
-    described_ms_total_ += ms;
     extracted_.fetch_add(1, std::memory_order_relaxed);
   }
-  ++described_;
   loop_->addKeyframe(input_);
   keyframe_vio_.push_back(keyframe.T_world_body);
   keyframe_vio_.back().t = keyframe.t;
@@ -357,6 +356,7 @@ double LoopStage::extractionMsPerKeyframe() const {
 std::string LoopStage::summary() const {
   const loop::LoopClosureStats s = loop_->stats();
   const double per_keyframe = s.keyframes > 0 ? s.detection_ms_total / static_cast<double>(s.keyframes) : 0.0;
+  const std::size_t described = from_frontend_.load() + extracted_.load();
   return fmt::format(
       "loop closure: {} keyframes{}{}, {} candidates, {} loops accepted, {} implausible rejected, {} pose-graph "
       "optimisations (last {:.1f} ms), {:.1f} ms extraction + {:.1f} ms detection per keyframe{}{}, {:.1f} MB of "
@@ -364,7 +364,7 @@ std::string LoopStage::summary() const {
       s.keyframes, s.map_keyframes > 0 ? fmt::format(" (+{} from the map)", s.map_keyframes) : "",
       thinned_ > 0 ? fmt::format(" ({} thinned out)", thinned_) : "", s.candidates,
       s.accepted, s.implausible, s.optimisations, s.last_optimisation_ms,
-      described_ > 0 ? described_ms_total_ / static_cast<double>(described_) : 0.0, per_keyframe,
+      described > 0 ? (frontend_ms_total_ + extraction_ms_total_) / static_cast<double>(described) : 0.0, per_keyframe,
       dropped_ > 0 ? fmt::format(", {} keyframes skipped (extraction behind)", dropped_) : "",
       options_.load_map.empty() ? "" : (loop_->relocalised() ? ", relocalised in the map" : ", NOT relocalised"),
       static_cast<double>(s.keyframe_bytes) / 1e6, loop::toString(options_.loop.descriptor_storage),

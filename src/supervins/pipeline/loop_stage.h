@@ -175,8 +175,8 @@ class LoopStage {
   std::vector<float> rows_;   ///< the keyframe's descriptors, row-major
   loop::LoopKeyframeInput input_;
   std::vector<Eigen::Vector2f> network_pixels_;  ///< landmark pixels in the front end's network image
-  double described_ms_total_ = 0.0;  ///< loading + extraction (or sampling) + building the input, all keyframes
-  std::size_t described_ = 0;
+  /// Wall time of describing keyframes from the front end's features / by extraction (loading,
+  /// extraction or sampling, building the input), and how many each way.
   double frontend_ms_total_ = 0.0, extraction_ms_total_ = 0.0;
   std::atomic<std::size_t> from_frontend_{0}, extracted_{0};
   /// VIO body poses of the keyframes handed on, in time order (for correctedTrajectory).
