@@ -265,11 +265,6 @@ void SuperPoint::moreKeypoints(const Features& last, std::size_t max_keypoints, 
   out.descriptors.assign(last.descriptors.begin(), last.descriptors.begin() + static_cast<std::ptrdiff_t>(n * d));
   if (total == n) return;
   const int wp = graph_width_;
-  const int hc = graph_.height(desc_out_), wc = graph_.width(desc_out_);
-  const float* desc_map = graph_.outputData(desc_out_);  // normalised by detectAndDescribe
-  constexpr float kCell = 8.f;
-  const float sx = static_cast<float>(wc) * kCell - kCell / 2 - 0.5f;
-  const float sy = static_cast<float>(hc) * kCell - kCell / 2 - 0.5f;
   out.keypoints.resize(total);
   out.scores.resize(total);
   out.descriptors.resize(total * d);
@@ -277,11 +272,12 @@ void SuperPoint::moreKeypoints(const Features& last, std::size_t max_keypoints, 
     const int y = static_cast<int>(candidates_[i] / wp), x = static_cast<int>(candidates_[i] % wp);
     out.keypoints[i] = Eigen::Vector2f(static_cast<float>(x), static_cast<float>(y));
     out.scores[i] = nms_.data()[candidates_[i]];
-    const float gx = ((static_cast<float>(x) - kCell / 2 + 0.5f) / sx) * 2.f - 1.f;
-    const float gy = ((static_cast<float>(y) - kCell / 2 + 0.5f) / sy) * 2.f - 1.f;
-    gridSampleBilinear(desc_map, hc, wc, dim, gx, gy, true, out.descriptors.data() + i * d);
   }
-  l2NormalizeRows(out.descriptors.data() + n * d, static_cast<std::int64_t>(total - n), dim);
+  // The map is the one detectAndDescribe normalised; the peaks are inside the image, so the
+  // sampler's clamp does nothing.
+  sampleDenseDescriptors(graph_.outputData(desc_out_), graph_.height(desc_out_), graph_.width(desc_out_), dim,
+                         last.image_width, last.image_height, out.keypoints.data() + n, total - n,
+                         out.descriptors.data() + n * d);
 }
 
 void SuperPoint::refineSubpixel(Features& out) {
