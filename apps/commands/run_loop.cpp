@@ -101,6 +101,11 @@ void addLoopOptions(CLI::App& cmd, LoopArguments& args) {
                  "Translation sigma of the pose graph's sequential (VIO) edges [m] (yaw: 10 deg per m of it)")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
+  cmd.add_option("--loop-graph-share", args.graph_core_share,
+                 "CPU budget of the pose-graph optimisations, as a share of one core: after a solve that took d, the "
+                 "next waits d (1 / share - 1) (1: back to back)")
+      ->check(CLI::Range(1e-3, 1.0))
+      ->capture_default_str();
   cmd.add_option("--loop-match", args.match,
                  "Putative matches for verification: points (the candidate's 3D points against all query features), "
                  "direct-index (within vocabulary nodes, DBoW) or all (every pair)")
@@ -156,6 +161,7 @@ std::unique_ptr<LoopStage> makeLoopStage(const DatasetSource& dataset, const Vin
   options.loop.pose_graph.consistency_drift_yaw_deg_per_m = args.loop_drift_fraction * 10.0;
   options.loop.pose_graph.translation_sigma_m = args.sequential_sigma_m;
   options.loop.pose_graph.yaw_sigma_deg = args.sequential_sigma_m * 10.0;
+  options.loop.optimisation_core_share = args.graph_core_share;
   options.loop.verifier.min_pixel_sigma_px = args.loop_pixel_sigma_px;
   options.loop.verifier.point_depth_sigma_fraction = args.loop_point_sigma;
   options.loop.both_directions = args.loop_both_directions;

@@ -38,6 +38,7 @@ struct LoopArguments {
   double loop_chi2 = loop::PoseGraphConfig{}.consistency_chi2;
   double loop_drift_fraction = loop::PoseGraphConfig{}.consistency_drift_fraction;
   double sequential_sigma_m = loop::PoseGraphConfig{}.translation_sigma_m;
+  double graph_core_share = loop::LoopClosureConfig{}.optimisation_core_share;
   double loop_pixel_sigma_px = loop::GeometricVerifierConfig{}.min_pixel_sigma_px;
   bool loop_both_directions = loop::LoopClosureConfig{}.both_directions;
   double loop_max_sigma_m = loop::GeometricVerifierConfig{}.max_translation_sigma_m;

@@ -228,6 +228,8 @@ BENCHMARK(BM_VerifyCandidate)->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond);
 void BM_PoseGraphOptimize(benchmark::State& state) {
   // A drifting circle of n keyframes closed by 5 loop edges at the end.
   const auto n = static_cast<int>(state.range(0));
+  PoseGraphConfig config;
+  config.linear_solver = static_cast<PoseGraphConfig::LinearSolver>(state.range(1));
   std::vector<Eigen::Isometry3d> truth, vio;
   for (int k = 0; k < n; ++k) {
     const double a = 2.0 * std::numbers::pi * k / (n - 5);
@@ -243,7 +245,7 @@ void BM_PoseGraphOptimize(benchmark::State& state) {
   int iterations = 0;
   for (auto _ : state) {
     state.PauseTiming();
-    PoseGraph graph;
+    PoseGraph graph(config);
     for (int k = 0; k < n; ++k) graph.addNode(k, 1, vio[static_cast<std::size_t>(k)]);
     for (int j = 0; j < 5; ++j) {
       graph.addLoopEdge(static_cast<NodeIndex>(j), static_cast<NodeIndex>(n - 5 + j),
@@ -255,7 +257,64 @@ void BM_PoseGraphOptimize(benchmark::State& state) {
   state.counters["nodes"] = n;
   state.counters["iterations"] = iterations;
 }
-BENCHMARK(BM_PoseGraphOptimize)->Arg(100)->Arg(1000)->Arg(3000)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PoseGraphOptimize)
+    ->ArgsProduct({{100, 1000, 3000}, {1, 2}})  // solver: 1 Cholesky, 2 CG (0 auto)
+    ->Unit(benchmark::kMillisecond);
+
+// The long run's case (docs/benchmarks.md, "A 30-minute looping run"): a path that laps the
+// same circle (45 keyframes a lap), a loop edge from a share of the keyframes of every lap after
+// the first (second argument, percent; the long run had 39 %) into an earlier lap, already optimised; then 12 new keyframes and one new loop, and
+// the whole graph re-solved. What the pose-graph thread does after each loop late in the run.
+void BM_PoseGraphReoptimizeLooping(benchmark::State& state) {
+  const auto n = static_cast<int>(state.range(0));
+  const double loop_share = static_cast<double>(state.range(1)) / 100.0;
+  PoseGraphConfig config;
+  config.linear_solver = static_cast<PoseGraphConfig::LinearSolver>(state.range(2));
+  constexpr int kPerLap = 45;
+  std::mt19937_64 rng(7);
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::vector<Eigen::Isometry3d> truth, vio;
+  FourDofTransform drift;
+  for (int k = 0; k < n + 12; ++k) {
+    const double a = 2.0 * std::numbers::pi * k / kPerLap;
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    T.linear() = Eigen::AngleAxisd(a + 0.5 * std::numbers::pi, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    T.translation() = Eigen::Vector3d(1.6 * std::cos(a), 1.6 * std::sin(a), 1.0);
+    drift.yaw += 2e-4 * gauss(rng);
+    drift.translation += Eigen::Vector3d(gauss(rng), gauss(rng), 0.3 * gauss(rng)) * 1e-3;
+    truth.push_back(T);
+    vio.push_back(drift.apply(T));
+  }
+  const auto loop = [&](PoseGraph& graph, int query) {
+    const int laps_back = 1 + static_cast<int>(u(rng) * (query / kPerLap));
+    const int candidate = query - laps_back * kPerLap;
+    graph.addLoopEdge(static_cast<NodeIndex>(candidate), static_cast<NodeIndex>(query),
+                      truth[static_cast<std::size_t>(candidate)].inverse() * truth[static_cast<std::size_t>(query)]);
+  };
+  PoseGraph base(config);
+  for (int k = 0; k < n; ++k) {
+    base.addNode(k, 1, vio[static_cast<std::size_t>(k)]);
+    if (k >= kPerLap && u(rng) < loop_share) loop(base, k);
+  }
+  base.optimize();
+  int iterations = 0, loops = 0;
+  for (auto _ : state) {
+    state.PauseTiming();
+    PoseGraph graph = base;
+    for (int k = n; k < n + 12; ++k) graph.addNode(k, 1, vio[static_cast<std::size_t>(k)]);
+    loop(graph, n + 11);
+    state.ResumeTiming();
+    iterations = graph.optimize().iterations;
+    loops = static_cast<int>(graph.loopEdgeCount());
+  }
+  state.counters["nodes"] = n + 12;
+  state.counters["loops"] = loops;
+  state.counters["iterations"] = iterations;
+}
+BENCHMARK(BM_PoseGraphReoptimizeLooping)
+    ->ArgsProduct({{500, 1000, 2000, 4000}, {5, 10, 40}, {1, 2}})  // solver: 1 Cholesky, 2 CG (0 auto)
+    ->Unit(benchmark::kMillisecond);
 
 void BM_TrainVocabulary(benchmark::State& state) {
   // 100 images x 1000 descriptors (256-d), k = 10, L = 4: 100k descriptors into <= 10^4 words.

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <ctime>
@@ -347,6 +348,42 @@ TEST(LoopClosure, AsynchronousAgreesWithSynchronousAndNeverBlocksTheCaller) {
   ASSERT_EQ(ta.size(), ts.size());
   EXPECT_LT(synthetic::positionRmse(ta, ts), 0.01);
   EXPECT_GE(async.stats().optimisations, 1u);
+}
+
+// The pose-graph thread keeps to its CPU budget (optimisation_core_share): with a share so small
+// that the first solve (a few ms) earns a pause of many seconds, the loops found after it wait,
+// all of them, for one more optimisation; flush() does not wait out the pause, and its result is
+// the synchronous stage's.
+TEST(LoopClosure, ThePoseGraphThreadKeepsToItsCpuBudgetAndFlushDoesNotWait) {
+  const CircleRun run(0.0, 2 * kLapSeconds, 3);
+  LoopClosure sync(world().vocabulary, configFor(false));
+  for (const auto& kf : run.keyframes) sync.addKeyframe(kf);
+
+  LoopClosureConfig config = configFor(true);
+  config.queue_capacity = run.keyframes.size();
+  config.optimisation_core_share = 1e-4;  // 3 ms of solving -> 30 s of pause
+  LoopClosure async(world().vocabulary, config);
+  for (const auto& kf : run.keyframes) async.addKeyframe(kf);
+  // Until the last keyframe's detection is done (it joins the graph before its query).
+  while (async.stats().keyframes < run.keyframes.size()) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  const LoopClosureStats before = async.stats();
+  EXPECT_GT(before.accepted, 10u);
+  EXPECT_LE(before.optimisations, 1u) << "the budget allows one solve and then a long pause";
+  const auto flush_start = std::chrono::steady_clock::now();
+  async.flush();
+  const double flush_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - flush_start).count();
+  EXPECT_LT(flush_s, 5.0) << "flush waited out the budget's pause";
+  const LoopClosureStats after = async.stats();
+  EXPECT_EQ(after.optimisations, before.optimisations + 1) << "every loop since went into one solve";
+  EXPECT_GT(after.optimisation_cpu_ms_total, 0.0);
+  EXPECT_EQ(async.events().size(), sync.events().size());
+  EXPECT_LT(synthetic::positionRmse(async.keyframeTrajectory(), sync.keyframeTrajectory()), 0.01);
+
+  config.optimisation_core_share = 0.0;
+  EXPECT_THROW(LoopClosure(world().vocabulary, config), std::invalid_argument);
+  config.optimisation_core_share = 1.5;
+  EXPECT_THROW(LoopClosure(world().vocabulary, config), std::invalid_argument);
 }
 
 TEST(LoopClosure, ASavedMapRelocalisesALaterRun) {

@@ -3,7 +3,9 @@
 // keyframes added meanwhile.
 
 #include <cmath>
+#include <memory>
 #include <numbers>
+#include <random>
 
 #include <ceres/manifold_test_utils.h>
 #include <gmock/gmock.h>
@@ -247,6 +249,74 @@ TEST(PoseGraph, AdoptMovesKeyframesAddedDuringTheOptimisation) {
     const Eigen::Isometry3d expected = snapshot.drift(1).apply(circle.vio[k].isometry());
     EXPECT_LT((graph.pose(static_cast<NodeIndex>(k)).translation() - expected.translation()).norm(), 1e-9);
   }
+}
+
+// A path that laps a circle (24 keyframes a lap) with a loop edge from ~40 % of the keyframes
+// of every lap after the first into an earlier lap: the long looping run's graph
+// (docs/benchmarks.md, "A 30-minute looping run"), where sparse Cholesky fills in.
+struct LappingGraph {
+  std::vector<Eigen::Isometry3d> truth;
+  PoseGraph graph;
+  explicit LappingGraph(int keyframes, PoseGraphConfig config) : graph(config) {
+    constexpr int kPerLap = 24;
+    std::mt19937_64 rng(3);
+    std::normal_distribution<double> gauss(0.0, 1.0);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    FourDofTransform drift;
+    for (int k = 0; k < keyframes; ++k) {
+      const Eigen::Isometry3d T = synthetic::circlePose(1.6, 2.0 * kPi * k / kPerLap);
+      drift.yaw += 2e-4 * gauss(rng);
+      drift.translation += Eigen::Vector3d(gauss(rng), gauss(rng), 0.3 * gauss(rng)) * 1e-3;
+      truth.push_back(T);
+      graph.addNode(k, 1, drift.apply(T));
+      if (k >= kPerLap && u(rng) < 0.4) {
+        const int candidate = k - kPerLap * (1 + static_cast<int>(u(rng) * (k / kPerLap)));
+        graph.addLoopEdge(static_cast<NodeIndex>(candidate), static_cast<NodeIndex>(k),
+                          truth[static_cast<std::size_t>(candidate)].inverse() * T);
+      }
+    }
+  }
+};
+
+// The solver choice (PoseGraphConfig::linear_solver): conjugate gradients on a big loop-rich
+// graph, Cholesky on a chain with one loop, and the two reach the same solution.
+TEST(PoseGraph, ABigLoopRichGraphIsSolvedIterativelyToTheCholeskySolution) {
+  using LinearSolver = PoseGraphConfig::LinearSolver;
+  const auto solved = [](LinearSolver solver) {
+    PoseGraphConfig config;
+    config.linear_solver = solver;
+    auto run = std::make_unique<LappingGraph>(1200, config);
+    const PoseGraphSummary summary = run->graph.optimize();
+    EXPECT_TRUE(summary.optimised);
+    EXPECT_TRUE(summary.converged);
+    return std::make_pair(std::move(run), summary);
+  };
+  const auto [automatic, auto_summary] = solved(LinearSolver::kAuto);
+  const auto [cholesky, cholesky_summary] = solved(LinearSolver::kSparseCholesky);
+  const auto [cg, cg_summary] = solved(LinearSolver::kConjugateGradients);
+  EXPECT_GT(static_cast<double>(automatic->graph.loopEdgeCount()), 0.3 * 1200);
+  EXPECT_TRUE(auto_summary.iterative) << "1,200 keyframes with a loop per 2.5 of them";
+  EXPECT_FALSE(cholesky_summary.iterative);
+  EXPECT_TRUE(cg_summary.iterative);
+  double worst = 0.0, error = 0.0;
+  for (NodeIndex i = 0; i < 1200; ++i) {
+    worst = std::max({worst, (cg->graph.pose(i).translation() - cholesky->graph.pose(i).translation()).norm(),
+                      (automatic->graph.pose(i).translation() - cholesky->graph.pose(i).translation()).norm()});
+    error = std::max(error, (cholesky->graph.pose(i).translation() - cholesky->truth[i].translation()).norm());
+  }
+  // The solution is good to a few mm (the loops are exact, the VIO drifts ~1 mm per keyframe);
+  // the solvers agree to a small part of that.
+  EXPECT_LT(error, 0.05);
+  EXPECT_LT(worst, 1e-3) << "CG and Cholesky solutions differ by " << worst << " m";
+  EXPECT_NEAR(cg_summary.final_cost, cholesky_summary.final_cost, 1e-4 * cholesky_summary.final_cost);
+
+  // A chain of 1,200 keyframes closed by one loop: Cholesky (conjugate gradients would need
+  // many more steps, bench_loop BM_PoseGraphOptimize).
+  const DriftingCircle circle(1200);
+  PoseGraph chain;
+  for (const StampedPose& p : circle.vio) chain.addNode(p.t, 1, p.isometry());
+  chain.addLoopEdge(0, 1199, truthBetween(circle, 0, 1199));
+  EXPECT_FALSE(chain.optimize().iterative);
 }
 
 TEST(AngleManifold, WrapsAndPassesCeresChecks) {

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
@@ -15,6 +16,12 @@ namespace {
 
 constexpr int kRunSession = 1;
 constexpr int kMapSession = 0;
+
+double threadCpuSeconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
 
 double millisecondsSince(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
@@ -31,6 +38,10 @@ LoopClosure::LoopClosure(std::shared_ptr<const Vocabulary> vocabulary, LoopClosu
       verifier_(config.verifier),
       graph_(config.pose_graph) {
   if (!vocabulary_) throw std::invalid_argument("LoopClosure needs a vocabulary");
+  if (!(config_.optimisation_core_share > 0.0 && config_.optimisation_core_share <= 1.0)) {
+    throw std::invalid_argument(
+        fmt::format("loop closure: optimisation_core_share must be in (0, 1], got {}", config_.optimisation_core_share));
+  }
   if (config_.asynchronous) {
     detection_thread_ = std::thread([this] { detectionLoop(); });
     optimisation_thread_ = std::thread([this] { optimisationLoop(); });
@@ -75,9 +86,12 @@ void LoopClosure::addKeyframe(const LoopKeyframeInput& keyframe) {
 void LoopClosure::flush() {
   if (config_.asynchronous) {
     std::unique_lock lock(state_mutex_);
+    ++flushing_;
+    work_cv_.notify_all();  // an optimisation waiting out its budget pause starts now
     idle_cv_.wait(lock, [&] {
       return (queue_.empty() && !detecting_ && !optimise_requested_ && !optimising_) || worker_error_ != nullptr;
     });
+    --flushing_;
   }
   rethrowWorkerError();
 }
@@ -118,20 +132,30 @@ void LoopClosure::requestOptimisation() {
 }
 
 void LoopClosure::optimisationLoop() {
+  auto not_before = std::chrono::steady_clock::time_point::min();
   for (;;) {
     {
       std::unique_lock lock(state_mutex_);
       work_cv_.wait(lock, [&] { return stop_ || optimise_requested_; });
       if (stop_) return;
+      // The CPU budget (LoopClosureConfig::optimisation_core_share): wait out the pause the last
+      // optimisation earned, unless someone is waiting for the result.
+      work_cv_.wait_until(lock, not_before, [&] { return stop_ || flushing_ > 0; });
+      if (stop_) return;
       optimise_requested_ = false;
       optimising_ = true;
     }
+    const double cpu_start = threadCpuSeconds();
     try {
       optimiseNow();
     } catch (...) {
       std::lock_guard lock(state_mutex_);
       worker_error_ = std::current_exception();
     }
+    const double cpu = threadCpuSeconds() - cpu_start;
+    not_before = std::chrono::steady_clock::now() +
+                 std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                     std::chrono::duration<double>(cpu * (1.0 / config_.optimisation_core_share - 1.0)));
     {
       std::lock_guard lock(state_mutex_);
       optimising_ = false;
@@ -151,8 +175,10 @@ void LoopClosure::optimiseNow() {
     generation = graph_generation_;
   }
   const auto start = std::chrono::steady_clock::now();
+  const double cpu_start = threadCpuSeconds();
   const PoseGraphSummary summary = snapshot.optimize();
   const double ms = millisecondsSince(start);
+  const double cpu_ms = 1e3 * (threadCpuSeconds() - cpu_start);
   bool stale = false;
   {
     std::lock_guard lock(graph_mutex_);
@@ -163,10 +189,12 @@ void LoopClosure::optimiseNow() {
     } else {
       stale = true;
     }
+    stats_.optimisation_cpu_ms_total += cpu_ms;
   }
-  spdlog::debug("loop: pose graph of {} nodes optimised in {:.1f} ms ({} iterations, cost {:.3g} -> {:.3g}){}",
-                snapshot.size(), ms, summary.iterations, summary.initial_cost, summary.final_cost,
-                stale ? ", discarded (relocalised meanwhile)" : "");
+  spdlog::debug("loop: pose graph of {} nodes optimised in {:.1f} ms ({:.1f} ms CPU, {} iterations, {}, cost {:.3g} -> "
+                "{:.3g}){}",
+                snapshot.size(), ms, cpu_ms, summary.iterations, summary.iterative ? "CGNR" : "Cholesky",
+                summary.initial_cost, summary.final_cost, stale ? ", discarded (relocalised meanwhile)" : "");
   if (stale) {
     if (config_.asynchronous) {
       requestOptimisation();

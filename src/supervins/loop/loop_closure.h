@@ -58,6 +58,15 @@ struct LoopClosureConfig {
   /// Keyframes waiting for detection before addKeyframe blocks (it never should: keyframes
   /// come at a few Hz and detection takes milliseconds).
   std::size_t queue_capacity = 64;
+  /// The pose-graph thread's CPU budget, as a share of one core (0, 1]: after an optimisation
+  /// that took d of thread CPU time, the next one starts no earlier than d (1 / share - 1)
+  /// later; the loops found meanwhile all go into it, and flush() does not wait. The whole
+  /// graph is re-solved after loops, so on a path that keeps revisiting, back-to-back
+  /// optimisations grow with the run (2.4 s each at 3,930 keyframes in the 30-minute run,
+  /// docs/benchmarks.md): the budget caps what they add per frame (0.05 x 50 ms = 2.5 ms at
+  /// 20 Hz) whatever the graph's size; a small graph's few-ms solves wait tens of ms. 1: back to
+  /// back. Only with `asynchronous`.
+  double optimisation_core_share = 0.05;
 };
 
 struct LoopEvent {
@@ -107,7 +116,8 @@ struct LoopClosureStats {
   std::size_t accepted = 0;       ///< passed geometric verification and became loop edges
   std::size_t implausible = 0;    ///< verified, but more than drift can explain (pose_graph.h)
   std::size_t optimisations = 0;
-  double last_optimisation_ms = 0.0;
+  double last_optimisation_ms = 0.0;  ///< wall
+  double optimisation_cpu_ms_total = 0.0;  ///< the pose-graph solves' thread CPU time, all of them
   double detection_ms_total = 0.0;  ///< transform + query + verification, all keyframes
   /// Heap held by the keyframes (features, descriptors, 3D points), map keyframes included.
   std::size_t keyframe_bytes = 0;
@@ -190,6 +200,7 @@ class LoopClosure {
   bool detecting_ = false;
   bool optimise_requested_ = false;
   bool optimising_ = false;
+  int flushing_ = 0;  ///< flush() calls waiting: the optimisation thread skips its budget pause
   bool stop_ = false;
   std::exception_ptr worker_error_;
   std::thread detection_thread_;

@@ -350,8 +350,22 @@ bool PoseGraph::solve(PoseGraphSummary& summary) {
   }
   if (summary.variable_nodes == 0) return false;
 
+  std::size_t loop_residuals = 0;
+  for (const PoseGraphEdge& e : edges_) {
+    if (e.loop && !e.rejected && (variable(e.from) || variable(e.to))) ++loop_residuals;
+  }
+  using LinearSolver = PoseGraphConfig::LinearSolver;
+  summary.iterative =
+      config_.linear_solver == LinearSolver::kConjugateGradients ||
+      (config_.linear_solver == LinearSolver::kAuto && summary.variable_nodes >= config_.iterative_min_nodes &&
+       static_cast<double>(loop_residuals) >= config_.iterative_min_loops_per_node * summary.variable_nodes);
   ceres::Solver::Options options;
-  options.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
+  if (summary.iterative) {
+    options.linear_solver_type = ceres::CGNR;
+    options.preconditioner_type = ceres::JACOBI;
+  } else {
+    options.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
+  }
   options.max_num_iterations = config_.max_iterations;
   options.num_threads = 1;  // the other core runs the VIO
   options.logging_type = ceres::SILENT;

@@ -76,6 +76,19 @@ struct PoseGraphConfig {
   double max_drift_fraction = 0.1;
   double max_drift_yaw_deg = 10.0;
   int max_iterations = 50;
+  /// The linear solver of each Gauss-Newton step. Sparse Cholesky is exact and fastest while
+  /// loop edges are few, but loops across many laps of a path fill its factor in: re-solving
+  /// 4,000 keyframes with 1,560 loops took 2.9 s with it against 0.26 s with conjugate
+  /// gradients (CGNR, Jacobi preconditioner), which in turn needs 29 steps and 8.7 s on a
+  /// 3,000-keyframe chain closed by 5 loops where Cholesky needs 0.24 s; at one loop per 10
+  /// keyframes they break even near 2,000 keyframes (bench_loop BM_PoseGraph*, table in
+  /// docs/benchmarks.md, "A 30-minute looping run"). Auto: conjugate gradients from
+  /// `iterative_min_nodes` variable nodes with at least `iterative_min_loops_per_node` loop
+  /// edges per variable node, Cholesky otherwise.
+  enum class LinearSolver { kAuto, kSparseCholesky, kConjugateGradients };
+  LinearSolver linear_solver = LinearSolver::kAuto;
+  int iterative_min_nodes = 1000;
+  double iterative_min_loops_per_node = 0.2;
 };
 
 struct PoseGraphNode {
@@ -118,6 +131,7 @@ struct PoseGraphSummary {
   double initial_cost = 0.0;
   double final_cost = 0.0;
   bool converged = false;
+  bool iterative = false;  ///< solved with conjugate gradients (PoseGraphConfig::linear_solver)
 };
 
 class PoseGraph {

@@ -359,11 +359,11 @@ std::string LoopStage::summary() const {
   const std::size_t described = from_frontend_.load() + extracted_.load();
   return fmt::format(
       "loop closure: {} keyframes{}{}, {} candidates, {} loops accepted, {} implausible rejected, {} pose-graph "
-      "optimisations (last {:.1f} ms), {:.1f} ms extraction + {:.1f} ms detection per keyframe{}{}, {:.1f} MB of "
+      "optimisations (last {:.1f} ms, {:.1f} s CPU in all), {:.1f} ms extraction + {:.1f} ms detection per keyframe{}{}, {:.1f} MB of "
       "keyframes ({} descriptors), {} described from the front end's features, {} extracted",
       s.keyframes, s.map_keyframes > 0 ? fmt::format(" (+{} from the map)", s.map_keyframes) : "",
       thinned_ > 0 ? fmt::format(" ({} thinned out)", thinned_) : "", s.candidates,
-      s.accepted, s.implausible, s.optimisations, s.last_optimisation_ms,
+      s.accepted, s.implausible, s.optimisations, s.last_optimisation_ms, s.optimisation_cpu_ms_total / 1e3,
       described > 0 ? (frontend_ms_total_ + extraction_ms_total_) / static_cast<double>(described) : 0.0, per_keyframe,
       dropped_ > 0 ? fmt::format(", {} keyframes skipped (extraction behind)", dropped_) : "",
       options_.load_map.empty() ? "" : (loop_->relocalised() ? ", relocalised in the map" : ", NOT relocalised"),
