@@ -56,6 +56,10 @@ struct NodeSettings {
   std::string vocabulary;
   std::string loop_extractor = "superpoint";
   std::string loop_weights;
+  std::string loop_describe = "frontend";
+  double loop_min_distance = LiveOdometryOptions{}.loop_min_distance_m;
+  double loop_min_angle = LiveOdometryOptions{}.loop_min_angle_deg;
+  double loop_min_interval = LiveOdometryOptions{}.loop_min_interval_s;
   int frame_queue = 2;
   std::string world_frame = "world";
   std::string body_frame = "body";
@@ -79,6 +83,10 @@ NodeSettings readSettings(const ros::NodeHandle& p) {
   p.param("vocabulary", s.vocabulary, s.vocabulary);
   p.param("loop_extractor", s.loop_extractor, s.loop_extractor);
   p.param("loop_weights", s.loop_weights, s.loop_weights);
+  p.param("loop_describe", s.loop_describe, s.loop_describe);
+  p.param("loop_min_distance", s.loop_min_distance, s.loop_min_distance);
+  p.param("loop_min_angle", s.loop_min_angle, s.loop_min_angle);
+  p.param("loop_min_interval", s.loop_min_interval, s.loop_min_interval);
   p.param("frame_queue", s.frame_queue, s.frame_queue);
   p.param("world_frame", s.world_frame, s.world_frame);
   p.param("body_frame", s.body_frame, s.body_frame);
@@ -91,6 +99,13 @@ NodeSettings readSettings(const ros::NodeHandle& p) {
   p.param("unlimited_solve_time", s.unlimited_solve_time, s.unlimited_solve_time);
   p.param("calibration", s.calibration, s.calibration);
   if (s.frame_queue < 1) throw std::runtime_error("parameter frame_queue must be at least 1");
+  if (s.loop_describe != "frontend" && s.loop_describe != "extractor")
+    throw std::runtime_error(fmt::format("parameter loop_describe must be frontend or extractor, not '{}'", s.loop_describe));
+  for (const auto& [name, value] : {std::pair{"loop_min_distance", s.loop_min_distance},
+                                    std::pair{"loop_min_angle", s.loop_min_angle},
+                                    std::pair{"loop_min_interval", s.loop_min_interval}}) {
+    if (!(value >= 0.0)) throw std::runtime_error(fmt::format("parameter {} must be >= 0, not {}", name, value));
+  }
   return s;
 }
 
@@ -191,6 +206,10 @@ class SupervinsNode {
     options.loop_vocabulary = settings_.vocabulary;
     options.loop_extractor = settings_.loop_extractor;
     options.loop_weights = settings_.loop_weights;
+    options.loop_frontend_features = settings_.loop_describe == "frontend";
+    options.loop_min_distance_m = settings_.loop_min_distance;
+    options.loop_min_angle_deg = settings_.loop_min_angle;
+    options.loop_min_interval_s = settings_.loop_min_interval;
     options.unlimited_solve_time = settings_.unlimited_solve_time;
     odometry_ = std::make_unique<LiveOdometry>(
         config_, options, [this](const LiveEstimate& e) { publishEstimate(e); },

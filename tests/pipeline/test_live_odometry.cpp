@@ -85,6 +85,43 @@ TEST(LiveOdometry, WithoutDropsItGivesTheOfflineRunsTrajectory) {
   EXPECT_EQ(worst, 0.0) << "largest position [m] or quaternion difference " << worst;
 }
 
+// Loop closure in the node describes keyframes from the learned front end's own pass, as `run`
+// does (issue 20: no second network run per keyframe); KLT has no network, so each keyframe is
+// extracted.
+TEST(LiveOdometry, LoopClosureDescribesKeyframesFromTheLearnedFrontEndsPass) {
+  SUPERVINS_REQUIRE_SHARED(clip, kClip);
+  const EurocDataset dataset(clip);
+  for (const std::string frontend : {"superpoint", "klt"}) {
+    SCOPED_TRACE(frontend);
+    const VinsConfig config = readVinsConfig(
+        test::sourceDir() / "config" /
+        (frontend == "klt" ? "euroc_stereo_imu.yaml" : "euroc_stereo_imu_superpoint.yaml"));
+    LiveOdometryOptions options;
+    options.frontend = frontend;
+    options.frame_queue_capacity = dataset.frames().size();
+    options.unlimited_solve_time = true;
+    options.progress_interval_s = 0.0;
+    options.draw_tracks = false;
+    options.loop_closure = true;
+    // Every keyframe: the clip hovers, the default thinning would leave one or two.
+    options.loop_min_distance_m = 0.0;
+    options.loop_min_angle_deg = 0.0;
+    options.loop_min_interval_s = 0.0;
+    LiveOdometry live(config, options, {});
+    feed(dataset, live, true);
+    live.finish();
+    const LiveCounts c = live.counts();
+    const std::size_t described = c.loop_keyframes_from_frontend + c.loop_keyframes_extracted;
+    EXPECT_GT(described, 3u);
+    if (frontend == "klt") {
+      EXPECT_EQ(c.loop_keyframes_from_frontend, 0u);
+    } else {
+      EXPECT_EQ(c.loop_keyframes_extracted, 0u) << c.loop_keyframes_from_frontend << " from the front end";
+    }
+    EXPECT_EQ(live.loopCorrectedTrajectory().size(), live.trajectory().size());
+  }
+}
+
 TEST(LiveOdometry, AShortQueueDropsFramesInsteadOfGrowingAndCountsThem) {
   SUPERVINS_REQUIRE_SHARED(clip, kClip);
   const EurocDataset dataset(clip);

@@ -47,7 +47,9 @@ EstimatorConfig liveEstimatorConfig(const EstimatorConfig& config, bool unlimite
 /// keyframe leaves the window. Holds the frames still in the window (and newer), no more.
 class LiveFrameStore : public DatasetSource {
  public:
-  explicit LiveFrameStore(const VinsConfig& config) : cam0_(config.cameras.at(0)) {}
+  explicit LiveFrameStore(const VinsConfig& config)
+      : cam0_(config.cameras.at(0)),
+        window_frames_(static_cast<std::size_t>(std::max(config.estimator.window_size, 0)) + 1) {}
 
   void add(TimestampNs t, const cv::Mat& left) {
     CameraFrameRef frame;
@@ -57,8 +59,18 @@ class LiveFrameStore : public DatasetSource {
     frames_.push_back(std::move(frame));
     images_[t] = left;
   }
-  /// Forgets the frames older than `newest_estimated` that are not in `window`.
+  /// Forgets the frames older than `newest_estimated` that are not in `window`. An update
+  /// without a window (initialising, or after a failure) does not say which frames the
+  /// estimator holds, and any of them may become a loop keyframe: then the newest frames, as
+  /// many as the window holds, stay (LoopStage keeps the front end's features the same way).
   void keep(const std::vector<WindowKeyframe>& window, TimestampNs newest_estimated) {
+    if (window.empty()) {
+      if (frames_.size() <= window_frames_) return;
+      const auto first_kept = frames_.end() - static_cast<std::ptrdiff_t>(window_frames_);
+      for (auto it = frames_.begin(); it != first_kept; ++it) images_.erase(it->t);
+      frames_.erase(frames_.begin(), first_kept);
+      return;
+    }
     std::set<TimestampNs> in_window;
     for (const WindowKeyframe& k : window) in_window.insert(k.t);
     const auto gone = [&](const CameraFrameRef& f) { return f.t < newest_estimated && in_window.count(f.t) == 0; };
@@ -97,6 +109,7 @@ class LiveFrameStore : public DatasetSource {
   std::vector<ImuSample> no_imu_;
   std::optional<std::vector<GroundTruthState>> no_ground_truth_;
   std::size_t next_index_ = 0;
+  std::size_t window_frames_;  ///< frames the estimator's window holds (window_size + 1)
 };
 
 struct StampedImage {
@@ -146,6 +159,8 @@ struct LiveOdometry::Impl {
   std::unique_ptr<EstimatorStage> estimator;
   std::unique_ptr<LiveFrameStore> store;
   std::unique_ptr<LoopStage> loop;
+  /// The learned front end's per-frame features for the loop stage (null: it extracts).
+  std::shared_ptr<FrameFeatureRing> frame_features;
   TimestampNs min_period_ns = 0;
   std::optional<TimestampNs> last_forwarded;
   std::unordered_map<FeatureId, int> track_lengths;
@@ -268,10 +283,15 @@ void LiveOdometry::Impl::process(LiveFrame& frame, std::vector<ImuSample>&& imu_
   out.stats = tracker->lastStats();
   for (const auto& o : features.observations) out.num_features += o.camera == 0 ? 1 : 0;
   if (on_tracked && options.draw_tracks) on_tracked(frame.t, drawTracks(frame.left, features));
-  if (store) store->add(frame.t, frame.left);
   if (!last_forwarded || frame.t - *last_forwarded >= min_period_ns) {
     last_forwarded = frame.t;
     out.frame = std::move(features);
+    // Only a frame the estimator gets can become a loop keyframe: the store and the ring hold
+    // those (their bounds count the estimator's frames, not the camera's, with `freq`).
+    if (store) store->add(frame.t, frame.left);
+    if (frame_features) {
+      if (const FrameFeatures* kept = tracker->frameFeatures()) frame_features->put(*kept);
+    }
   }
   {
     std::lock_guard lock(mutex);
@@ -347,9 +367,15 @@ LiveOdometry::LiveOdometry(const VinsConfig& config, const LiveOdometryOptions& 
                                  ? loop::shippedSuperPointWeightsPath()
                                  : std::filesystem::path(options.loop_weights);
     loop_options.extractor.max_features = options.loop_features;
+    loop_options.use_frontend_features = options.loop_frontend_features;
+    loop_options.thinning = {options.loop_min_distance_m, options.loop_min_angle_deg, options.loop_min_interval_s};
     // In the worker's thread: the images it reads are the store's, which only this thread touches.
     loop_options.deterministic = true;
     d.loop = std::make_unique<LoopStage>(*d.store, config, loop_options);
+    // As a run does (vio_pipeline.cpp): the tracker keeps each frame's features, the same keypoint
+    // budget as the loop extractor's, when it has a network; KLT has none.
+    if (auto ring = d.loop->frameFeatures(); ring && d.tracker->keepFrameFeatures(options.loop_features))
+      d.frame_features = std::move(ring);
   }
   d.worker = std::thread([&d] { d.run(); });
 }
@@ -417,8 +443,16 @@ void LiveOdometry::finish() {
 }
 
 LiveCounts LiveOdometry::counts() const {
-  std::lock_guard lock(impl_->mutex);
-  return impl_->counts;
+  LiveCounts c;
+  {
+    std::lock_guard lock(impl_->mutex);
+    c = impl_->counts;
+  }
+  if (impl_->loop) {  // atomics of the stage, written by the worker
+    c.loop_keyframes_from_frontend = impl_->loop->describedFromFrontend();
+    c.loop_keyframes_extracted = impl_->loop->extracted();
+  }
+  return c;
 }
 
 bool LiveOdometry::failed() const {

@@ -49,6 +49,14 @@ struct LiveOdometryOptions {
   std::string loop_extractor = "superpoint";
   std::string loop_weights;  ///< empty: the shipped SuperPoint weights
   int loop_features = 600;   ///< keypoints per keyframe, as `run`'s default
+  /// Describe loop keyframes with the learned front end's own keypoints and descriptors (when
+  /// they are in the vocabulary's descriptor space: no second network pass), as `run
+  /// --loop-describe frontend`; off, or with KLT: the loop extractor runs on each keyframe.
+  bool loop_frontend_features = true;
+  /// Loop keyframe thinning (loop/keyframe_thinning.h), as `run --loop-min-*`.
+  double loop_min_distance_m = 0.2;
+  double loop_min_angle_deg = 10.0;
+  double loop_min_interval_s = 0.25;
   /// Draw the tracked features on each left image (on_tracked's image).
   bool draw_tracks = true;
   /// The estimator's wall-clock solve budgets lifted and one solver thread (as
@@ -81,6 +89,9 @@ struct LiveCounts {
   std::size_t frames_processed = 0;     ///< tracked by the front end
   std::size_t frames_estimated = 0;     ///< estimator updates
   std::size_t max_frames_waiting = 0;   ///< the queue's high-water mark
+  /// Loop keyframes described from the front end's features / by running the loop extractor.
+  std::size_t loop_keyframes_from_frontend = 0;
+  std::size_t loop_keyframes_extracted = 0;
 };
 
 class LiveOdometry {
