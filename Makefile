@@ -203,6 +203,17 @@ BENCH_TABLES_ARGS ?=
 bench-tables:
 	/usr/bin/python3 bench/update_benchmarks.py --build $(BUILD) $(BENCH_TABLES_ARGS)
 
+# The whole ctest suite under AddressSanitizer + UndefinedBehaviorSanitizer (issue 17): GCC,
+# RelWithDebInfo, in $(SANITIZE_BUILD)/; any undefined behaviour, memory error or leak stops the
+# program that met it, and its test fails (docs/benchmarks.md, "Fuzzing and sanitizers").
+SANITIZE_BUILD ?= build-sanitize
+.PHONY: test-sanitize
+test-sanitize: deps
+	cmake -S . -B $(SANITIZE_BUILD) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSUPERVINS_SANITIZE=ON $(CMAKE_FLAGS)
+	cmake --build $(SANITIZE_BUILD) -j$(JOBS)
+	ASAN_OPTIONS=detect_leaks=1:halt_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+	    ctest --test-dir $(SANITIZE_BUILD) --output-on-failure -j$(JOBS) --timeout 3600
+
 # Fuzzing (issue 17): libFuzzer targets for every parser, built with clang-14 + ASan + UBSan in
 # build-fuzz/, each run for FUZZ_RUNS executions (or FUZZ_SECONDS); results in
 # build-fuzz/fuzz-results/ (docs/benchmarks.md, "Fuzzing and sanitizers").

@@ -190,6 +190,10 @@ nlohmann::json loopStatsJson(const LoopStage& stage) {
       s.keyframes > 0 ? s.detection_ms_total / static_cast<double>(s.keyframes) : 0.0;
   j["candidates"] = s.candidates;
   j["accepted"] = s.accepted;
+  j["implausible"] = s.implausible;
+  j["optimisations"] = s.optimisations;
+  j["last_optimisation_ms"] = s.last_optimisation_ms;
+  j["optimisation_cpu_s"] = s.optimisation_cpu_ms_total / 1e3;
   j["descriptors"] = stage.kind().describe();
   return j;
 }

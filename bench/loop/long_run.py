@@ -9,8 +9,8 @@ of the sequence, the CPU and wall time per frame, the loops found, and the RSS.
 
 Writes OUT/samples.csv (every sample), OUT/minutes.csv (per sequence minute), OUT/summary.json
 (the targets: RSS <= 1.5 GB at the end, CPU time per frame in the last minute within 10 % of
-the first full minute after initialisation, loops found in the last five minutes) and
-OUT/long_run.png (RSS and CPU ms per frame against the sequence minute). Exit 0 when the run
+the first full minute after initialisation, loops found in the last five minutes), OUT/table.md
+(the per-minute table of docs/benchmarks.md) and OUT/long_run.png (RSS and CPU ms per frame against the sequence minute). Exit 0 when the run
 finished, whatever the targets say (they are measurements), 1 when it failed.
 """
 import argparse
@@ -76,6 +76,34 @@ def plot(path, minutes):
         cv2.putText(img, str(minute), (x - 5, h - m + 15), cv2.FONT_HERSHEY_SIMPLEX, 0.4, (0, 0, 0), 1)
     cv2.putText(img, "minute of the sequence", (w // 2 - 80, h - 25), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (0, 0, 0), 1)
     cv2.imwrite(path, img)
+
+
+def write_table(path, minutes):
+    """The per-minute table of docs/benchmarks.md ("A 30-minute looping run", a generated block):
+    minutes 0, 1, 5, 10, ... and the last, and the means of the first and last five full minutes
+    (minute 0 holds the initialisation)."""
+    if not minutes:
+        return
+    last = minutes[-1]["minute"]
+    wanted = sorted({0, 1, last} | set(range(5, last, 5)))
+    rows = [r for r in minutes if r["minute"] in wanted]
+    full = [r for r in minutes if r["minute"] >= 1]
+    head, tail = full[:5], full[-5:]
+
+    def mean(rs, key):
+        return sum(r[key] for r in rs) / len(rs) if rs else float("nan")
+    cols = [str(r["minute"]) for r in rows] + [f"mean {head[0]['minute']}-{head[-1]['minute']}" if head else "",
+                                                f"mean {tail[0]['minute']}-{tail[-1]['minute']}" if tail else ""]
+    lines = ["| minute of the sequence | " + " | ".join(cols) + " |", "|---" * (len(cols) + 1) + "|"]
+    for name, key, fmt in (("RSS [MiB]", "rss_mib", "{:.0f}"),
+                           ("CPU ms per frame (process, all threads)", "cpu_ms_per_frame", "{:.1f}"),
+                           ("wall ms per frame", "wall_ms_per_frame", "{:.0f}"),
+                           ("loops accepted in the minute", "loops", "{:.0f}"),
+                           ("load average", "load", "{:.1f}")):
+        values = [fmt.format(r[key]) for r in rows] + [fmt.format(mean(head, key)), fmt.format(mean(tail, key))]
+        lines.append(f"| {name} | " + " | ".join(values) + " |")
+    with open(path, "w") as f:
+        f.write("\n".join(lines) + "\n")
 
 
 def main():
@@ -180,8 +208,10 @@ def main():
         summary["processed_hz"] = stats.get("processed_hz")
         summary["skipped"] = stats.get("skipped")
         summary["failures"] = stats.get("failures")
+        summary["loop"] = stats.get("loop")
     with open(out("summary.json"), "w") as f:
         json.dump(summary, f, indent=2)
+    write_table(out("table.md"), minutes)
     plot(out("long_run.png"), minutes)
     print(json.dumps({k: v for k, v in summary.items() if k != "command"}, indent=2))
     return 0 if code == 0 else 1
