@@ -5,7 +5,6 @@
 #include <gtest/gtest.h>
 
 #include <random>
-#include <regex>
 
 #include <opencv2/imgcodecs.hpp>
 
@@ -129,17 +128,24 @@ TEST_F(EurocBadInput, UndecodableAndWrongSizeImages) {
   EXPECT_TRUE(failsMentioning(root_, {"1000100000000.png", "5x5", "16x12"}));
 }
 
+// Every occurrence of `from` in `text` replaced by `to` (plain text, not a pattern).
+std::string replaced(std::string text, const std::string& from, const std::string& to) {
+  for (std::size_t at = text.find(from); at != std::string::npos; at = text.find(from, at + to.size()))
+    text.replace(at, from.size(), to);
+  return text;
+}
+
 TEST_F(EurocBadInput, BadCalibrationNamesTheKey) {
   const fs::path yaml = mav0() / "cam0" / "sensor.yaml";
   std::string text = test::readText(yaml);
-  test::writeText(yaml, std::regex_replace(text, std::regex("camera_model: pinhole"), "camera_model: fisheye9"));
+  test::writeText(yaml, replaced(text, "camera_model: pinhole", "camera_model: fisheye9"));
   EXPECT_TRUE(failsMentioning(root_, {"sensor.yaml", "camera_model", "fisheye9"}));
   test::writeText(yaml,
-                  std::regex_replace(text, std::regex("intrinsics: \\[10.0, 10.0, 8.0, 6.0\\]"), "intrinsics: [1, 2]"));
+                  replaced(text, "intrinsics: [10.0, 10.0, 8.0, 6.0]", "intrinsics: [1, 2]"));
   EXPECT_TRUE(failsMentioning(root_, {"sensor.yaml", "intrinsics", "expected 4"}));
-  test::writeText(yaml, std::regex_replace(text, std::regex("rows: 4"), "rows: 3"));
+  test::writeText(yaml, replaced(text, "rows: 4", "rows: 3"));
   EXPECT_TRUE(failsMentioning(root_, {"sensor.yaml", "T_BS"}));
-  test::writeText(yaml, std::regex_replace(text, std::regex("rate_hz: 20\n"), ""));
+  test::writeText(yaml, replaced(text, "rate_hz: 20\n", ""));
   EXPECT_TRUE(failsMentioning(root_, {"sensor.yaml", "rate_hz", "missing"}));
 }
 
@@ -158,34 +164,34 @@ TEST_F(EurocBadInput, ImplausibleCalibrationNamesTheKeyAndTheBound) {
     std::vector<std::string> needles;
   };
   const std::vector<Case> cases = {
-      {cam, "resolution: \\[16, 12\\]", "resolution: [1e30, 12]", {"'resolution'", "16384", "1e+30"}},
-      {cam, "resolution: \\[16, 12\\]", "resolution: [16, -12]", {"'resolution'", "[1, 16384]"}},
+      {cam, "resolution: [16, 12]", "resolution: [1e30, 12]", {"'resolution'", "16384", "1e+30"}},
+      {cam, "resolution: [16, 12]", "resolution: [16, -12]", {"'resolution'", "[1, 16384]"}},
       {cam, "rate_hz: 20", "rate_hz: 1e9", {"'rate_hz'", "[1, 1000] Hz"}},
       {cam,
-       "intrinsics: \\[10.0, 10.0, 8.0, 6.0\\]",
+       "intrinsics: [10.0, 10.0, 8.0, 6.0]",
        "intrinsics: [1e9, 10.0, 8.0, 6.0]",
        {"'intrinsics'", "fx", "1600"}},
       {cam,
-       "intrinsics: \\[10.0, 10.0, 8.0, 6.0\\]",
+       "intrinsics: [10.0, 10.0, 8.0, 6.0]",
        "intrinsics: [10.0, 0.01, 8.0, 6.0]",
        {"'intrinsics'", "fy", "0.16"}},
       {cam,
-       "intrinsics: \\[10.0, 10.0, 8.0, 6.0\\]",
+       "intrinsics: [10.0, 10.0, 8.0, 6.0]",
        "intrinsics: [10.0, 10.0, 80.0, 6.0]",
        {"'intrinsics'", "cx", "[0, 16]"}},
-      {cam, "intrinsics: \\[10.0, 10.0, 8.0, 6.0\\]", "intrinsics: [10.0, 10.0, 8.0, -6.0]", {"'intrinsics'", "cy"}},
+      {cam, "intrinsics: [10.0, 10.0, 8.0, 6.0]", "intrinsics: [10.0, 10.0, 8.0, -6.0]", {"'intrinsics'", "cy"}},
       {cam,
-       "distortion_coefficients: \\[0.01, -0.01, 0.0, 0.0\\]",
+       "distortion_coefficients: [0.01, -0.01, 0.0, 0.0]",
        "distortion_coefficients: [1e6, -1e6, 0, 0]",
        {"'distortion_coefficients'", "k1", "[-10, 10]"}},
       {cam,
-       "distortion_coefficients: \\[0.01, -0.01, 0.0, 0.0\\]",
+       "distortion_coefficients: [0.01, -0.01, 0.0, 0.0]",
        "distortion_coefficients: [0, 0, 0.5, 0]",
        {"'distortion_coefficients'", "p1", "[-0.1, 0.1]"}},
       // Legal magnitudes, but r (1 - r^2) peaks at r = 0.58 (distorted radius 0.38): the image corner
       // (radius 1 of the focal length) has no ray.
       {cam,
-       "distortion_coefficients: \\[0.01, -0.01, 0.0, 0.0\\]",
+       "distortion_coefficients: [0.01, -0.01, 0.0, 0.0]",
        "distortion_coefficients: [-1, 0, 0, 0]",
        {"'distortion_coefficients'", "cannot be inverted over the image"}},
       {imu, "rate_hz: 200", "rate_hz: 1e6", {"imu0/sensor.yaml", "'rate_hz'", "10000"}},
@@ -199,7 +205,7 @@ TEST_F(EurocBadInput, ImplausibleCalibrationNamesTheKeyAndTheBound) {
   for (const Case& c : cases) {
     SCOPED_TRACE(c.replacement);
     const std::string original = c.file == cam ? cam_text : imu_text;
-    const std::string broken = std::regex_replace(original, std::regex(c.pattern), c.replacement);
+    const std::string broken = replaced(original, c.pattern, c.replacement);
     ASSERT_NE(broken, original) << "pattern not found: " << c.pattern;
     test::writeText(c.file, broken);
     EXPECT_TRUE(failsMentioning(root_, c.needles));
