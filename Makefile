@@ -194,6 +194,14 @@ bench-faults: configure
 	/usr/bin/python3 bench/fault_injection.py --supervins $(BUILD)/bin/supervins --out $(BUILD)/bench-faults \
 	    --json $(BUILD)/bench-faults/results.json --markdown $(BUILD)/bench-faults/table.md $(FAULT_ARGS)
 
+# The same faults with the learned front end (superpoint, the shipped weights), its own table.
+.PHONY: bench-faults-learned
+bench-faults-learned: configure
+	cmake --build $(BUILD) --target supervins -j$(JOBS)
+	/usr/bin/python3 bench/fault_injection.py --supervins $(BUILD)/bin/supervins --out $(BUILD)/bench-faults-learned \
+	    --frontends superpoint --json $(BUILD)/bench-faults-learned/results.json \
+	    --markdown $(BUILD)/bench-faults-learned/table.md $(FAULT_ARGS)
+
 # docs/benchmarks.md's generated tables (the blocks between `<!-- bench-table: SOURCE -->` and
 # `<!-- /bench-table -->`) refreshed from the bench scripts' table.md files under $(BUILD)
 # (bench/update_benchmarks.py); blocks whose results this checkout does not have are kept and
