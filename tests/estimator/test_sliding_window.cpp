@@ -2,6 +2,7 @@
 // initialisation time, trajectory error over 20 s, gravity direction, monocular scale, and the
 // handling of bad input.
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <string>
@@ -163,6 +164,42 @@ TEST(SlidingWindowEstimator, MonoInertialTwentySecondsWithNoise) {
 // `run --deterministic` and the node's unlimited mode: no wall-clock budget may remain, or the
 // iteration count (and the trajectory) depends on the machine's load. The monocular SfM's 0.2 s
 // was missed once: folder and bag runs of one sequence differed under load 6.
+// window_times names every frame the window holds, initialising too (when `window` is empty):
+// loop closure keeps those frames' images and features, since any of them may become a keyframe.
+TEST(SlidingWindowEstimator, WindowTimesNameTheFramesTheWindowHoldsWhileInitialising) {
+  test::SyntheticVioOptions o = noisyOptionsFor(false);
+  o.duration = 8.0;
+  const test::SyntheticVio vio(o);
+  const EstimatorConfig config = configFor(vio, false, ImuNoise{});
+  const RunResult r = run(vio, config);
+  ASSERT_FALSE(r.est.empty()) << "mono initialises within 8 s";
+  int initialising_with_times = 0;
+  std::vector<TimestampNs> last_initialising;
+  bool checked_first_window = false;
+  for (const EstimatorUpdate& u : r.updates) {
+    if (u.window_times.empty()) continue;
+    EXPECT_TRUE(std::is_sorted(u.window_times.begin(), u.window_times.end()));
+    EXPECT_EQ(u.window_times.back(), u.t) << "the newest frame is in the window";
+    EXPECT_LE(u.window_times.size(), static_cast<std::size_t>(config.window_size) + 1);
+    if (u.status != EstimatorStatus::kTracking) {
+      ++initialising_with_times;
+      EXPECT_TRUE(u.window.empty());
+      last_initialising = u.window_times;
+      continue;
+    }
+    for (const WindowKeyframe& kf : u.window) {
+      EXPECT_TRUE(std::binary_search(u.window_times.begin(), u.window_times.end(), kf.t));
+      // The first tracking window's keyframes were all named while initialising (but the newest).
+      if (!checked_first_window && kf.t < u.t) {
+        EXPECT_TRUE(std::binary_search(last_initialising.begin(), last_initialising.end(), kf.t)) << kf.t;
+      }
+    }
+    checked_first_window = true;
+  }
+  EXPECT_GT(initialising_with_times, 5);
+  EXPECT_TRUE(checked_first_window);
+}
+
 TEST(SlidingWindowEstimator, WithoutTimeBudgetsLiftsEveryWallClockBudget) {
   EstimatorConfig c;
   c.solver_threads = 2;

@@ -161,6 +161,10 @@ TEST(LoopFrontendFeatures, TheLearnedFrontEndDescribesEveryKeyframeAndTheTrueLoo
   ASSERT_EQ(third.exit_code, 0) << third.output;
   EXPECT_GT(third.loop.at("keyframes").get<std::size_t>(), 3u) << third.output;
   EXPECT_GT(third.loop.at("described_from_frontend").get<std::size_t>(), 0u) << third.loop.dump();
+  // Mono initialises over a window that spans more camera frames than it holds (keyframes are
+  // rare while the parallax builds up); its frames' features are kept by the window's frame times
+  // (EstimatorUpdate::window_times), so none of its keyframes is extracted either.
+  EXPECT_EQ(third.loop.at("extracted").get<std::size_t>(), 0u) << third.loop.dump();
   EXPECT_NE(third.output.find("NOT relocalised"), std::string::npos) << third.output;
   EXPECT_EQ(third.loop.at("accepted").get<std::size_t>(), 0u) << third.loop.dump();
 }

@@ -95,6 +95,11 @@ struct EstimatorUpdate {
 
   /// The window's keyframes, oldest first (filled when EstimatorConfig::report_window).
   std::vector<WindowKeyframe> window;
+  /// Time of every frame the window holds after this update (up to the newest, which may still
+  /// go), oldest first, in every stage: while initialising `window` is empty, but any of these
+  /// frames may become a keyframe, so a consumer keeping their images or features (loop
+  /// closure) keeps these. Empty after a failure or without report_window.
+  std::vector<TimestampNs> window_times;
 };
 
 }  // namespace supervins

@@ -120,6 +120,7 @@ struct SlidingWindowEstimator::Impl {
     u.solver_iterations = 0;
     u.timings = EstimatorTimings{};
     u.num_features = 0;
+    u.window_times.clear();
     for (std::size_t i = 0; i < frame.observations.size(); ++i) {
       if (frame.observations[i].camera == 0 && (i == 0 || frame.observations[i - 1].id != frame.observations[i].id)) {
         ++u.num_features;
@@ -308,6 +309,7 @@ struct SlidingWindowEstimator::Impl {
   }
 
   void fillWindow(EstimatorUpdate& u, bool newest_minus_one_stays) {
+    for (int k = 0; k < state.count(); ++k) u.window_times.push_back(state.frame(k).t);
     std::size_t n = 0;
     if (stage == Stage::kTracking) {
       const int keyframes = state.count() - 1 - (newest_minus_one_stays ? 0 : 1);

@@ -59,20 +59,21 @@ class LiveFrameStore : public DatasetSource {
     frames_.push_back(std::move(frame));
     images_[t] = left;
   }
-  /// Forgets the frames older than `newest_estimated` that are not in `window`. An update
-  /// without a window (initialising, or after a failure) does not say which frames the
-  /// estimator holds, and any of them may become a loop keyframe: then the newest frames, as
-  /// many as the window holds, stay (LoopStage keeps the front end's features the same way).
-  void keep(const std::vector<WindowKeyframe>& window, TimestampNs newest_estimated) {
-    if (window.empty()) {
+  /// Forgets the frames older than `newest_estimated` that the window does not hold. While
+  /// initialising, `update.window` is empty, but any frame the window holds (window_times) may
+  /// become a loop keyframe, so those stay; an update with neither (a failure) keeps the newest
+  /// frames, as many as the window holds (LoopStage keeps the front end's features the same way).
+  void keep(const EstimatorUpdate& update) {
+    if (update.window.empty() && update.window_times.empty()) {
       if (frames_.size() <= window_frames_) return;
       const auto first_kept = frames_.end() - static_cast<std::ptrdiff_t>(window_frames_);
       for (auto it = frames_.begin(); it != first_kept; ++it) images_.erase(it->t);
       frames_.erase(frames_.begin(), first_kept);
       return;
     }
-    std::set<TimestampNs> in_window;
-    for (const WindowKeyframe& k : window) in_window.insert(k.t);
+    const TimestampNs newest_estimated = update.t;
+    std::set<TimestampNs> in_window(update.window_times.begin(), update.window_times.end());
+    for (const WindowKeyframe& k : update.window) in_window.insert(k.t);
     const auto gone = [&](const CameraFrameRef& f) { return f.t < newest_estimated && in_window.count(f.t) == 0; };
     for (const CameraFrameRef& f : frames_)
       if (gone(f)) images_.erase(f.t);
@@ -253,7 +254,7 @@ void LiveOdometry::Impl::onUpdate(const EstimatorUpdate& update) {
     }
     if (loop) estimate.loop_corrected = loop->correctedTrajectory({pose}).front();
   }
-  if (store) store->keep(update.window, update.t);
+  if (store) store->keep(update);
   {
     std::lock_guard lock(mutex);
     ++counts.frames_estimated;

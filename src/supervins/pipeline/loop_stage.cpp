@@ -70,9 +70,16 @@ void LoopStage::observe(const EstimatorUpdate& update) {
     // No trustworthy window (initialising, or a failure: its poses are dead reckoning). The
     // keyframes of the last good window that were never marginalised are dropped with it.
     previous_window_.clear();
-    // The initialising window is not reported, but its frames may become keyframes: keep
-    // as many of the newest frames as it holds, and the front end's lead.
-    if (frame_features_) frame_features_->retainNewest(window_frames_ + kFrontendLead);
+    // The initialising window's keyframes are not reported, but its frames may become
+    // keyframes: keep those it holds (window_times) and what the front end is ahead with. An
+    // update without them (a failure): as many of the newest frames as the window holds.
+    if (frame_features_) {
+      if (update.window_times.empty()) {
+        frame_features_->retainNewest(window_frames_ + kFrontendLead);
+      } else {
+        frame_features_->retain(update.window_times, update.t - 1);
+      }
+    }
     return;
   }
   T_body_cam_ = update.T_body_cam0;
