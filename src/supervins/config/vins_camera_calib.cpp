@@ -63,7 +63,9 @@ std::string vinsCalibKey(const CalibrationProblem& problem, bool kannala_brandt)
   if (!problem.coefficient) return distortion_group;
   static const char* const kRadtan[] = {"k1", "k2", "p1", "p2"};
   static const char* const kKannalaBrandt[] = {"k2", "k3", "k4", "k5"};
-  return fmt::format("{}.{}", distortion_group, (kannala_brandt ? kKannalaBrandt : kRadtan)[*problem.coefficient % 4]);
+  const char* const* names = kannala_brandt ? kKannalaBrandt : kRadtan;
+  const std::string name = names[static_cast<std::size_t>(problem.coefficient.value_or(0) % 4)];
+  return fmt::format("{}.{}", distortion_group, name);
 }
 
 }  // namespace
