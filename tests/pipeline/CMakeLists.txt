@@ -5,3 +5,8 @@ supervins_test(test_pipeline
   DEPS supervins::pipeline supervins::eval supervins::sim)
 # The command-line tests run the built `supervins`.
 add_dependencies(test_pipeline supervins)
+
+if(SUPERVINS_SANITIZE AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  # As tests/config/CMakeLists.txt: GCC 12's -Wmaybe-uninitialized misfires inside <regex> under ASan.
+  set_source_files_properties(test_run_command.cpp PROPERTIES COMPILE_OPTIONS -Wno-maybe-uninitialized)
+endif()
