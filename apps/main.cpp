@@ -16,7 +16,8 @@
 
 int main(int argc, char** argv) {
   // Per-frame buffers freed by OpenCV and the networks stay mapped for the next frame.
-  if (!supervins::retainFreedMemory())
+  // (An AddressSanitizer build has ASan's allocator, which ignores mallopt: nothing to warn of.)
+  if (!supervins::retainFreedMemory() && supervins::cLibraryAllocator())
     spdlog::warn("mallopt rejected the memory settings; freed memory goes back to the kernel");
   CLI::App app{"SuperVINS in C++: visual-inertial odometry and SLAM for hard imaging conditions"};
   app.name("supervins");

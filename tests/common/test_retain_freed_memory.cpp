@@ -31,22 +31,10 @@ void oneFrameOfTemporaries() {
   for (char* p : blocks) delete[] p;
 }
 
-#if defined(__SANITIZE_ADDRESS__)
-constexpr bool kAddressSanitizer = true;
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer)
-constexpr bool kAddressSanitizer = true;
-#else
-constexpr bool kAddressSanitizer = false;
-#endif
-#else
-constexpr bool kAddressSanitizer = false;
-#endif
-
 TEST(RetainFreedMemory, SteadyStateFramesTouchNoFreshPages) {
   // AddressSanitizer replaces glibc's malloc (mallopt is not its, and freed blocks wait in its
   // quarantine instead of being reused): what this measures does not exist in such a build.
-  if (kAddressSanitizer) GTEST_SKIP() << "built with AddressSanitizer: glibc's malloc tuning does not apply";
+  if (!cLibraryAllocator()) GTEST_SKIP() << "built with AddressSanitizer: glibc's malloc tuning does not apply";
   ASSERT_TRUE(retainFreedMemory());
   oneFrameOfTemporaries();  // the first frame maps its pages
   const long before = minorPageFaults();

@@ -16,4 +16,18 @@ bool retainFreedMemory() {
   return trim_ok && mmap_ok;
 }
 
+bool cLibraryAllocator() {
+#if defined(__SANITIZE_ADDRESS__)
+  return false;
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+  return false;
+#else
+  return true;
+#endif
+#else
+  return true;
+#endif
+}
+
 }  // namespace supervins

@@ -18,4 +18,9 @@ namespace supervins {
 /// library rejected a setting (then the defaults stay; nothing else changes).
 bool retainFreedMemory();
 
+/// Whether malloc is the C library's (false in an AddressSanitizer build: ASan replaces the
+/// allocator, ignores mallopt and keeps freed blocks in its quarantine), i.e. whether
+/// retainFreedMemory() can apply at all.
+bool cLibraryAllocator();
+
 }  // namespace supervins
