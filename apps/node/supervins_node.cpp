@@ -57,9 +57,7 @@ struct NodeSettings {
   std::string loop_extractor = "superpoint";
   std::string loop_weights;
   std::string loop_describe = "frontend";
-  double loop_min_distance = LiveOdometryOptions{}.loop_min_distance_m;
-  double loop_min_angle = LiveOdometryOptions{}.loop_min_angle_deg;
-  double loop_min_interval = LiveOdometryOptions{}.loop_min_interval_s;
+  loop::KeyframeThinningConfig loop_thinning = LiveOdometryOptions{}.loop_thinning;
   int frame_queue = 2;
   std::string world_frame = "world";
   std::string body_frame = "body";
@@ -84,9 +82,9 @@ NodeSettings readSettings(const ros::NodeHandle& p) {
   p.param("loop_extractor", s.loop_extractor, s.loop_extractor);
   p.param("loop_weights", s.loop_weights, s.loop_weights);
   p.param("loop_describe", s.loop_describe, s.loop_describe);
-  p.param("loop_min_distance", s.loop_min_distance, s.loop_min_distance);
-  p.param("loop_min_angle", s.loop_min_angle, s.loop_min_angle);
-  p.param("loop_min_interval", s.loop_min_interval, s.loop_min_interval);
+  p.param("loop_min_distance", s.loop_thinning.min_distance_m, s.loop_thinning.min_distance_m);
+  p.param("loop_min_angle", s.loop_thinning.min_angle_deg, s.loop_thinning.min_angle_deg);
+  p.param("loop_min_interval", s.loop_thinning.min_interval_s, s.loop_thinning.min_interval_s);
   p.param("frame_queue", s.frame_queue, s.frame_queue);
   p.param("world_frame", s.world_frame, s.world_frame);
   p.param("body_frame", s.body_frame, s.body_frame);
@@ -101,10 +99,10 @@ NodeSettings readSettings(const ros::NodeHandle& p) {
   if (s.frame_queue < 1) throw std::runtime_error("parameter frame_queue must be at least 1");
   if (s.loop_describe != "frontend" && s.loop_describe != "extractor")
     throw std::runtime_error(fmt::format("parameter loop_describe must be frontend or extractor, not '{}'", s.loop_describe));
-  for (const auto& [name, value] : {std::pair{"loop_min_distance", s.loop_min_distance},
-                                    std::pair{"loop_min_angle", s.loop_min_angle},
-                                    std::pair{"loop_min_interval", s.loop_min_interval}}) {
-    if (!(value >= 0.0)) throw std::runtime_error(fmt::format("parameter {} must be >= 0, not {}", name, value));
+  try {
+    s.loop_thinning.validate();
+  } catch (const std::exception& e) {
+    throw std::runtime_error(fmt::format("parameters loop_min_distance / loop_min_angle / loop_min_interval: {}", e.what()));
   }
   return s;
 }
@@ -207,9 +205,7 @@ class SupervinsNode {
     options.loop_extractor = settings_.loop_extractor;
     options.loop_weights = settings_.loop_weights;
     options.loop_frontend_features = settings_.loop_describe == "frontend";
-    options.loop_min_distance_m = settings_.loop_min_distance;
-    options.loop_min_angle_deg = settings_.loop_min_angle;
-    options.loop_min_interval_s = settings_.loop_min_interval;
+    options.loop_thinning = settings_.loop_thinning;
     options.unlimited_solve_time = settings_.unlimited_solve_time;
     odometry_ = std::make_unique<LiveOdometry>(
         config_, options, [this](const LiveEstimate& e) { publishEstimate(e); },

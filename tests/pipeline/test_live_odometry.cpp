@@ -104,9 +104,7 @@ TEST(LiveOdometry, LoopClosureDescribesKeyframesFromTheLearnedFrontEndsPass) {
     options.draw_tracks = false;
     options.loop_closure = true;
     // Every keyframe: the clip hovers, the default thinning would leave one or two.
-    options.loop_min_distance_m = 0.0;
-    options.loop_min_angle_deg = 0.0;
-    options.loop_min_interval_s = 0.0;
+    options.loop_thinning = {0.0, 0.0, 0.0};
     LiveOdometry live(config, options, {});
     feed(dataset, live, true);
     live.finish();

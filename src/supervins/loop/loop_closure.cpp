@@ -145,14 +145,13 @@ void LoopClosure::optimisationLoop() {
       optimise_requested_ = false;
       optimising_ = true;
     }
-    const double cpu_start = threadCpuSeconds();
+    double cpu = 0.0;
     try {
-      optimiseNow();
+      cpu = optimiseNow();
     } catch (...) {
       std::lock_guard lock(state_mutex_);
       worker_error_ = std::current_exception();
     }
-    const double cpu = threadCpuSeconds() - cpu_start;
     not_before = std::chrono::steady_clock::now() +
                  std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                      std::chrono::duration<double>(cpu * (1.0 / config_.optimisation_core_share - 1.0)));
@@ -164,7 +163,7 @@ void LoopClosure::optimisationLoop() {
   }
 }
 
-void LoopClosure::optimiseNow() {
+double LoopClosure::optimiseNow() {
   // Optimise a copy so that keyframes keep arriving meanwhile; merge unless a relocalisation
   // moved the session in between (then the copy is stale: optimise again).
   PoseGraph snapshot;
@@ -199,9 +198,10 @@ void LoopClosure::optimiseNow() {
     if (config_.asynchronous) {
       requestOptimisation();
     } else {
-      optimiseNow();
+      return cpu_ms / 1e3 + optimiseNow();
     }
   }
+  return cpu_ms / 1e3;
 }
 
 KeyframeIndex LoopClosure::eligibleBefore(TimestampNs t) const {

@@ -165,7 +165,8 @@ class LoopClosure {
   void detectionLoop();
   void optimisationLoop();
   void requestOptimisation();
-  void optimiseNow();
+  /// Returns the thread CPU time its solves took [s].
+  double optimiseNow();
   void rethrowWorkerError();
   KeyframeIndex eligibleBefore(TimestampNs t) const;
 

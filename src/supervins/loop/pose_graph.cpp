@@ -324,6 +324,7 @@ bool PoseGraph::solve(PoseGraphSummary& summary) {
   AngleManifold angle_manifold;
   ceres::CauchyLoss cauchy(config_.loop_robust_sigmas);
   std::vector<bool> in_problem(n, false);
+  std::size_t loop_residuals = 0;  // for the linear solver's choice
   const auto addBlocks = [&](NodeIndex i) {
     if (in_problem[i]) return;
     in_problem[i] = true;
@@ -347,13 +348,10 @@ bool PoseGraph::solve(PoseGraphSummary& summary) {
     ceres::LossFunction* loss = e.loop && config_.loop_robust_sigmas > 0.0 ? &cauchy : nullptr;
     problem.AddResidualBlock(cost, loss, &yaw[e.from], position[e.from].data(), &yaw[e.to], position[e.to].data());
     ++summary.residuals;
+    if (e.loop) ++loop_residuals;
   }
   if (summary.variable_nodes == 0) return false;
 
-  std::size_t loop_residuals = 0;
-  for (const PoseGraphEdge& e : edges_) {
-    if (e.loop && !e.rejected && (variable(e.from) || variable(e.to))) ++loop_residuals;
-  }
   using LinearSolver = PoseGraphConfig::LinearSolver;
   summary.iterative =
       config_.linear_solver == LinearSolver::kConjugateGradients ||

@@ -59,22 +59,22 @@ class LiveFrameStore : public DatasetSource {
     frames_.push_back(std::move(frame));
     images_[t] = left;
   }
-  /// Forgets the frames older than `newest_estimated` that the window does not hold. While
-  /// initialising, `update.window` is empty, but any frame the window holds (window_times) may
-  /// become a loop keyframe, so those stay; an update with neither (a failure) keeps the newest
-  /// frames, as many as the window holds (LoopStage keeps the front end's features the same way).
+  /// Forgets the frames older than the update's that the window does not hold (window_times:
+  /// while initialising too, when `update.window` is empty, since any of them may become a loop
+  /// keyframe); an update that names none (a failure) keeps the newest frames, as many as the
+  /// window holds (LoopStage keeps the front end's features the same way).
   void keep(const EstimatorUpdate& update) {
-    if (update.window.empty() && update.window_times.empty()) {
+    if (update.window_times.empty()) {
       if (frames_.size() <= window_frames_) return;
       const auto first_kept = frames_.end() - static_cast<std::ptrdiff_t>(window_frames_);
       for (auto it = frames_.begin(); it != first_kept; ++it) images_.erase(it->t);
       frames_.erase(frames_.begin(), first_kept);
       return;
     }
-    const TimestampNs newest_estimated = update.t;
-    std::set<TimestampNs> in_window(update.window_times.begin(), update.window_times.end());
-    for (const WindowKeyframe& k : update.window) in_window.insert(k.t);
-    const auto gone = [&](const CameraFrameRef& f) { return f.t < newest_estimated && in_window.count(f.t) == 0; };
+    const std::vector<TimestampNs>& held = update.window_times;  // sorted, oldest first
+    const auto gone = [&](const CameraFrameRef& f) {
+      return f.t < update.t && !std::binary_search(held.begin(), held.end(), f.t);
+    };
     for (const CameraFrameRef& f : frames_)
       if (gone(f)) images_.erase(f.t);
     frames_.erase(std::remove_if(frames_.begin(), frames_.end(), gone), frames_.end());
@@ -369,7 +369,7 @@ LiveOdometry::LiveOdometry(const VinsConfig& config, const LiveOdometryOptions& 
                                  : std::filesystem::path(options.loop_weights);
     loop_options.extractor.max_features = options.loop_features;
     loop_options.use_frontend_features = options.loop_frontend_features;
-    loop_options.thinning = {options.loop_min_distance_m, options.loop_min_angle_deg, options.loop_min_interval_s};
+    loop_options.thinning = options.loop_thinning;
     // In the worker's thread: the images it reads are the store's, which only this thread touches.
     loop_options.deterministic = true;
     d.loop = std::make_unique<LoopStage>(*d.store, config, loop_options);

@@ -31,6 +31,7 @@
 #include "supervins/config/vins_config.h"
 #include "supervins/estimator/estimator_update.h"
 #include "supervins/io/sensor_data.h"
+#include "supervins/loop/keyframe_thinning.h"
 
 namespace supervins {
 
@@ -53,10 +54,8 @@ struct LiveOdometryOptions {
   /// they are in the vocabulary's descriptor space: no second network pass), as `run
   /// --loop-describe frontend`; off, or with KLT: the loop extractor runs on each keyframe.
   bool loop_frontend_features = true;
-  /// Loop keyframe thinning (loop/keyframe_thinning.h), as `run --loop-min-*`.
-  double loop_min_distance_m = 0.2;
-  double loop_min_angle_deg = 10.0;
-  double loop_min_interval_s = 0.25;
+  /// Loop keyframe thinning, as `run --loop-min-*`.
+  loop::KeyframeThinningConfig loop_thinning;
   /// Draw the tracked features on each left image (on_tracked's image).
   bool draw_tracks = true;
   /// The estimator's wall-clock solve budgets lifted and one solver thread (as

@@ -70,29 +70,25 @@ void LoopStage::observe(const EstimatorUpdate& update) {
     // No trustworthy window (initialising, or a failure: its poses are dead reckoning). The
     // keyframes of the last good window that were never marginalised are dropped with it.
     previous_window_.clear();
-    // The initialising window's keyframes are not reported, but its frames may become
-    // keyframes: keep those it holds (window_times) and what the front end is ahead with. An
-    // update without them (a failure): as many of the newest frames as the window holds.
-    if (frame_features_) {
-      if (update.window_times.empty()) {
-        frame_features_->retainNewest(window_frames_ + kFrontendLead);
-      } else {
-        frame_features_->retain(update.window_times, update.t - 1);
-      }
-    }
+    retainFrontendFeatures(update);
     return;
   }
   T_body_cam_ = update.T_body_cam0;
   emitLeaving(previous_window_, update.window.front().t);
   previous_window_ = update.window;  // copy-assignment reuses the elements' storage
-  if (frame_features_) {
-    // The front end's features are needed for the frames still in the window (one of them may
-    // become a loop keyframe when it leaves) and for those the front end is ahead with.
-    window_times_.clear();
-    for (const WindowKeyframe& k : update.window) window_times_.push_back(k.t);
-    // The window leaves out its newest frame (and the one before when it goes): keep from
-    // this update's frame on.
-    frame_features_->retain(window_times_, update.t - 1);
+  retainFrontendFeatures(update);  // after emitLeaving: the leaving keyframes needed theirs
+}
+
+void LoopStage::retainFrontendFeatures(const EstimatorUpdate& update) {
+  if (!frame_features_) return;
+  // Needed: the features of every frame the window holds (any may become a loop keyframe when it
+  // leaves; while initialising the update names them without a window) and of those the front
+  // end is ahead with. An update that names none (a failure): as many of the newest frames as the
+  // window holds, and the front end's lead.
+  if (update.window_times.empty()) {
+    frame_features_->retainNewest(window_frames_ + kFrontendLead);
+  } else {
+    frame_features_->retain(update.window_times, update.t - 1);
   }
 }
 

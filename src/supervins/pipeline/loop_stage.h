@@ -126,6 +126,8 @@ class LoopStage {
   };
 
   void emitLeaving(const std::vector<WindowKeyframe>& previous, TimestampNs oldest_now);
+  /// Drops the front end's features no keyframe can need any more (EstimatorUpdate::window_times).
+  void retainFrontendFeatures(const EstimatorUpdate& update);
   void submit(const WindowKeyframe& keyframe, bool may_drop);
   void describe(const PendingKeyframe& pending);
   /// Whether `features` are in the vocabulary's descriptor space (checked once per weights file).
@@ -153,7 +155,6 @@ class LoopStage {
 
   // Estimator-thread state.
   std::vector<WindowKeyframe> previous_window_;
-  std::vector<TimestampNs> window_times_;
   std::size_t window_frames_ = 11;  ///< frames the estimator's window holds (window_size + 1)
   /// Frames the front end may be ahead of the estimator (PipelineOptions::queue_capacity and
   /// the frame being tracked), with room to spare.
