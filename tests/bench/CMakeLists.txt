@@ -31,3 +31,10 @@ if(EXISTS /usr/bin/python3)
   add_test(NAME bench_update_benchmarks COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/bench/test_update_benchmarks.py)
   set_tests_properties(bench_update_benchmarks PROPERTIES LABELS "bench;docs" TIMEOUT 60)
 endif()
+# test_track_accuracy.py: bench/track_accuracy.py (KLT tracks against the simulator's depth ground
+# truth, issue 21) on a hand-made plane sliding 2 px per frame: small errors with the true poses,
+# the predicted growth with 20 % wrong ones, and missing depth / an unreadable image named.
+if(EXISTS /usr/bin/python3)
+  add_test(NAME bench_track_accuracy COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/bench/test_track_accuracy.py)
+  set_tests_properties(bench_track_accuracy PROPERTIES LABELS "bench;frontend" TIMEOUT 60)
+endif()
