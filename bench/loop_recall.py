@@ -437,9 +437,11 @@ def markdown(results, command):
              "| sequence | mode | keyframes (thinned) | from front end / extracted | skipped | ms/kf (description + detection) | GT places | recalled | place recall | "
              "accepted | correct | worst loop error | median loop error (PnP sigma) | score recall @ P=1 | ATE VIO [m] | ATE loop [m] | ratio |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    several = len({r["run"] for r in results}) > 1
     for r in results:
+        mode = f"{r['mode']}, run {r['run'] + 1}" if several else r["mode"]
         if r.get("exit_code"):
-            lines.append(f"| {r['name']} | {r['mode']} | run failed (exit {r['exit_code']}) |" + " |" * 14)
+            lines.append(f"| {r['name']} | {mode} | run failed (exit {r['exit_code']}) |" + " |" * 14)
             continue
         worst = max(r["loops"], key=lambda l: l["error_m"]) if r["loops"] else None
         ratio = r["ate_loop"] / r["ate_vio"] if r["ate_vio"] and r["ate_loop"] is not None else None
@@ -448,7 +450,7 @@ def markdown(results, command):
         median = (f"{errors[len(errors) // 2]:.3f} m" + (f" ({sigmas[len(sigmas) // 2]:.3f} m)" if sigmas else "")
                   if errors else "—")
         lines.append(
-            f"| {r['name']} | {r['mode']} | {r['keyframes']} ({r['thinned']}) | "
+            f"| {r['name']} | {mode} | {r['keyframes']} ({r['thinned']}) | "
             f"{fmt(r.get('described_from_frontend'), 'd')} / {fmt(r.get('extracted'), 'd')} | {r['skipped']} | "
             f"{fmt(r['extraction_ms_per_keyframe'], '.0f')} + {fmt(r['ms_per_keyframe'], '.0f')} | {r['places']} | {r['places_recalled']} | "
             f"{fmt(r['place_recall'] and 100 * r['place_recall'], '.0f')} % | {r['accepted']} | {r['correct']} | "
@@ -543,7 +545,8 @@ def main():
         for mode in modes:
             for k in range(args.runs):
                 results.append(one_run(args, name, d, mode, k))
-    command = " ".join(["bench/loop_recall.py"] + sys.argv[1:])
+    # --resume only rescores runs already made: the command that reproduces them leaves it out.
+    command = " ".join(["bench/loop_recall.py"] + [a for a in sys.argv[1:] if a != "--resume"])
     table = markdown(results, command)
     print(table)
     if args.markdown:
