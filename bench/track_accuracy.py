@@ -118,12 +118,21 @@ def bilinear(img, u, v):
             img[y0 + 1, x0] * (1 - ax) * ay + img[y0 + 1, x0 + 1] * ax * ay)
 
 
-def track_sequence(seq, frames=0, max_cnt=150, min_dist=30, anchor=0):
+def track_sequence(seq, frames=0, max_cnt=150, min_dist=30, anchor=0, pairs=None):
     """Returns (tracks, anchor counts): tracks as dicts with the world point, first frame and
-    the observations (frame, observed uv, true uv, visible)."""
+    the observations (frame, observed uv, true uv, visible). With a list `pairs`, every visible
+    observation is also matched into cam1 as the stereo front end does (from the tracked cam0
+    position) and (age, cam0 error u, v, cam1 error u, v) appended to it, both errors against
+    the track's true point: does the cam1 match share the cam0 track's error?"""
     cam_dir = os.path.join(seq, "mav0", "cam0")
     K, D = read_camera(cam_dir)
     rows = read_depth_rows(cam_dir)
+    if pairs is not None:
+        cam1_dir = os.path.join(seq, "mav0", "cam1")
+        K1, D1 = read_camera(cam1_dir)
+        rows1 = read_depth_rows(cam1_dir)
+        if len(rows1) < len(rows) or any(a[0] != b[0] for a, b in zip(rows, rows1)):
+            raise InputError(f"{cam1_dir}/depth/data.csv: its images are not cam0's")
     if frames:
         rows = rows[:frames]
     tracks, active, anchors, images = {}, {}, {}, {}
@@ -181,6 +190,35 @@ def track_sequence(seq, frames=0, max_cnt=150, min_dist=30, anchor=0):
                 visible = (0 <= iu < depth.shape[1] and 0 <= iv < depth.shape[0] and depth[iv, iu] > 0 and
                            abs(depth[iv, iu] - P_c[2]) < VISIBLE_DEPTH * P_c[2])
                 tr["obs"].append((f, u, v, float(pu), float(pv), bool(visible)))
+            if pairs is not None:
+                right = read_image(os.path.join(seq, "mav0", "cam1", "data", name), cv2.IMREAD_GRAYSCALE)
+                _, R1, p1 = rows1[f]
+                ids, left_pts, truth0, truth1 = [], [], [], []
+                for i, (u, v) in active.items():
+                    tr = tracks.get(i)
+                    if tr is None or not tr["obs"] or tr["obs"][-1][0] != f or not tr["obs"][-1][5]:
+                        continue
+                    if any(not o[5] for o in tr["obs"]):
+                        continue
+                    P_c1 = R1.T @ (tr["P_w"] - p1)
+                    if P_c1[2] < 0.1:
+                        continue
+                    ids.append(i)
+                    left_pts.append((u, v))
+                    truth0.append(tr["obs"][-1][3:5])
+                    truth1.append(project(P_c1, K1, D1))
+                if ids:
+                    p_l = np.array(left_pts, np.float32).reshape(-1, 1, 2)
+                    p_r, st, _ = cv2.calcOpticalFlowPyrLK(img, right, p_l, None, winSize=LK_WINDOW, maxLevel=LK_LEVELS,
+                                                          criteria=LK_CRITERIA)
+                    p_b, stb, _ = cv2.calcOpticalFlowPyrLK(right, img, p_r, None, winSize=LK_WINDOW, maxLevel=LK_LEVELS,
+                                                           criteria=LK_CRITERIA)
+                    for k, i in enumerate(ids):
+                        if not st[k, 0] or not stb[k, 0] or np.linalg.norm(p_b[k, 0] - p_l[k, 0]) > MAX_BACKWARD_PX:
+                            continue
+                        e0 = np.array(left_pts[k]) - np.array(truth0[k])
+                        e1 = p_r[k, 0] - np.array(truth1[k])
+                        pairs.append((f - tracks[i]["f0"], e0[0], e0[1], float(e1[0]), float(e1[1])))
         if len(active) < max_cnt:
             mask = np.full(img.shape, 255, np.uint8)
             for (u, v) in active.values():
@@ -207,6 +245,105 @@ def track_sequence(seq, frames=0, max_cnt=150, min_dist=30, anchor=0):
             images = {k: im for k, im in images.items() if k in used or k == f}
         prev = img
     return tracks, anchor_counts, K
+
+
+def stereo_matches(seq, frames=0, max_cnt=150, min_dist=30, every=5):
+    """Left-to-right KLT as the stereo front end matches (no guess, the whole pyramid both ways,
+    0.5 px backward check) on fresh corners of every `every`-th frame, against the true cam1
+    projection of each corner's depth. Returns rows (true disparity [px], error u, error v)."""
+    cams = [os.path.join(seq, "mav0", f"cam{c}") for c in (0, 1)]
+    K0, D0 = read_camera(cams[0])
+    K1, D1 = read_camera(cams[1])
+    rows0, rows1 = read_depth_rows(cams[0]), read_depth_rows(cams[1])
+    if len(rows0) != len(rows1) or any(a[0] != b[0] for a, b in zip(rows0, rows1)):
+        raise InputError(f"{cams[1]}/depth/data.csv: its images are not cam0's")
+    n = min(len(rows0), frames) if frames else len(rows0)
+    out = []
+    for f in range(0, n, every):
+        (name, R0, p0), (_, R1, p1) = rows0[f], rows1[f]
+        left = read_image(os.path.join(cams[0], "data", name), cv2.IMREAD_GRAYSCALE)
+        right = read_image(os.path.join(cams[1], "data", name), cv2.IMREAD_GRAYSCALE)
+        depth = read_image(os.path.join(cams[0], "depth", "data", name), cv2.IMREAD_UNCHANGED).astype(np.float64) * 1e-3
+        corners = cv2.goodFeaturesToTrack(left, max_cnt, 0.01, min_dist)
+        if corners is None:
+            continue
+        pts, truth, disparity = [], [], []
+        for q in corners.reshape(-1, 2):
+            u, v = float(q[0]), float(q[1])
+            iu, iv = int(round(u)), int(round(v))
+            if not (1 <= iu < depth.shape[1] - 2 and 1 <= iv < depth.shape[0] - 2):
+                continue
+            patch = depth[iv - 1:iv + 2, iu - 1:iu + 2]
+            z = depth[iv, iu]
+            if z <= 0 or patch.min() <= 0 or patch.max() - patch.min() > SMOOTH_DEPTH * z:
+                continue
+            P_w = R0 @ (bilinear(depth, u, v) * unproject(u, v, K0, D0)) + p0
+            P_c1 = R1.T @ (P_w - p1)
+            if P_c1[2] < 0.1:
+                continue
+            pu, pv = project(P_c1, K1, D1)
+            if not (0 <= pu < right.shape[1] and 0 <= pv < right.shape[0]):
+                continue
+            pts.append((u, v))
+            truth.append((pu, pv))
+            disparity.append(u - pu)
+        if not pts:
+            continue
+        p_l = np.array(pts, np.float32).reshape(-1, 1, 2)
+        p_r, st, _ = cv2.calcOpticalFlowPyrLK(left, right, p_l, None, winSize=LK_WINDOW, maxLevel=LK_LEVELS,
+                                              criteria=LK_CRITERIA)
+        p_b, stb, _ = cv2.calcOpticalFlowPyrLK(right, left, p_r, None, winSize=LK_WINDOW, maxLevel=LK_LEVELS,
+                                               criteria=LK_CRITERIA)
+        for k in range(len(pts)):
+            if not st[k, 0] or not stb[k, 0] or np.linalg.norm(p_b[k, 0] - p_l[k, 0]) > MAX_BACKWARD_PX:
+                continue
+            e = p_r[k, 0] - np.array(truth[k])
+            out.append((disparity[k], float(e[0]), float(e[1])))
+    return out
+
+
+def stereo_statistics(rows):
+    if not rows:
+        return None
+    A = np.array(rows)
+    n = np.linalg.norm(A[:, 1:], axis=1)
+    result = {"n": len(A), "median_px": float(np.median(n)), "p90_px": float(np.percentile(n, 90)),
+              "rms_px": float(np.sqrt(np.mean(n * n))), "mean_px": [float(A[:, 1].mean()), float(A[:, 2].mean())],
+              "median_u_px": float(np.median(A[:, 1])),
+              "share_over_1px": float(np.mean(n > 1.0)), "share_over_3px": float(np.mean(n > 3.0)),
+              "by_disparity": []}
+    for lo, hi in ((0, 5), (5, 10), (10, 20), (20, 40), (40, 1e9)):
+        m = (A[:, 0] >= lo) & (A[:, 0] < hi)
+        if m.sum() >= 20:
+            result["by_disparity"].append({"disparity_px": [lo, hi if hi < 1e9 else None], "n": int(m.sum()),
+                                           "median_abs_u_px": float(np.median(np.abs(A[m, 1]))),
+                                           "share_over_1px": float(np.mean(n[m] > 1.0)),
+                                           "mean_u_px": float(A[m, 1].mean()), "median_u_px": float(np.median(A[m, 1]))})
+    return result
+
+
+def pair_statistics(pairs):
+    """Per age band: the correlation of the cam1 match's error with the cam0 track's (per axis)
+    and the slope of cam1's on cam0's (1: the cam1 match carries the cam0 error whole)."""
+    if not pairs:
+        return None
+    A = np.array(pairs)
+    out = []
+    for lo, hi in ((1, 3), (3, 8), (8, 20), (20, 1000)):
+        m = (A[:, 0] >= lo) & (A[:, 0] < hi)
+        # the bulk: both errors below 3 px, so a few wrong matches do not decide the figure
+        m &= (np.abs(A[:, 1:]) < 3).all(1)
+        if m.sum() < 50:
+            continue
+        row = {"age": [lo, hi if hi < 1000 else None], "n": int(m.sum())}
+        for axis, (c0, c1) in (("u", (1, 3)), ("v", (2, 4))):
+            x, y = A[m, c0], A[m, c1]
+            row[f"corr_{axis}"] = float(np.corrcoef(x, y)[0, 1])
+            row[f"slope_{axis}"] = float(np.dot(x - x.mean(), y - y.mean()) / np.dot(x - x.mean(), x - x.mean()))
+            row[f"rms0_{axis}_px"] = float(np.sqrt(np.mean(x * x)))
+            row[f"rms1_{axis}_px"] = float(np.sqrt(np.mean(y * y)))
+        out.append(row)
+    return out
 
 
 def statistics(tracks, K):
@@ -254,16 +391,27 @@ def main(argv=None):
     ap.add_argument("--max-cnt", type=int, default=150)
     ap.add_argument("--min-dist", type=int, default=30)
     ap.add_argument("--anchor", type=int, default=0, help="refine against the anchor image, re-anchoring every N frames")
+    ap.add_argument("--stereo", action="store_true",
+                    help="also score left-to-right matches (cam1 and its depth/data.csv needed), every 5th frame")
     ap.add_argument("--json", help="also write the result here")
     args = ap.parse_args(argv)
     if args.frames < 0 or args.max_cnt < 1 or args.min_dist < 1 or args.anchor < 0:
         ap.error("--frames and --anchor must be >= 0, --max-cnt and --min-dist >= 1")
     try:
-        tracks, anchor_counts, K = track_sequence(args.sequence, args.frames, args.max_cnt, args.min_dist, args.anchor)
+        pairs = [] if args.stereo else None
+        tracks, anchor_counts, K = track_sequence(args.sequence, args.frames, args.max_cnt, args.min_dist, args.anchor,
+                                                  pairs)
     except InputError as e:
         print(f"track_accuracy: error: {e}", file=sys.stderr)
         return 1
     out = statistics(tracks, K)
+    if args.stereo:
+        try:
+            out["stereo"] = stereo_statistics(stereo_matches(args.sequence, args.frames, args.max_cnt, args.min_dist))
+            out["stereo_of_tracks"] = pair_statistics(pairs)
+        except InputError as e:
+            print(f"track_accuracy: error: {e}", file=sys.stderr)
+            return 1
     if args.anchor:
         out["anchor"] = dict(anchor_counts, frames=args.anchor)
     text = json.dumps(out, indent=1)

@@ -4,6 +4,7 @@
 // scored against the truth, and the 4-dimensional nullspace (yaw + position) of the
 // marginalisation prior of a real window.
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <functional>
@@ -285,6 +286,30 @@ TEST(EstimatorOptions, StereoInitialisationWaitsForExcitationWhenAsked) {
       EXPECT_TRUE(said_why) << "no event says why the initialisation waits";
     }
   }
+}
+
+// estimator.stereo_beyond_anchor: 0 keeps a track's cam1 match only in its anchor frame (issue 21:
+// later matches repeat the cam0 track's drift). The option must change the problem (the
+// trajectories differ), and stereo must still track: the depth comes from the anchor's match.
+TEST(EstimatorOptions, StereoBeyondAnchorOffUsesCam1OnlyAtTheAnchorAndStillTracks) {
+  const test::SyntheticVio vio(noisyOptions(true, 20.0));
+  std::vector<RunRecord> runs;
+  for (const bool beyond : {true, false}) {
+    EstimatorConfig c = configFor(vio, true);
+    c.stereo_beyond_anchor = beyond;
+    runs.push_back(runSequence(vio, c));
+    const RunRecord& r = runs.back();
+    ASSERT_GT(r.est.size(), vio.frames.size() * 9 / 10) << "stereo_beyond_anchor " << beyond;
+    const test::Alignment a = test::alignYawTranslation(r.est, r.truth);
+    std::printf("stereo_beyond_anchor %d: ATE(4-DoF) %.4f m, %d failures\n", beyond ? 1 : 0, a.rmse, r.failures);
+    EXPECT_EQ(r.failures, 0) << "stereo_beyond_anchor " << beyond;
+    // The stereo target of the 20 s sequence (test_sliding_window: ATE <= 0.06 m), either way.
+    EXPECT_LT(a.rmse, 0.06) << "stereo_beyond_anchor " << beyond;
+  }
+  double largest = 0.0;
+  const std::size_t n = std::min(runs[0].est.size(), runs[1].est.size());
+  for (std::size_t i = 0; i < n; ++i) largest = std::max(largest, (runs[0].est[i] - runs[1].est[i]).norm());
+  EXPECT_GT(largest, 1e-3) << "the option changed nothing: cam1 residuals after the anchor are still added";
 }
 
 // ---- the marginalisation prior's nullspace ------------------------------------------------

@@ -165,6 +165,11 @@ struct EstimatorConfig {
   double focal_length = 460.0;
   /// Standard deviation of a feature measurement in pixels at `focal_length` (VINS: 1.5).
   double feature_sigma_px = 1.5;
+  /// Whether a track's cam1 matches in frames after its anchor each add a residual (VINS-Fusion:
+  /// yes). The front end matches cam1 from the tracked cam0 position, so such a match carries
+  /// the cam0 track's own error (issue 21 measured a slope of 0.94-1.0): false keeps cam1 only
+  /// at the anchor, where it fixes the depth.
+  bool stereo_beyond_anchor = true;
   /// Huber loss scale on the whitened reprojection residual (VINS: HuberLoss(1.0)).
   double huber_scale = 1.0;
   /// Features triangulated closer than this [m] in their first frame are put at `init_depth`

@@ -21,10 +21,10 @@ enum class VisualKind { kTwoFrameOneCam, kTwoFrameTwoCam, kOneFrameTwoCam };
 
 /// Calls visit(kind, anchor measurement, other measurement, anchor slot, other slot, lambda)
 /// for every reprojection factor of the packed tracks (only those anchored in slot 0 when
-/// `only_anchor_zero`).
+/// `only_anchor_zero`; cam1 observations after the anchor frame only with `cam1_beyond_anchor`).
 template <typename Visit>
 void forEachVisualFactor(WindowParameters& para, const FeatureManager& features, int num_cameras,
-                         bool only_anchor_zero, Visit&& visit) {
+                         bool cam1_beyond_anchor, bool only_anchor_zero, Visit&& visit) {
   const auto& tracks = features.tracks();
   for (std::size_t f = 0; f < para.lambda_track.size(); ++f) {
     const FeatureTrack& tr = tracks[para.lambda_track[f]];
@@ -35,7 +35,7 @@ void forEachVisualFactor(WindowParameters& para, const FeatureManager& features,
     for (const TrackObservation& o : tr.observations) {
       const int j = o.frame;
       if (j != i) visit(VisualKind::kTwoFrameOneCam, a.left, o.left, i, j, lambda);
-      if (num_cameras == 2 && o.has_right) {
+      if (num_cameras == 2 && o.has_right && (j == i || cam1_beyond_anchor)) {
         visit(j != i ? VisualKind::kTwoFrameTwoCam : VisualKind::kOneFrameTwoCam, a.left, o.right, i, j, lambda);
       }
     }
@@ -169,7 +169,7 @@ void WindowProblem::addVisualFactors(ceres::Problem& problem, const FeatureManag
   WindowParameters& para = parameters_;
   for (double& lambda : para.lambda) problem.AddParameterBlock(&lambda, 1);
   auto* loss = huber_.get();
-  forEachVisualFactor(para, features, config_->num_cameras, false,
+  forEachVisualFactor(para, features, config_->num_cameras, config_->stereo_beyond_anchor, false,
                       [&](VisualKind kind, const FeatureMeasurement& a, const FeatureMeasurement& b, int i, int j,
                           double* lambda) {
                         switch (kind) {
@@ -260,7 +260,7 @@ void WindowProblem::marginaliseOldest(WindowState& state, FeatureManager& featur
   }
   // Every factor of a track anchored in the leaving frame goes, with its inverse depth.
   const ceres::LossFunction* loss = huber_.get();
-  forEachVisualFactor(para, features, config.num_cameras, true,
+  forEachVisualFactor(para, features, config.num_cameras, config.stereo_beyond_anchor, true,
                       [&](VisualKind kind, const FeatureMeasurement& a, const FeatureMeasurement& b, int i, int j,
                           double* lambda) {
                         switch (kind) {
