@@ -288,28 +288,34 @@ TEST(EstimatorOptions, StereoInitialisationWaitsForExcitationWhenAsked) {
   }
 }
 
-// estimator.stereo_beyond_anchor: 0 keeps a track's cam1 match only in its anchor frame (issue 21:
-// later matches repeat the cam0 track's drift). The option must change the problem (the
-// trajectories differ), and stereo must still track: the depth comes from the anchor's match.
-TEST(EstimatorOptions, StereoBeyondAnchorOffUsesCam1OnlyAtTheAnchorAndStillTracks) {
+// estimator.stereo_beyond_anchor (issue 21: later cam1 matches repeat the cam0 track's drift):
+// `none` keeps cam1 only at the anchor, `disparity` measures it against the same frame's cam0.
+// Each must change the problem (the trajectory differs from VINS-Fusion's `reprojection`), and
+// stereo must still track the 20 s sequence to its target.
+TEST(EstimatorOptions, StereoBeyondAnchorModesChangeTheProblemAndStillTrack) {
   const test::SyntheticVio vio(noisyOptions(true, 20.0));
   std::vector<RunRecord> runs;
-  for (const bool beyond : {true, false}) {
+  const std::pair<StereoResiduals, const char*> modes[] = {{StereoResiduals::kReprojection, "reprojection"},
+                                                           {StereoResiduals::kNone, "none"},
+                                                           {StereoResiduals::kDisparity, "disparity"}};
+  for (const auto& [mode, name] : modes) {
     EstimatorConfig c = configFor(vio, true);
-    c.stereo_beyond_anchor = beyond;
+    c.stereo_beyond_anchor = mode;
     runs.push_back(runSequence(vio, c));
     const RunRecord& r = runs.back();
-    ASSERT_GT(r.est.size(), vio.frames.size() * 9 / 10) << "stereo_beyond_anchor " << beyond;
+    ASSERT_GT(r.est.size(), vio.frames.size() * 9 / 10) << name;
     const test::Alignment a = test::alignYawTranslation(r.est, r.truth);
-    std::printf("stereo_beyond_anchor %d: ATE(4-DoF) %.4f m, %d failures\n", beyond ? 1 : 0, a.rmse, r.failures);
-    EXPECT_EQ(r.failures, 0) << "stereo_beyond_anchor " << beyond;
-    // The stereo target of the 20 s sequence (test_sliding_window: ATE <= 0.06 m), either way.
-    EXPECT_LT(a.rmse, 0.06) << "stereo_beyond_anchor " << beyond;
+    std::printf("stereo_beyond_anchor %s: ATE(4-DoF) %.4f m, %d failures\n", name, a.rmse, r.failures);
+    EXPECT_EQ(r.failures, 0) << name;
+    // The stereo target of the 20 s sequence (test_sliding_window: ATE <= 0.06 m), every way.
+    EXPECT_LT(a.rmse, 0.06) << name;
   }
-  double largest = 0.0;
-  const std::size_t n = std::min(runs[0].est.size(), runs[1].est.size());
-  for (std::size_t i = 0; i < n; ++i) largest = std::max(largest, (runs[0].est[i] - runs[1].est[i]).norm());
-  EXPECT_GT(largest, 1e-3) << "the option changed nothing: cam1 residuals after the anchor are still added";
+  for (std::size_t m = 1; m < runs.size(); ++m) {
+    double largest = 0.0;
+    const std::size_t n = std::min(runs[0].est.size(), runs[m].est.size());
+    for (std::size_t i = 0; i < n; ++i) largest = std::max(largest, (runs[0].est[i] - runs[m].est[i]).norm());
+    EXPECT_GT(largest, 1e-3) << modes[m].second << " changed nothing: the cam1 residuals are still VINS-Fusion's";
+  }
 }
 
 // ---- the marginalisation prior's nullspace ------------------------------------------------

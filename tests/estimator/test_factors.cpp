@@ -244,6 +244,56 @@ TEST(ReprojectionFactors, OneFrameTwoCamJacobians) {
   }
 }
 
+TEST(ReprojectionFactors, StereoDisparityJacobians) {
+  std::mt19937 rng(15);
+  for (int trial = 0; trial < 20; ++trial) {
+    const ReprojectionCase c1 = makeReprojectionCase(rng, true, false);
+    const ReprojectionCase c0 = completeReprojectionCase(rng, false, c1);  // the same frames, a cam0 measurement
+    const StereoDisparityFactor f(c1.anchor, c0.observed, c1.observed, 460.0 / 1.5);
+    const std::vector<Block> x = {c1.pose_i, c1.pose_j, c1.cam0, c1.cam1, c1.lambda, c1.td};
+    double extra = 0.0;
+    const auto analytic = test::analyticJacobians(f, x, &extra);
+    EXPECT_LT(test::relativeJacobianError(analytic, test::numericJacobians(f, x)), kJacobianTolerance);
+    EXPECT_EQ(extra, 0.0);
+  }
+}
+
+// The disparity residual measures what cam1 adds to cam0 in the same frame: zero at the truth,
+// unchanged when both measurements move by the same offset (a drifted track that the stereo
+// match followed), and 1 px of cam1 alone reads as 1 px.
+TEST(ReprojectionFactors, StereoDisparityIgnoresAnErrorBothCamerasShare) {
+  std::mt19937 rng(16);
+  ReprojectionCase c = makeReprojectionCase(rng, true, false);
+  const Quaterniond Qi = poseRotation(c.pose_i.data()), Qj = poseRotation(c.pose_j.data());
+  const Vector3d Pi = posePosition(c.pose_i.data()), Pj = posePosition(c.pose_j.data());
+  const Quaterniond R0 = poseRotation(c.cam0.data()), R1 = poseRotation(c.cam1.data());
+  const Vector3d t0 = posePosition(c.cam0.data()), t1 = posePosition(c.cam1.data());
+  const double d = 4.0;
+  const Vector3d p_w = Qi * (R0 * (Vector3d(c.anchor.xy.x(), c.anchor.xy.y(), 1.0) * d) + t0) + Pi;
+  const Vector3d p_c0 = R0.conjugate() * (Qj.conjugate() * (p_w - Pj) - t0);
+  const Vector3d p_c1 = R1.conjugate() * (Qj.conjugate() * (p_w - Pj) - t1);
+  FeatureMeasurement z0, z1;
+  z0.xy = p_c0.head<2>() / p_c0.z();
+  z1.xy = p_c1.head<2>() / p_c1.z();
+  c.lambda = {1.0 / d};
+  c.td = {0.0};
+  c.anchor.td = 0.0;
+  const std::vector<Block> x = {c.pose_i, c.pose_j, c.cam0, c.cam1, c.lambda, c.td};
+  EXPECT_LT(test::evaluateResidual(StereoDisparityFactor(c.anchor, z0, z1, 460.0 / 1.5), x).norm(), 1e-9);
+  const Vector2d shared(0.8 / 460.0, -1.3 / 460.0);
+  FeatureMeasurement s0 = z0, s1 = z1;
+  s0.xy += shared;
+  s1.xy += shared;
+  EXPECT_LT(test::evaluateResidual(StereoDisparityFactor(c.anchor, s0, s1, 460.0 / 1.5), x).norm(), 1e-9);
+  // ... which the plain cam1 reprojection residual counts in full.
+  EXPECT_NEAR(test::evaluateResidual(ReprojectionFactorTwoFrameTwoCam(c.anchor, s1, 460.0 / 1.5), x).norm(),
+              shared.norm() * 460.0 / 1.5, 1e-6);
+  FeatureMeasurement only1 = z1;
+  only1.xy.x() += 1.0 / 460.0;
+  EXPECT_NEAR(test::evaluateResidual(StereoDisparityFactor(c.anchor, z0, only1, 460.0 / 1.5), x).norm(), 1.0 / 1.5,
+              1e-9);
+}
+
 TEST(ReprojectionFactors, ZeroResidualAtTheTruth) {
   // Independent check of the residual itself: a noise-free measurement at the true depth and
   // equal td gives zero, and a 1 px shift gives sqrt_info / focal * 1 px = 1 / 1.5.

@@ -17,6 +17,13 @@
 
 namespace supervins {
 
+/// cam1 observations after a track's anchor frame (`estimator.stereo_beyond_anchor`):
+/// kReprojection: each is a reprojection residual of its own (VINS-Fusion); kNone: cam1 only at
+/// the anchor, where it fixes the depth; kDisparity: each is the difference of its cam1 and cam0
+/// reprojection residuals in that frame, so that an error the two share (a drifted track that the
+/// stereo match followed) cancels and only the stereo geometry is measured.
+enum class StereoResiduals { kReprojection, kNone, kDisparity };
+
 /// VINS-Fusion's `estimate_extrinsic`.
 enum class ExtrinsicMode {
   kFixed = 0,     ///< 0: body_T_cam is exact; never estimated.
@@ -165,11 +172,10 @@ struct EstimatorConfig {
   double focal_length = 460.0;
   /// Standard deviation of a feature measurement in pixels at `focal_length` (VINS: 1.5).
   double feature_sigma_px = 1.5;
-  /// Whether a track's cam1 matches in frames after its anchor each add a residual (VINS-Fusion:
-  /// yes). The front end matches cam1 from the tracked cam0 position, so such a match carries
-  /// the cam0 track's own error (issue 21 measured a slope of 0.94-1.0): false keeps cam1 only
-  /// at the anchor, where it fixes the depth.
-  bool stereo_beyond_anchor = true;
+  /// How a track's cam1 matches in frames after its anchor enter the problem. The front end
+  /// matches cam1 from the tracked cam0 position, so such a match carries the cam0 track's own
+  /// error (issue 21 measured a slope of 0.94-1.0 on it).
+  StereoResiduals stereo_beyond_anchor = StereoResiduals::kReprojection;
   /// Huber loss scale on the whitened reprojection residual (VINS: HuberLoss(1.0)).
   double huber_scale = 1.0;
   /// Features triangulated closer than this [m] in their first frame are put at `init_depth`

@@ -117,8 +117,12 @@ OptionTable<EstimatorConfig> makeTable() {
            "virtual focal length of the pixel thresholds (VINS: FOCAL_LENGTH 460)");
   t.number(p + "feature_sigma_px", SV_FIELD(feature_sigma_px), Bounds::positive(), "px",
            "feature measurement standard deviation at focal_length (VINS: 1.5)");
-  t.flag(p + "stereo_beyond_anchor", SV_FIELD(stereo_beyond_anchor),
-         "cam1 matches after a track's anchor frame add residuals too (VINS-Fusion: 1; issue 21)");
+  t.choice(p + "stereo_beyond_anchor", SV_FIELD(stereo_beyond_anchor),
+           std::vector<std::pair<std::string, StereoResiduals>>{{"reprojection", StereoResiduals::kReprojection},
+                                                                 {"none", StereoResiduals::kNone},
+                                                                 {"disparity", StereoResiduals::kDisparity}},
+           "cam1 matches after a track's anchor frame: reprojection residuals (VINS-Fusion), none, or disparity "
+           "residuals against the same frame's cam0 (issue 21)");
   t.number(p + "huber_scale", SV_FIELD(huber_scale), Bounds::positive(), "",
            "Huber loss scale on the whitened reprojection residual (VINS: 1)");
   t.number(p + "min_depth", SV_FIELD(min_depth), Bounds::positive(), "m",

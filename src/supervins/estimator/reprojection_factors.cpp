@@ -1,5 +1,7 @@
 #include "supervins/estimator/reprojection_factors.h"
 
+#include <array>
+
 #include <Eigen/Geometry>
 
 #include "supervins/common/so3.h"
@@ -180,6 +182,31 @@ bool ReprojectionFactorOneFrameTwoCam::Evaluate(double const* const* parameters,
     Eigen::Map<Eigen::Vector2d>{jacobians[3]} =
         c.reduce * M * (-Vector3(anchor_.velocity.x(), anchor_.velocity.y(), 0.0) / lambda) +
         sqrt_info_ * observed_.velocity;
+  }
+  return true;
+}
+
+bool StereoDisparityFactor::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
+  // Blocks: pose_i, pose_j, cam0, cam1, lambda, td; the cam0 factor has all of them but cam1.
+  const double* cam0_parameters[5] = {parameters[0], parameters[1], parameters[2], parameters[4], parameters[5]};
+  double r0[2];
+  std::array<std::array<double, 14>, 5> j0{};
+  std::array<double*, 5> j0_out{};
+  if (jacobians != nullptr) {
+    const int cam0_block[5] = {0, 1, 2, 4, 5};
+    for (int k = 0; k < 5; ++k) j0_out[k] = jacobians[cam0_block[k]] != nullptr ? j0[k].data() : nullptr;
+  }
+  if (!cam1_.Evaluate(parameters, residuals, jacobians)) return false;
+  if (!cam0_.Evaluate(cam0_parameters, r0, jacobians != nullptr ? j0_out.data() : nullptr)) return false;
+  residuals[0] -= r0[0];
+  residuals[1] -= r0[1];
+  if (jacobians == nullptr) return true;
+  const int cam0_block[5] = {0, 1, 2, 4, 5};
+  const int sizes[5] = {14, 14, 14, 2, 2};
+  for (int k = 0; k < 5; ++k) {
+    double* J = jacobians[cam0_block[k]];
+    if (J == nullptr) continue;
+    for (int e = 0; e < sizes[k]; ++e) J[e] -= j0[k][e];
   }
   return true;
 }

@@ -11,6 +11,7 @@
 //   TwoFrameOneCam:  pose_i, pose_j, T_body_cam, lambda, td   (same camera in frames i and j)
 //   TwoFrameTwoCam:  pose_i, pose_j, T_body_cam0, T_body_cam1, lambda, td   (cam0 in i, cam1 in j)
 //   OneFrameTwoCam:  T_body_cam0, T_body_cam1, lambda, td   (cam0 and cam1 of the anchor frame)
+//   StereoDisparity: pose_i, pose_j, T_body_cam0, T_body_cam1, lambda, td   (cam1 minus cam0 in j)
 
 #include <ceres/sized_cost_function.h>
 
@@ -60,6 +61,21 @@ class ReprojectionFactorOneFrameTwoCam final : public ceres::SizedCostFunction<2
  private:
   FeatureMeasurement anchor_, observed_;
   double sqrt_info_;
+};
+
+/// The cam1 reprojection residual in frame j minus the cam0 one in the same frame: an error that
+/// both measurements share (the stereo match made from a drifted cam0 track position) cancels,
+/// the stereo geometry (depth, extrinsics) stays measured.
+class StereoDisparityFactor final : public ceres::SizedCostFunction<2, 7, 7, 7, 7, 1, 1> {
+ public:
+  StereoDisparityFactor(const FeatureMeasurement& anchor, const FeatureMeasurement& observed_cam0,
+                        const FeatureMeasurement& observed_cam1, double sqrt_info)
+      : cam0_(anchor, observed_cam0, sqrt_info), cam1_(anchor, observed_cam1, sqrt_info) {}
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+
+ private:
+  ReprojectionFactorTwoFrameOneCam cam0_;
+  ReprojectionFactorTwoFrameTwoCam cam1_;
 };
 
 }  // namespace supervins

@@ -17,14 +17,15 @@ using Eigen::Matrix3d;
 using Eigen::Quaterniond;
 using Eigen::Vector3d;
 
-enum class VisualKind { kTwoFrameOneCam, kTwoFrameTwoCam, kOneFrameTwoCam };
+enum class VisualKind { kTwoFrameOneCam, kTwoFrameTwoCam, kOneFrameTwoCam, kStereoDisparity };
 
-/// Calls visit(kind, anchor measurement, other measurement, anchor slot, other slot, lambda)
-/// for every reprojection factor of the packed tracks (only those anchored in slot 0 when
-/// `only_anchor_zero`; cam1 observations after the anchor frame only with `cam1_beyond_anchor`).
+/// Calls visit(kind, anchor measurement, other measurement, anchor slot, other slot, lambda,
+/// cam0 measurement of the other slot) for every reprojection factor of the packed tracks (only
+/// those anchored in slot 0 when `only_anchor_zero`); cam1 observations after the anchor frame as
+/// `beyond_anchor` says (the last argument is set for kStereoDisparity only).
 template <typename Visit>
 void forEachVisualFactor(WindowParameters& para, const FeatureManager& features, int num_cameras,
-                         bool cam1_beyond_anchor, bool only_anchor_zero, Visit&& visit) {
+                         StereoResiduals beyond_anchor, bool only_anchor_zero, Visit&& visit) {
   const auto& tracks = features.tracks();
   for (std::size_t f = 0; f < para.lambda_track.size(); ++f) {
     const FeatureTrack& tr = tracks[para.lambda_track[f]];
@@ -34,9 +35,14 @@ void forEachVisualFactor(WindowParameters& para, const FeatureManager& features,
     double* lambda = &para.lambda[f];
     for (const TrackObservation& o : tr.observations) {
       const int j = o.frame;
-      if (j != i) visit(VisualKind::kTwoFrameOneCam, a.left, o.left, i, j, lambda);
-      if (num_cameras == 2 && o.has_right && (j == i || cam1_beyond_anchor)) {
-        visit(j != i ? VisualKind::kTwoFrameTwoCam : VisualKind::kOneFrameTwoCam, a.left, o.right, i, j, lambda);
+      if (j != i) visit(VisualKind::kTwoFrameOneCam, a.left, o.left, i, j, lambda, nullptr);
+      if (num_cameras != 2 || !o.has_right) continue;
+      if (j == i) {
+        visit(VisualKind::kOneFrameTwoCam, a.left, o.right, i, j, lambda, nullptr);
+      } else if (beyond_anchor == StereoResiduals::kReprojection) {
+        visit(VisualKind::kTwoFrameTwoCam, a.left, o.right, i, j, lambda, nullptr);
+      } else if (beyond_anchor == StereoResiduals::kDisparity) {
+        visit(VisualKind::kStereoDisparity, a.left, o.right, i, j, lambda, &o.left);
       }
     }
   }
@@ -171,7 +177,7 @@ void WindowProblem::addVisualFactors(ceres::Problem& problem, const FeatureManag
   auto* loss = huber_.get();
   forEachVisualFactor(para, features, config_->num_cameras, config_->stereo_beyond_anchor, false,
                       [&](VisualKind kind, const FeatureMeasurement& a, const FeatureMeasurement& b, int i, int j,
-                          double* lambda) {
+                          double* lambda, const FeatureMeasurement* b0) {
                         switch (kind) {
                           case VisualKind::kTwoFrameOneCam:
                             problem.AddResidualBlock(new ReprojectionFactorTwoFrameOneCam(a, b, sqrt_info_), loss,
@@ -180,6 +186,12 @@ void WindowProblem::addVisualFactors(ceres::Problem& problem, const FeatureManag
                             break;
                           case VisualKind::kTwoFrameTwoCam:
                             problem.AddResidualBlock(new ReprojectionFactorTwoFrameTwoCam(a, b, sqrt_info_), loss,
+                                                     para.pose[i].data(), para.pose[j].data(),
+                                                     para.extrinsic[0].data(), para.extrinsic[1].data(), lambda,
+                                                     para.td.data());
+                            break;
+                          case VisualKind::kStereoDisparity:
+                            problem.AddResidualBlock(new StereoDisparityFactor(a, *b0, b, sqrt_info_), loss,
                                                      para.pose[i].data(), para.pose[j].data(),
                                                      para.extrinsic[0].data(), para.extrinsic[1].data(), lambda,
                                                      para.td.data());
@@ -262,7 +274,7 @@ void WindowProblem::marginaliseOldest(WindowState& state, FeatureManager& featur
   const ceres::LossFunction* loss = huber_.get();
   forEachVisualFactor(para, features, config.num_cameras, config.stereo_beyond_anchor, true,
                       [&](VisualKind kind, const FeatureMeasurement& a, const FeatureMeasurement& b, int i, int j,
-                          double* lambda) {
+                          double* lambda, const FeatureMeasurement* b0) {
                         switch (kind) {
                           case VisualKind::kTwoFrameOneCam:
                             marginalizer_.addFactor(
@@ -274,6 +286,13 @@ void WindowProblem::marginaliseOldest(WindowState& state, FeatureManager& featur
                           case VisualKind::kTwoFrameTwoCam:
                             marginalizer_.addFactor(
                                 std::make_unique<ReprojectionFactorTwoFrameTwoCam>(a, b, sqrt_info_), loss,
+                                {para.pose[i].data(), para.pose[j].data(), para.extrinsic[0].data(),
+                                 para.extrinsic[1].data(), lambda, para.td.data()},
+                                {0, 4});
+                            break;
+                          case VisualKind::kStereoDisparity:
+                            marginalizer_.addFactor(
+                                std::make_unique<StereoDisparityFactor>(a, *b0, b, sqrt_info_), loss,
                                 {para.pose[i].data(), para.pose[j].data(), para.extrinsic[0].data(),
                                  para.extrinsic[1].data(), lambda, para.td.data()},
                                 {0, 4});
