@@ -7,8 +7,9 @@ smooth random texture, 1 DN of noise); depth images of 4,000 mm; 16 frames. Chec
 true poses the errors are small at every age (median < 0.1 px at age 1 and 10) and the mean
 error along the motion is near 0; with poses that claim 2.4 cm per frame (a 20 % wrong motion)
 the error grows with age as predicted (0.4 px per frame: median at age 10 within 3-5 px) and the
-tracks lag along the motion; a folder without depth and an unreadable image exit 1 naming the
-path. Exits non-zero on a failure.
+tracks lag along the motion; with a cam1 11 cm to the right (`--stereo`) the left-right matches
+are exact to 0.1 px, and a cam1 pose that claims 13 cm shows as the 2 px it predicts; a folder
+without depth and an unreadable image exit 1 naming the path. Exits non-zero on a failure.
 """
 import contextlib
 import io
@@ -36,37 +37,44 @@ def check(ok, what):
         FAILURES.append(what)
 
 
-def write_sequence(root, claimed_step_m):
-    cam = os.path.join(root, "mav0", "cam0")
-    os.makedirs(os.path.join(cam, "data"))
-    os.makedirs(os.path.join(cam, "depth", "data"))
-    with open(os.path.join(cam, "sensor.yaml"), "w") as f:
-        f.write("%YAML:1.0\nsensor_type: camera\nresolution: [320, 240]\ncamera_model: pinhole\n"
-                f"intrinsics: [{F}, {F}, 160.0, 120.0]\ndistortion_model: radial-tangential\n"
-                "distortion_coefficients: [0.0, 0.0, 0.0, 0.0]\n")
+BASELINE_M = 0.11  # cam1 sits this far to the right of cam0 (stereo folders): 11 px of disparity
+
+
+def write_sequence(root, claimed_step_m, claimed_baseline_m=None):
+    """cam0 only, or with `claimed_baseline_m` also cam1 (rendered BASELINE_M to the right, its
+    depth/data.csv claiming `claimed_baseline_m`)."""
     rng = np.random.default_rng(7)
     texture = cv2.GaussianBlur(rng.uniform(0, 255, (H + 40, W + 120)).astype(np.float32), (0, 0), 2.0)
     texture = cv2.normalize(texture, None, 20, 235, cv2.NORM_MINMAX)
     depth = np.full((H, W), int(Z * 1000), np.uint16)
-    rows = ["#timestamp [ns],filename,p_WC_x [m],p_WC_y [m],p_WC_z [m],q_WC_w,q_WC_x,q_WC_y,q_WC_z"]
-    for k in range(FRAMES):
-        t = 1_000_000_000 + k * 50_000_000
-        shift = F * STEP_M * k / Z  # the scene moves left as the camera moves right
-        M = np.float32([[1, 0, -(20 + shift)], [0, 1, -20]])
-        img = cv2.warpAffine(texture, M, (W, H), flags=cv2.INTER_CUBIC, borderMode=cv2.BORDER_REFLECT)
-        img = np.clip(img + rng.normal(0, 1.0, img.shape), 0, 255).round().astype(np.uint8)
-        cv2.imwrite(os.path.join(cam, "data", f"{t}.png"), img)
-        cv2.imwrite(os.path.join(cam, "depth", "data", f"{t}.png"), depth)
-        rows.append(f"{t},{t}.png,{claimed_step_m * k},0,0,1,0,0,0")
-    with open(os.path.join(cam, "depth", "data.csv"), "w") as f:
-        f.write("\n".join(rows) + "\n")
+    cameras = [(0, 0.0, 0.0)] + ([] if claimed_baseline_m is None else [(1, BASELINE_M, claimed_baseline_m)])
+    for c, offset_m, claimed_offset_m in cameras:
+        cam = os.path.join(root, "mav0", f"cam{c}")
+        os.makedirs(os.path.join(cam, "data"))
+        os.makedirs(os.path.join(cam, "depth", "data"))
+        with open(os.path.join(cam, "sensor.yaml"), "w") as f:
+            f.write("%YAML:1.0\nsensor_type: camera\nresolution: [320, 240]\ncamera_model: pinhole\n"
+                    f"intrinsics: [{F}, {F}, 160.0, 120.0]\ndistortion_model: radial-tangential\n"
+                    "distortion_coefficients: [0.0, 0.0, 0.0, 0.0]\n")
+        rows = ["#timestamp [ns],filename,p_WC_x [m],p_WC_y [m],p_WC_z [m],q_WC_w,q_WC_x,q_WC_y,q_WC_z"]
+        for k in range(FRAMES):
+            t = 1_000_000_000 + k * 50_000_000
+            shift = F * (STEP_M * k + offset_m) / Z  # the scene moves left as the camera moves right
+            M = np.float32([[1, 0, -(20 + shift)], [0, 1, -20]])
+            img = cv2.warpAffine(texture, M, (W, H), flags=cv2.INTER_CUBIC, borderMode=cv2.BORDER_REFLECT)
+            img = np.clip(img + rng.normal(0, 1.0, img.shape), 0, 255).round().astype(np.uint8)
+            cv2.imwrite(os.path.join(cam, "data", f"{t}.png"), img)
+            cv2.imwrite(os.path.join(cam, "depth", "data", f"{t}.png"), depth)
+            rows.append(f"{t},{t}.png,{claimed_step_m * k + claimed_offset_m},0,0,1,0,0,0")
+        with open(os.path.join(cam, "depth", "data.csv"), "w") as f:
+            f.write("\n".join(rows) + "\n")
     return root
 
 
-def run(seq):
+def run(seq, *options):
     out = io.StringIO()
     with contextlib.redirect_stdout(out):
-        rc = track_accuracy.main([seq])
+        rc = track_accuracy.main([seq, *options])
     import json
     return rc, (json.loads(out.getvalue()) if rc == 0 else None)
 
@@ -92,6 +100,19 @@ def main():
                   "wrong poses: the error grows with age")
             along = bad["along_motion"]["mean_px"]
             check(along < -1.0, f"wrong poses: the tracks lag along the motion ({along:.2f} px)")
+        # Stereo: fresh left-right matches against the true cam1 projection, and the cam1 match of
+        # each track against its cam0 error; a cam1 pose 2 cm off the rendered one reads as 2 px.
+        rc, st = run(write_sequence(os.path.join(scratch, "stereo"), STEP_M, BASELINE_M), "--stereo")
+        check(rc == 0 and st["stereo"] is not None, "stereo: exit 0 with left-right matches")
+        if st and st["stereo"]:
+            check(st["stereo"]["median_px"] < 0.1, f"stereo: median left-right error < 0.1 px ({st['stereo']['median_px']:.3f})")
+            check(bool(st["stereo_of_tracks"]), "stereo: the tracks' cam1 matches are scored")
+        rc, st = run(write_sequence(os.path.join(scratch, "stereo_wrong"), STEP_M, BASELINE_M + 0.02), "--stereo")
+        if st and st["stereo"]:
+            u = st["stereo"]["median_u_px"]
+            check(1.5 < u < 2.5, f"stereo, cam1 2 cm off: median u error 2 px ({u:.2f})")
+        else:
+            check(False, f"stereo, cam1 2 cm off: exit 0 ({rc})")
         # Bad input: no depth, then an unreadable image; both exit 1 naming the path.
         nodepth = write_sequence(os.path.join(scratch, "nodepth"), STEP_M)
         shutil.rmtree(os.path.join(nodepth, "mav0", "cam0", "depth"))

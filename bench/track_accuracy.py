@@ -118,6 +118,19 @@ def bilinear(img, u, v):
             img[y0 + 1, x0] * (1 - ax) * ay + img[y0 + 1, x0 + 1] * ax * ay)
 
 
+def smooth_surface_point(depth, u, v, K, D):
+    """The 3-D point [camera frame] that pixel (u, v) sees, or None when it lies near the border or
+    on a depth edge (its 3x3 depth neighbourhood spreads by more than SMOOTH_DEPTH)."""
+    iu, iv = int(round(u)), int(round(v))
+    if not (1 <= iu < depth.shape[1] - 2 and 1 <= iv < depth.shape[0] - 2):
+        return None
+    patch = depth[iv - 1:iv + 2, iu - 1:iu + 2]
+    z = depth[iv, iu]
+    if z <= 0 or patch.min() <= 0 or patch.max() - patch.min() > SMOOTH_DEPTH * z:
+        return None
+    return bilinear(depth, u, v) * unproject(u, v, K, D)
+
+
 def track_sequence(seq, frames=0, max_cnt=150, min_dist=30, anchor=0, pairs=None):
     """Returns (tracks, anchor counts): tracks as dicts with the world point, first frame and
     the observations (frame, observed uv, true uv, visible). With a list `pairs`, every visible
@@ -230,14 +243,9 @@ def track_sequence(seq, frames=0, max_cnt=150, min_dist=30, anchor=0, pairs=None
                 next_id += 1
                 active[i] = (u, v)
                 anchors[i] = (f, (u, v))
-                iu, iv = int(round(u)), int(round(v))
-                if not (1 <= iu < depth.shape[1] - 2 and 1 <= iv < depth.shape[0] - 2):
+                P_c = smooth_surface_point(depth, u, v, K, D)
+                if P_c is None:
                     continue
-                patch = depth[iv - 1:iv + 2, iu - 1:iu + 2]
-                z = depth[iv, iu]
-                if z <= 0 or patch.min() <= 0 or patch.max() - patch.min() > SMOOTH_DEPTH * z:
-                    continue
-                P_c = bilinear(depth, u, v) * unproject(u, v, K, D)
                 tracks[i] = {"P_w": R @ P_c + p, "f0": f, "uv0": (u, v), "obs": []}
         if anchor:
             images[f] = img
@@ -270,14 +278,10 @@ def stereo_matches(seq, frames=0, max_cnt=150, min_dist=30, every=5):
         pts, truth, disparity = [], [], []
         for q in corners.reshape(-1, 2):
             u, v = float(q[0]), float(q[1])
-            iu, iv = int(round(u)), int(round(v))
-            if not (1 <= iu < depth.shape[1] - 2 and 1 <= iv < depth.shape[0] - 2):
+            P_c0 = smooth_surface_point(depth, u, v, K0, D0)
+            if P_c0 is None:
                 continue
-            patch = depth[iv - 1:iv + 2, iu - 1:iu + 2]
-            z = depth[iv, iu]
-            if z <= 0 or patch.min() <= 0 or patch.max() - patch.min() > SMOOTH_DEPTH * z:
-                continue
-            P_w = R0 @ (bilinear(depth, u, v) * unproject(u, v, K0, D0)) + p0
+            P_w = R0 @ P_c0 + p0
             P_c1 = R1.T @ (P_w - p1)
             if P_c1[2] < 0.1:
                 continue

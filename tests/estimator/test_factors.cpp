@@ -205,16 +205,23 @@ ReprojectionCase completeReprojectionCase(std::mt19937& rng, bool observed_by_ca
   return c;
 }
 
+/// A reprojection factor's analytic Jacobians against central differences; the lifted pose
+/// Jacobians' 7th column must stay zero (PoseManifold's convention).
+template <typename Factor>
+void expectJacobiansMatchNumeric(const Factor& f, const std::vector<Block>& x) {
+  double extra = 0.0;
+  const auto analytic = test::analyticJacobians(f, x, &extra);
+  EXPECT_LT(test::relativeJacobianError(analytic, test::numericJacobians(f, x)), kJacobianTolerance);
+  EXPECT_EQ(extra, 0.0);
+}
+
 TEST(ReprojectionFactors, TwoFrameOneCamJacobians) {
   std::mt19937 rng(11);
   for (int trial = 0; trial < 20; ++trial) {
     const ReprojectionCase c = makeReprojectionCase(rng, false, false);
     const ReprojectionFactorTwoFrameOneCam f(c.anchor, c.observed, 460.0 / 1.5);
     const std::vector<Block> x = {c.pose_i, c.pose_j, c.cam0, c.lambda, c.td};
-    double extra = 0.0;
-    const auto analytic = test::analyticJacobians(f, x, &extra);
-    EXPECT_LT(test::relativeJacobianError(analytic, test::numericJacobians(f, x)), kJacobianTolerance);
-    EXPECT_EQ(extra, 0.0);
+    expectJacobiansMatchNumeric(f, x);
   }
 }
 
@@ -224,10 +231,7 @@ TEST(ReprojectionFactors, TwoFrameTwoCamJacobians) {
     const ReprojectionCase c = makeReprojectionCase(rng, true, false);
     const ReprojectionFactorTwoFrameTwoCam f(c.anchor, c.observed, 460.0 / 1.5);
     const std::vector<Block> x = {c.pose_i, c.pose_j, c.cam0, c.cam1, c.lambda, c.td};
-    double extra = 0.0;
-    const auto analytic = test::analyticJacobians(f, x, &extra);
-    EXPECT_LT(test::relativeJacobianError(analytic, test::numericJacobians(f, x)), kJacobianTolerance);
-    EXPECT_EQ(extra, 0.0);
+    expectJacobiansMatchNumeric(f, x);
   }
 }
 
@@ -237,11 +241,19 @@ TEST(ReprojectionFactors, OneFrameTwoCamJacobians) {
     const ReprojectionCase c = makeReprojectionCase(rng, true, true);
     const ReprojectionFactorOneFrameTwoCam f(c.anchor, c.observed, 460.0 / 1.5);
     const std::vector<Block> x = {c.cam0, c.cam1, c.lambda, c.td};
-    double extra = 0.0;
-    const auto analytic = test::analyticJacobians(f, x, &extra);
-    EXPECT_LT(test::relativeJacobianError(analytic, test::numericJacobians(f, x)), kJacobianTolerance);
-    EXPECT_EQ(extra, 0.0);
+    expectJacobiansMatchNumeric(f, x);
   }
+}
+
+/// Where the anchor's ray at depth `d` appears in frame j's cam0 (or cam1): a noise-free measurement.
+Vector2d trueProjection(const ReprojectionCase& c, double d, bool cam1) {
+  const Quaterniond Qi = poseRotation(c.pose_i.data()), Qj = poseRotation(c.pose_j.data());
+  const Vector3d Pi = posePosition(c.pose_i.data()), Pj = posePosition(c.pose_j.data());
+  const Quaterniond R0 = poseRotation(c.cam0.data()), Rb = poseRotation((cam1 ? c.cam1 : c.cam0).data());
+  const Vector3d t0 = posePosition(c.cam0.data()), tb = posePosition((cam1 ? c.cam1 : c.cam0).data());
+  const Vector3d p_w = Qi * (R0 * (Vector3d(c.anchor.xy.x(), c.anchor.xy.y(), 1.0) * d) + t0) + Pi;
+  const Vector3d p_c = Rb.conjugate() * (Qj.conjugate() * (p_w - Pj) - tb);
+  return p_c.head<2>() / p_c.z();
 }
 
 TEST(ReprojectionFactors, StereoDisparityJacobians) {
@@ -251,10 +263,7 @@ TEST(ReprojectionFactors, StereoDisparityJacobians) {
     const ReprojectionCase c0 = completeReprojectionCase(rng, false, c1);  // the same frames, a cam0 measurement
     const StereoDisparityFactor f(c1.anchor, c0.observed, c1.observed, 460.0 / 1.5);
     const std::vector<Block> x = {c1.pose_i, c1.pose_j, c1.cam0, c1.cam1, c1.lambda, c1.td};
-    double extra = 0.0;
-    const auto analytic = test::analyticJacobians(f, x, &extra);
-    EXPECT_LT(test::relativeJacobianError(analytic, test::numericJacobians(f, x)), kJacobianTolerance);
-    EXPECT_EQ(extra, 0.0);
+    expectJacobiansMatchNumeric(f, x);
   }
 }
 
@@ -264,17 +273,10 @@ TEST(ReprojectionFactors, StereoDisparityJacobians) {
 TEST(ReprojectionFactors, StereoDisparityIgnoresAnErrorBothCamerasShare) {
   std::mt19937 rng(16);
   ReprojectionCase c = makeReprojectionCase(rng, true, false);
-  const Quaterniond Qi = poseRotation(c.pose_i.data()), Qj = poseRotation(c.pose_j.data());
-  const Vector3d Pi = posePosition(c.pose_i.data()), Pj = posePosition(c.pose_j.data());
-  const Quaterniond R0 = poseRotation(c.cam0.data()), R1 = poseRotation(c.cam1.data());
-  const Vector3d t0 = posePosition(c.cam0.data()), t1 = posePosition(c.cam1.data());
   const double d = 4.0;
-  const Vector3d p_w = Qi * (R0 * (Vector3d(c.anchor.xy.x(), c.anchor.xy.y(), 1.0) * d) + t0) + Pi;
-  const Vector3d p_c0 = R0.conjugate() * (Qj.conjugate() * (p_w - Pj) - t0);
-  const Vector3d p_c1 = R1.conjugate() * (Qj.conjugate() * (p_w - Pj) - t1);
   FeatureMeasurement z0, z1;
-  z0.xy = p_c0.head<2>() / p_c0.z();
-  z1.xy = p_c1.head<2>() / p_c1.z();
+  z0.xy = trueProjection(c, d, false);
+  z1.xy = trueProjection(c, d, true);
   c.lambda = {1.0 / d};
   c.td = {0.0};
   c.anchor.td = 0.0;
@@ -299,14 +301,8 @@ TEST(ReprojectionFactors, ZeroResidualAtTheTruth) {
   // equal td gives zero, and a 1 px shift gives sqrt_info / focal * 1 px = 1 / 1.5.
   std::mt19937 rng(14);
   ReprojectionCase c = makeReprojectionCase(rng, false, false);
-  const Quaterniond Qi = poseRotation(c.pose_i.data()), Qj = poseRotation(c.pose_j.data());
-  const Vector3d Pi = posePosition(c.pose_i.data()), Pj = posePosition(c.pose_j.data());
-  const Quaterniond Rbc = poseRotation(c.cam0.data());
-  const Vector3d tbc = posePosition(c.cam0.data());
   const double d = 4.0;
-  const Vector3d p_w = Qi * (Rbc * (Vector3d(c.anchor.xy.x(), c.anchor.xy.y(), 1.0) * d) + tbc) + Pi;
-  const Vector3d p_c = Rbc.conjugate() * (Qj.conjugate() * (p_w - Pj) - tbc);
-  c.observed.xy = p_c.head<2>() / p_c.z();
+  c.observed.xy = trueProjection(c, d, false);
   c.lambda = {1.0 / d};
   c.td = {0.0};
   c.anchor.td = c.observed.td = 0.0;
