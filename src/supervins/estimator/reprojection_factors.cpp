@@ -188,25 +188,25 @@ bool ReprojectionFactorOneFrameTwoCam::Evaluate(double const* const* parameters,
 
 bool StereoDisparityFactor::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
   // Blocks: pose_i, pose_j, cam0, cam1, lambda, td; the cam0 factor has all of them but cam1.
-  const double* cam0_parameters[5] = {parameters[0], parameters[1], parameters[2], parameters[4], parameters[5]};
-  double r0[2];
+  constexpr int kCam0Blocks[5] = {0, 1, 2, 4, 5};
+  constexpr int kBlockEntries[5] = {14, 14, 14, 2, 2};  // 2 residuals x block size
+  const double* cam0_parameters[5];
   std::array<std::array<double, 14>, 5> j0{};
   std::array<double*, 5> j0_out{};
-  if (jacobians != nullptr) {
-    const int cam0_block[5] = {0, 1, 2, 4, 5};
-    for (int k = 0; k < 5; ++k) j0_out[k] = jacobians[cam0_block[k]] != nullptr ? j0[k].data() : nullptr;
+  for (int k = 0; k < 5; ++k) {
+    cam0_parameters[k] = parameters[kCam0Blocks[k]];
+    if (jacobians != nullptr && jacobians[kCam0Blocks[k]] != nullptr) j0_out[k] = j0[k].data();
   }
+  double r0[2];
   if (!cam1_.Evaluate(parameters, residuals, jacobians)) return false;
   if (!cam0_.Evaluate(cam0_parameters, r0, jacobians != nullptr ? j0_out.data() : nullptr)) return false;
   residuals[0] -= r0[0];
   residuals[1] -= r0[1];
   if (jacobians == nullptr) return true;
-  const int cam0_block[5] = {0, 1, 2, 4, 5};
-  const int sizes[5] = {14, 14, 14, 2, 2};
   for (int k = 0; k < 5; ++k) {
-    double* J = jacobians[cam0_block[k]];
+    double* J = jacobians[kCam0Blocks[k]];
     if (J == nullptr) continue;
-    for (int e = 0; e < sizes[k]; ++e) J[e] -= j0[k][e];
+    for (int e = 0; e < kBlockEntries[k]; ++e) J[e] -= j0[k][e];
   }
   return true;
 }
