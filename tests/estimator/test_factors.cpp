@@ -208,11 +208,14 @@ ReprojectionCase completeReprojectionCase(std::mt19937& rng, bool observed_by_ca
 /// A reprojection factor's analytic Jacobians against central differences; the lifted pose
 /// Jacobians' 7th column must stay zero (PoseManifold's convention).
 template <typename Factor>
-void expectJacobiansMatchNumeric(const Factor& f, const std::vector<Block>& x) {
+::testing::AssertionResult jacobiansMatchNumeric(const Factor& f, const std::vector<Block>& x) {
   double extra = 0.0;
   const auto analytic = test::analyticJacobians(f, x, &extra);
-  EXPECT_LT(test::relativeJacobianError(analytic, test::numericJacobians(f, x)), kJacobianTolerance);
-  EXPECT_EQ(extra, 0.0);
+  const double error = test::relativeJacobianError(analytic, test::numericJacobians(f, x));
+  if (!(error < kJacobianTolerance))
+    return ::testing::AssertionFailure() << "relative Jacobian error " << error << " >= " << kJacobianTolerance;
+  if (extra != 0.0) return ::testing::AssertionFailure() << "the lifted pose Jacobians' 7th column is " << extra;
+  return ::testing::AssertionSuccess();
 }
 
 TEST(ReprojectionFactors, TwoFrameOneCamJacobians) {
@@ -221,7 +224,7 @@ TEST(ReprojectionFactors, TwoFrameOneCamJacobians) {
     const ReprojectionCase c = makeReprojectionCase(rng, false, false);
     const ReprojectionFactorTwoFrameOneCam f(c.anchor, c.observed, 460.0 / 1.5);
     const std::vector<Block> x = {c.pose_i, c.pose_j, c.cam0, c.lambda, c.td};
-    expectJacobiansMatchNumeric(f, x);
+    EXPECT_TRUE(jacobiansMatchNumeric(f, x)) << "trial " << trial;
   }
 }
 
@@ -231,7 +234,7 @@ TEST(ReprojectionFactors, TwoFrameTwoCamJacobians) {
     const ReprojectionCase c = makeReprojectionCase(rng, true, false);
     const ReprojectionFactorTwoFrameTwoCam f(c.anchor, c.observed, 460.0 / 1.5);
     const std::vector<Block> x = {c.pose_i, c.pose_j, c.cam0, c.cam1, c.lambda, c.td};
-    expectJacobiansMatchNumeric(f, x);
+    EXPECT_TRUE(jacobiansMatchNumeric(f, x)) << "trial " << trial;
   }
 }
 
@@ -241,7 +244,7 @@ TEST(ReprojectionFactors, OneFrameTwoCamJacobians) {
     const ReprojectionCase c = makeReprojectionCase(rng, true, true);
     const ReprojectionFactorOneFrameTwoCam f(c.anchor, c.observed, 460.0 / 1.5);
     const std::vector<Block> x = {c.cam0, c.cam1, c.lambda, c.td};
-    expectJacobiansMatchNumeric(f, x);
+    EXPECT_TRUE(jacobiansMatchNumeric(f, x)) << "trial " << trial;
   }
 }
 
@@ -263,7 +266,7 @@ TEST(ReprojectionFactors, StereoDisparityJacobians) {
     const ReprojectionCase c0 = completeReprojectionCase(rng, false, c1);  // the same frames, a cam0 measurement
     const StereoDisparityFactor f(c1.anchor, c0.observed, c1.observed, 460.0 / 1.5);
     const std::vector<Block> x = {c1.pose_i, c1.pose_j, c1.cam0, c1.cam1, c1.lambda, c1.td};
-    expectJacobiansMatchNumeric(f, x);
+    EXPECT_TRUE(jacobiansMatchNumeric(f, x)) << "trial " << trial;
   }
 }
 
