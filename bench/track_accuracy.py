@@ -34,6 +34,9 @@ import sys
 import cv2
 import numpy as np
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from drift_analysis import quat_to_rot  # noqa: E402
+
 AGES = [1, 2, 3, 5, 8, 10, 15, 20, 30, 40]
 LK_CRITERIA = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 30, 0.01)
 LK_WINDOW = (21, 21)
@@ -45,14 +48,6 @@ VISIBLE_DEPTH = 0.03  # a later observation's true depth against the depth image
 
 class InputError(Exception):
     pass
-
-
-def quat_to_rot(w, x, y, z):
-    n = np.sqrt(w * w + x * x + y * y + z * z)
-    w, x, y, z = w / n, x / n, y / n, z / n
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
 
 
 def read_camera(cam_dir):
@@ -197,21 +192,21 @@ def track_sequence(seq, frames=0, max_cnt=150, min_dist=30, anchor=0, pairs=None
                 P_c = R.T @ (tr["P_w"] - p)
                 if P_c[2] < 0.1:
                     tr["obs"].append((f, u, v, None, None, False))
+                    tr["occluded"] = True
                     continue
                 pu, pv = project(P_c, K, D)
                 iu, iv = int(round(pu)), int(round(pv))
                 visible = (0 <= iu < depth.shape[1] and 0 <= iv < depth.shape[0] and depth[iv, iu] > 0 and
                            abs(depth[iv, iu] - P_c[2]) < VISIBLE_DEPTH * P_c[2])
                 tr["obs"].append((f, u, v, float(pu), float(pv), bool(visible)))
+                tr["occluded"] |= not visible  # the track's errors stop at its first occluded observation
             if pairs is not None:
                 right = read_image(os.path.join(seq, "mav0", "cam1", "data", name), cv2.IMREAD_GRAYSCALE)
                 _, R1, p1 = rows1[f]
                 ids, left_pts, truth0, truth1 = [], [], [], []
                 for i, (u, v) in active.items():
                     tr = tracks.get(i)
-                    if tr is None or not tr["obs"] or tr["obs"][-1][0] != f or not tr["obs"][-1][5]:
-                        continue
-                    if any(not o[5] for o in tr["obs"]):
+                    if tr is None or tr["occluded"] or not tr["obs"] or tr["obs"][-1][0] != f:
                         continue
                     P_c1 = R1.T @ (tr["P_w"] - p1)
                     if P_c1[2] < 0.1:
@@ -246,7 +241,7 @@ def track_sequence(seq, frames=0, max_cnt=150, min_dist=30, anchor=0, pairs=None
                 P_c = smooth_surface_point(depth, u, v, K, D)
                 if P_c is None:
                     continue
-                tracks[i] = {"P_w": R @ P_c + p, "f0": f, "uv0": (u, v), "obs": []}
+                tracks[i] = {"P_w": R @ P_c + p, "f0": f, "uv0": (u, v), "obs": [], "occluded": False}
         if anchor:
             images[f] = img
             used = {a[0] for a in anchors.values()}
