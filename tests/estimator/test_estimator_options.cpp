@@ -461,8 +461,8 @@ TEST(EstimatorOptions, RealWindowPriorKeepsPositionUnobservableAndYawNearlySo) {
 // linearised where the prior was, so after ~25 marginalisations yaw is as unobservable as
 // position, to rounding, as in the first prior (measured 3e-16 stereo, 5e-14 mono; 2e-10 and
 // 2e-7 without FEJ, the test above, which this threshold fails; still 2e-16 / 3e-16 at 12 s).
-// Without FEJ the prior alone pins yaw to 1-5 deg within 6 s (docs/benchmarks.md, "Difficult
-// motion (issue 21)").
+// Without FEJ the prior alone pins yaw to 1-5 deg within 6 s (docs/notes/benchmarks-log.md,
+// "Difficult motion (issue 21)").
 TEST(EstimatorOptions, FirstEstimateJacobiansKeepYawUnobservableAfterManyMarginalisations) {
   for (const bool stereo : {true, false}) {
     const char* name = stereo ? "stereo, prior at 6 s, FEJ" : "mono, prior at 6 s, FEJ";
