@@ -1,6 +1,8 @@
 // `supervins run`: visual-inertial odometry on an EuRoC/ASL dataset folder (or a ROS 1 bag) with a
 // VINS-Fusion / SuperVINS config, writing the body (IMU) trajectory in TUM format for `supervins eval`.
 
+#include <filesystem>
+
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 #include <opencv2/core.hpp>
@@ -18,6 +20,7 @@
 #include "supervins/io/trajectory_io.h"
 #include "supervins/pipeline/run_report.h"
 #include "supervins/pipeline/tracker_factory.h"
+#include "supervins/pipeline/truth_tracks.h"
 #include "supervins/pipeline/vio_pipeline.h"
 
 namespace supervins::app {
@@ -38,6 +41,8 @@ struct RunArguments {
   std::size_t max_frames = 0;
   double progress_s = 2.0;
   double max_lost_share = 0.1;
+  double truth_tracks_px = -1.0;  ///< < 0: off
+  std::uint32_t truth_tracks_seed = 1;
   LoopArguments loop;
   RunReportArguments report;
 };
@@ -111,6 +116,19 @@ void runOdometry(const RunArguments& args) {
   // Deterministic runs keep OpenCV to the calling thread as well: its parallel loops give the
   // same numbers, but one thread makes the run's timing comparable and free of scheduling.
   if (args.deterministic) cv::setNumThreads(1);
+  if (args.truth_tracks_px >= 0.0) {
+    if (args.source.isBag()) throw InputError("--truth-tracks needs a simulated --dataset folder, not a bag");
+    std::filesystem::path mav0 = std::filesystem::path(args.source.dataset) / "mav0";
+    if (!std::filesystem::is_directory(mav0)) mav0 = args.source.dataset;
+    TruthTrackOptions truth;
+    truth.noise_px = args.truth_tracks_px;
+    truth.seed = args.truth_tracks_seed;
+    options.wrap_tracker = [mav0, truth](std::unique_ptr<FeatureTracker> inner, const TrackerCameras& cameras) {
+      return std::make_unique<TruthTrackTracker>(std::move(inner), cameras, mav0, truth);
+    };
+    spdlog::info("run: --truth-tracks: the front end's pixels replaced by the true projections (+ {} px noise)",
+                 truth.noise_px);
+  }
   std::unique_ptr<LoopStage> loop_stage;
   if (args.loop.enabled()) {
     loop_stage = makeLoopStage(dataset, config, args.loop, args.deterministic);
@@ -193,6 +211,13 @@ void registerRunCommand(CLI::App& app) {
                   "Exit with code 3 when the run was lost (re-initialising) for more than this share of the time "
                   "since it first initialised; also when it ends lost or never initialises")
       ->check(numberWithin(0.0, 1.0))
+      ->capture_default_str();
+  cmd->add_option("--truth-tracks", args->truth_tracks_px,
+                  "Diagnostic, for a sequence from `supervins sim --depth`: keep the front end's tracks but put "
+                  "each observation at the true projection of the 3-D point the track's first observation saw, "
+                  "plus white noise of this many px (docs/benchmarks.md, issue 21)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--truth-tracks-seed", args->truth_tracks_seed, "Seed of --truth-tracks' noise")
       ->capture_default_str();
   addLoopOptions(*cmd, args->loop);
   addRunReportOptions(*cmd, args->report);

@@ -71,9 +71,10 @@ RunResult runVioPipeline(const DatasetSource& dataset, const VinsConfig& config,
     throw ConfigError(config.path.string(), "num_of_cam", "one calibration per camera is required");
 
   const auto start = std::chrono::steady_clock::now();
-  FrontendStage frontend(dataset, config.cameras,
-                         makeFeatureTracker(options.frontend, config.frontend, trackerCameras(config, stereo)), stereo,
-                         config.freq, options.max_frames);
+  const TrackerCameras cameras = trackerCameras(config, stereo);
+  std::unique_ptr<FeatureTracker> tracker = makeFeatureTracker(options.frontend, config.frontend, cameras);
+  if (options.wrap_tracker) tracker = options.wrap_tracker(std::move(tracker), cameras);
+  FrontendStage frontend(dataset, config.cameras, std::move(tracker), stereo, config.freq, options.max_frames);
   frontend.shareFrameFeatures(options.frame_features, options.frame_feature_keypoints);
   const std::size_t total =
       options.max_frames == 0 ? dataset.frames().size() : std::min(options.max_frames, dataset.frames().size());

@@ -20,6 +20,7 @@
 #include "supervins/common/pose.h"
 #include "supervins/config/vins_config.h"
 #include "supervins/estimator/estimator_update.h"
+#include "supervins/frontend/feature_tracker.h"
 #include "supervins/io/euroc_dataset.h"
 #include "supervins/pipeline/frame_feature_ring.h"
 #include "supervins/pipeline/frame_record.h"
@@ -57,6 +58,9 @@ struct PipelineOptions {
   /// Keep the tracks of a few frames (evenly spaced and the worst moments) for the run report
   /// (track_snapshots.h). Off: nothing is kept.
   bool track_snapshots = false;
+  /// Wraps the front end the run asks for (e.g. TruthTrackTracker, truth_tracks.h); empty: none.
+  std::function<std::unique_ptr<FeatureTracker>(std::unique_ptr<FeatureTracker>, const TrackerCameras&)>
+      wrap_tracker;
 };
 
 /// Something worth telling the user, at camera time t.

@@ -1,0 +1,188 @@
+// TruthTrackTracker (the `supervins run --truth-tracks` diagnostic) on a hand-made depth folder:
+// a camera looking at a wall 2 m away that slides 0.1 m sideways between two frames, so every
+// true projection is known in closed form; a scripted inner tracker supplies observations with
+// known errors.
+
+#include <cmath>
+#include <deque>
+#include <string>
+
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
+
+#include "supervins/camera/camera_factory.h"
+#include "supervins/common/error.h"
+#include "supervins/pipeline/truth_tracks.h"
+#include "support/test_support.h"
+
+namespace supervins {
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr int kWidth = 160, kHeight = 120;
+constexpr double kF = 100.0, kCx = 79.5, kCy = 59.5;
+constexpr double kWall = 2.0;   // [m]
+constexpr double kSlide = 0.1;  // camera moves +x by this between the frames [m]
+constexpr TimestampNs kT0 = 1'000'000'000, kT1 = 1'050'000'000;
+
+/// Hands out the frames it was given, one per track() call.
+class ScriptedTracker : public FeatureTracker {
+ public:
+  explicit ScriptedTracker(std::deque<FeatureFrame> frames) : frames_(std::move(frames)) {}
+  std::string name() const override { return "scripted"; }
+  FeatureFrame track(const StereoImages& images) override {
+    FeatureFrame frame = frames_.front();
+    frames_.pop_front();
+    frame.t = images.t;
+    return frame;
+  }
+  const TrackingStats& lastStats() const override { return stats_; }
+
+ private:
+  std::deque<FeatureFrame> frames_;
+  TrackingStats stats_;
+};
+
+FeatureObservation observation(FeatureId id, double u, double v) {
+  FeatureObservation o;
+  o.id = id;
+  o.uv = {u, v};
+  return o;
+}
+
+TrackerCameras monoCamera() {
+  CameraCalibration c;
+  c.intrinsics = {kF, kF, kCx, kCy};
+  c.distortion = {0.0, 0.0, 0.0, 0.0};
+  c.width = kWidth;
+  c.height = kHeight;
+  TrackerCameras cameras;
+  cameras.cam0 = camera::makeCameraModel(c);
+  return cameras;
+}
+
+/// mav0/cam0/depth with two views of the wall; `frame1_depth` is frame 1's depth image [mm]
+/// (the wall, unless a test puts something in front of it). Frame 0's wall has a 1 m step
+/// (3 m) in its right quarter, so a feature there sits on a smooth surface and one on the
+/// step's edge does not.
+fs::path writeDepthFolder(const std::string& name, const cv::Mat& frame1_depth) {
+  const fs::path mav0 = test::scratchDir(name) / "mav0";
+  const fs::path depth = mav0 / "cam0" / "depth";
+  fs::create_directories(depth / "data");
+  cv::Mat frame0(kHeight, kWidth, CV_16UC1, cv::Scalar(kWall * 1000));
+  frame0.colRange(120, kWidth).setTo(3000);
+  cv::imwrite((depth / "data" / "a.png").string(), frame0);
+  cv::imwrite((depth / "data" / "b.png").string(), frame1_depth);
+  test::writeText(depth / "data.csv",
+                  fmt::format("#timestamp [ns],filename,p_WC_x [m],p_WC_y [m],p_WC_z [m],q_WC_w,q_WC_x,q_WC_y,q_WC_z\n"
+                              "{},a.png,0,0,0,1,0,0,0\n{},b.png,{},0,0,1,0,0,0\n",
+                              kT0, kT1, kSlide));
+  return mav0;
+}
+
+cv::Mat wall() { return cv::Mat(kHeight, kWidth, CV_16UC1, cv::Scalar(kWall * 1000)); }
+
+StereoImages imagesAt(TimestampNs t) {
+  StereoImages images;
+  images.t = t;
+  return images;
+}
+
+/// Where a point seen at pixel (u, v) of frame 0 on the wall lies in frame 1.
+Eigen::Vector2d trueInFrame1(double u, double v) { return {u - kF * kSlide / kWall, v}; }
+
+TEST(TruthTracks, PutsEachLaterObservationAtItsTrueProjection) {
+  const fs::path mav0 = writeDepthFolder("truth_tracks_true", wall());
+  FeatureFrame f0, f1;
+  f0.observations = {observation(1, 40.3, 30.7), observation(2, 90.0, 80.25)};
+  // The inner tracker's later observations are off by 1.5 px and 0.8 px.
+  const Eigen::Vector2d t1 = trueInFrame1(40.3, 30.7), t2 = trueInFrame1(90.0, 80.25);
+  f1.observations = {observation(1, t1.x() + 1.5, t1.y()), observation(2, t2.x(), t2.y() - 0.8)};
+  TruthTrackTracker tracker(std::make_unique<ScriptedTracker>(std::deque<FeatureFrame>{f0, f1}), monoCamera(), mav0,
+                            TruthTrackOptions{});
+  const FeatureFrame out0 = tracker.track(imagesAt(kT0));
+  ASSERT_EQ(out0.observations.size(), 2u);
+  EXPECT_LT((out0.observations[0].uv - Eigen::Vector2d(40.3, 30.7)).norm(), 1e-9) << "no noise: the first stays";
+  const FeatureFrame out1 = tracker.track(imagesAt(kT1));
+  ASSERT_EQ(out1.observations.size(), 2u);
+  EXPECT_EQ(out1.observations[0].id, 1u);
+  EXPECT_LT((out1.observations[0].uv - t1).norm(), 1e-6);
+  EXPECT_LT((out1.observations[1].uv - t2).norm(), 1e-6);
+  // The normalised-plane coordinates follow the pixel.
+  const Eigen::Vector2d xy((t1.x() - kCx) / kF, (t1.y() - kCy) / kF);
+  EXPECT_LT((out1.observations[0].xy - xy).norm(), 1e-9);
+  EXPECT_NEAR(tracker.truthStats().mean_correction_px, (1.5 + 0.8) / 2 / 2, 1e-6)
+      << "over the four cam0 observations, two of them moved";
+  EXPECT_EQ(tracker.truthStats().tracks_started, 2u);
+}
+
+TEST(TruthTracks, DropsTracksOffASmoothSurfaceAndCutsHiddenOnes) {
+  cv::Mat frame1 = wall();
+  // Something 1 m away in front of where track 3's point lands in frame 1.
+  const Eigen::Vector2d t3 = trueInFrame1(60.0, 20.0);
+  frame1(cv::Rect(static_cast<int>(t3.x()) - 3, static_cast<int>(t3.y()) - 3, 7, 7)).setTo(1000);
+  const fs::path mav0 = writeDepthFolder("truth_tracks_drop", frame1);
+  FeatureFrame f0, f1;
+  f0.observations = {observation(1, 40.0, 60.0), observation(2, 120.0, 60.0), observation(3, 60.0, 20.0),
+                     observation(4, 0.2, 60.0)};
+  f1.observations = {observation(1, 35.0, 60.0), observation(2, 115.0, 60.0), observation(3, 55.0, 20.0),
+                     observation(4, 0.0, 60.0)};
+  TruthTrackTracker tracker(std::make_unique<ScriptedTracker>(std::deque<FeatureFrame>{f0, f1}), monoCamera(), mav0,
+                            TruthTrackOptions{});
+  const FeatureFrame out0 = tracker.track(imagesAt(kT0));
+  // Track 2 sits on the step's edge (column 120), track 4 at the border: both go.
+  ASSERT_EQ(out0.observations.size(), 2u);
+  EXPECT_EQ(out0.observations[0].id, 1u);
+  EXPECT_EQ(out0.observations[1].id, 3u);
+  const FeatureFrame out1 = tracker.track(imagesAt(kT1));
+  ASSERT_EQ(out1.observations.size(), 1u) << "track 3 is hidden in frame 1";
+  EXPECT_EQ(out1.observations[0].id, 1u);
+  EXPECT_EQ(tracker.truthStats().tracks_off_surface, 2u);
+  EXPECT_EQ(tracker.truthStats().tracks_hidden, 1u);
+}
+
+TEST(TruthTracks, AddsWhiteNoiseOfTheAskedSizeReproducibly) {
+  const fs::path mav0 = writeDepthFolder("truth_tracks_noise", wall());
+  FeatureFrame f0, f1;
+  FeatureId id = 1;
+  for (int v = 10; v < 110; v += 10)
+    for (int u = 25; u < 115; u += 3) {
+      f0.observations.push_back(observation(id, u, v));
+      const Eigen::Vector2d t = trueInFrame1(u, v);
+      f1.observations.push_back(observation(id++, t.x(), t.y()));
+    }
+  auto run = [&](std::uint32_t seed) {
+    TruthTrackTracker tracker(std::make_unique<ScriptedTracker>(std::deque<FeatureFrame>{f0, f1}), monoCamera(), mav0,
+                              TruthTrackOptions{0.5, seed});
+    tracker.track(imagesAt(kT0));
+    return tracker.track(imagesAt(kT1));
+  };
+  const FeatureFrame a = run(1), b = run(1), c = run(2);
+  ASSERT_EQ(a.observations.size(), f1.observations.size());
+  double sum2 = 0.0;
+  for (std::size_t i = 0; i < a.observations.size(); ++i) {
+    sum2 += (a.observations[i].uv - f1.observations[i].uv).squaredNorm();
+    EXPECT_EQ(a.observations[i].uv, b.observations[i].uv) << "the same seed, the same noise";
+  }
+  const double sigma = std::sqrt(sum2 / (2.0 * a.observations.size()));
+  EXPECT_NEAR(sigma, 0.5, 0.05) << a.observations.size() << " observations";
+  EXPECT_NE(a.observations[0].uv, c.observations[0].uv) << "another seed, other noise";
+}
+
+TEST(TruthTracks, RefusesAFolderWithoutDepth) {
+  const fs::path mav0 = test::scratchDir("truth_tracks_none") / "mav0";
+  fs::create_directories(mav0 / "cam0");
+  try {
+    TruthTrackTracker tracker(std::make_unique<ScriptedTracker>(std::deque<FeatureFrame>{}), monoCamera(), mav0,
+                              TruthTrackOptions{});
+    ADD_FAILURE() << "no exception";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("cam0/depth/data.csv"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("--depth"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace supervins
