@@ -43,6 +43,7 @@ struct RunArguments {
   double max_lost_share = 0.1;
   double truth_tracks_px = -1.0;  ///< < 0: off
   std::uint32_t truth_tracks_seed = 1;
+  bool truth_tracks_control = false;
   LoopArguments loop;
   RunReportArguments report;
 };
@@ -123,11 +124,15 @@ void runOdometry(const RunArguments& args) {
     TruthTrackOptions truth;
     truth.noise_px = args.truth_tracks_px;
     truth.seed = args.truth_tracks_seed;
+    truth.replace_pixels = !args.truth_tracks_control;
     options.wrap_tracker = [mav0, truth](std::unique_ptr<FeatureTracker> inner, const TrackerCameras& cameras) {
       return std::make_unique<TruthTrackTracker>(std::move(inner), cameras, mav0, truth);
     };
-    spdlog::info("run: --truth-tracks: the front end's pixels replaced by the true projections (+ {} px noise)",
-                 truth.noise_px);
+    if (truth.replace_pixels)
+      spdlog::info("run: --truth-tracks: the front end's pixels replaced by the true projections (+ {} px noise)",
+                   truth.noise_px);
+    else
+      spdlog::info("run: --truth-tracks-control: the tracks --truth-tracks drops are dropped, the pixels kept");
   }
   std::unique_ptr<LoopStage> loop_stage;
   if (args.loop.enabled()) {
@@ -212,13 +217,19 @@ void registerRunCommand(CLI::App& app) {
                   "since it first initialised; also when it ends lost or never initialises")
       ->check(numberWithin(0.0, 1.0))
       ->capture_default_str();
-  cmd->add_option("--truth-tracks", args->truth_tracks_px,
+  auto* truth = cmd->add_option("--truth-tracks", args->truth_tracks_px,
                   "Diagnostic, for a sequence from `supervins sim --depth`: keep the front end's tracks but put "
                   "each observation at the true projection of the 3-D point the track's first observation saw, "
                   "plus white noise of this many px (docs/benchmarks.md, issue 21)")
       ->check(CLI::NonNegativeNumber);
-  cmd->add_option("--truth-tracks-seed", args->truth_tracks_seed, "Seed of --truth-tracks' noise")
-      ->capture_default_str();
+  auto* truth_seed = cmd->add_option("--truth-tracks-seed", args->truth_tracks_seed, "Seed of --truth-tracks' noise")
+                         ->capture_default_str();
+  auto* truth_control =
+      cmd->add_flag("--truth-tracks-control", args->truth_tracks_control,
+                    "With --truth-tracks: drop and cut the same tracks but keep the front end's pixels (the control "
+                    "run)");
+  truth_seed->needs(truth);
+  truth_control->needs(truth);
   addLoopOptions(*cmd, args->loop);
   addRunReportOptions(*cmd, args->report);
   cmd->callback([args] {

@@ -143,6 +143,29 @@ TEST(TruthTracks, DropsTracksOffASmoothSurfaceAndCutsHiddenOnes) {
   EXPECT_EQ(tracker.truthStats().tracks_hidden, 1u);
 }
 
+TEST(TruthTracks, TheControlRunDropsTheSameTracksAndKeepsThePixels) {
+  cv::Mat frame1 = wall();
+  const Eigen::Vector2d t3 = trueInFrame1(60.0, 20.0);
+  frame1(cv::Rect(static_cast<int>(t3.x()) - 3, static_cast<int>(t3.y()) - 3, 7, 7)).setTo(1000);
+  const fs::path mav0 = writeDepthFolder("truth_tracks_control", frame1);
+  FeatureFrame f0, f1;
+  f0.observations = {observation(1, 40.0, 60.0), observation(2, 120.0, 60.0), observation(3, 60.0, 20.0)};
+  f1.observations = {observation(1, 33.0, 61.0), observation(2, 115.0, 60.0), observation(3, 55.0, 20.0)};
+  TruthTrackOptions control;
+  control.noise_px = 0.5;
+  control.replace_pixels = false;
+  TruthTrackTracker tracker(std::make_unique<ScriptedTracker>(std::deque<FeatureFrame>{f0, f1}), monoCamera(), mav0,
+                            control);
+  EXPECT_EQ(tracker.track(imagesAt(kT0)).observations.size(), 2u) << "track 2 is on the step's edge";
+  const FeatureFrame out1 = tracker.track(imagesAt(kT1));
+  ASSERT_EQ(out1.observations.size(), 1u) << "track 3 is hidden";
+  EXPECT_EQ(out1.observations[0].uv, Eigen::Vector2d(33.0, 61.0)) << "the pixel as the inner tracker gave it";
+  EXPECT_LT((out1.observations[0].xy - Eigen::Vector2d((33.0 - kCx) / kF, (61.0 - kCy) / kF)).norm(), 1e-9);
+  // It still measures how far the pixels are from the truth (without the noise it does not add):
+  // track 1 is 2 px and 1 px off in frame 1, the other two observations are exact.
+  EXPECT_NEAR(tracker.truthStats().mean_correction_px, std::hypot(2.0, 1.0) / 3, 1e-9);
+}
+
 TEST(TruthTracks, AddsWhiteNoiseOfTheAskedSizeReproducibly) {
   const fs::path mav0 = writeDepthFolder("truth_tracks_noise", wall());
   FeatureFrame f0, f1;

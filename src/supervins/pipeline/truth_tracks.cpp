@@ -39,9 +39,9 @@ TruthTrackTracker::TruthTrackTracker(std::unique_ptr<FeatureTracker> inner, cons
 
 TruthTrackTracker::~TruthTrackTracker() {
   spdlog::info(
-      "truth tracks ({:.2f} px noise): {} observations; {} tracks from the depth image, {} dropped off a smooth "
-      "surface, {} cut where hidden; {} cam1 observations hidden; mean change of a cam0 pixel {:.3f} px",
-      options_.noise_px, stats_.observations, stats_.tracks_started, stats_.tracks_off_surface, stats_.tracks_hidden,
+      "truth tracks ({}): {} observations; {} tracks from the depth image, {} dropped off a smooth surface, {} cut "
+      "where hidden; {} cam1 observations hidden; mean distance of a cam0 pixel from the truth {:.3f} px",
+      options_.replace_pixels ? fmt::format("{:.2f} px noise", options_.noise_px) : "control: the pixels kept", stats_.observations, stats_.tracks_started, stats_.tracks_off_surface, stats_.tracks_hidden,
       stats_.cam1_dropped, stats_.mean_correction_px);
 }
 
@@ -141,10 +141,14 @@ FeatureFrame TruthTrackTracker::track(const StereoImages& images) {
       }
       continue;
     }
-    uv += options_.noise_px * Eigen::Vector2d(noise_(rng_), noise_(rng_));
     if (obs.camera == 0) {
       correction_sum_px_ += (uv - obs.uv).norm();
       ++corrected_;
+    }
+    if (options_.replace_pixels) {
+      uv += options_.noise_px * Eigen::Vector2d(noise_(rng_), noise_(rng_));
+    } else {
+      uv = obs.uv;
     }
     const auto& model = obs.camera == 0 ? cameras_.cam0 : cameras_.cam1;
     obs.uv = uv;

@@ -13,7 +13,8 @@
 // observation is not on a smooth surface (its 3x3 depth neighbourhood spreads by more than 2 %,
 // or has no depth) is dropped; so is the rest of a track from its first observation where the
 // point is hidden (the depth image there disagrees with the point's depth by more than 3 %) or
-// out of the image: the same rules as bench/track_accuracy.py.
+// out of the image: the same rules as bench/track_accuracy.py. The control run
+// (`replace_pixels` off) drops and cuts the same tracks and leaves the pixels as they were.
 
 #include <cstdint>
 #include <filesystem>
@@ -35,6 +36,9 @@ struct TruthTrackOptions {
   double noise_px = 0.0;
   /// Seed of the noise (the run stays deterministic).
   std::uint32_t seed = 1;
+  /// false: the control run. Drop and cut the same tracks, but keep the wrapped tracker's
+  /// pixels, so that what the truth changes is told from what dropping those tracks changes.
+  bool replace_pixels = true;
 };
 
 /// What the truth changed over a run (for the log and tests).
@@ -44,7 +48,7 @@ struct TruthTrackStats {
   std::uint64_t tracks_off_surface = 0;    ///< tracks dropped at their start (depth edge, no depth)
   std::uint64_t tracks_hidden = 0;         ///< tracks cut where their point was hidden or left the image
   std::uint64_t cam1_dropped = 0;          ///< cam1 observations dropped (hidden in cam1)
-  double mean_correction_px = 0.0;         ///< mean |truth + noise - wrapped tracker| of cam0 observations
+  double mean_correction_px = 0.0;         ///< mean |truth - wrapped tracker's pixel| of cam0 observations
 };
 
 class TruthTrackTracker : public FeatureTracker {
