@@ -1,10 +1,11 @@
 // TruthTrackTracker (the `supervins run --truth-tracks` diagnostic) on a hand-made depth folder:
 // a camera looking at a wall 2 m away that slides 0.1 m sideways between two frames, so every
 // true projection is known in closed form; a scripted inner tracker supplies observations with
-// known errors.
+// known errors. Then the command end to end on a short simulated flight written with --depth.
 
 #include <cmath>
 #include <deque>
+#include <regex>
 #include <string>
 
 #include <fmt/format.h>
@@ -14,6 +15,7 @@
 #include "supervins/camera/camera_factory.h"
 #include "supervins/common/error.h"
 #include "supervins/pipeline/truth_tracks.h"
+#include "supervins/sim/sim_config.h"
 #include "support/test_support.h"
 
 namespace supervins {
@@ -205,6 +207,75 @@ TEST(TruthTracks, RefusesAFolderWithoutDepth) {
     EXPECT_NE(std::string(e.what()).find("cam0/depth/data.csv"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("--depth"), std::string::npos) << e.what();
   }
+}
+
+
+// ---- supervins run --truth-tracks ------------------------------------------------------------
+
+// A 4 s stereo flight at half EuRoC resolution (as the report tests use), with or without depth.
+fs::path shortSequence(const std::string& name, bool depth) {
+  const fs::path dir = test::scratchDir(name);
+  auto camera = [](const CameraCalibration& c) {
+    return fmt::format("{{resolution: [376, 240], intrinsics: [{}, {}, {}, {}]}}", c.intrinsics[0] / 2,
+                       c.intrinsics[1] / 2, (c.intrinsics[2] + 0.5) / 2 - 0.5, (c.intrinsics[3] + 0.5) / 2 - 0.5);
+  };
+  test::writeText(dir / "sim.yaml",
+                  fmt::format("preset: normal\nrig:\n  cam0: {}\n  cam1: {}\n", camera(sim::RigConfig::eurocCam0()),
+                              camera(sim::RigConfig::eurocCam1())));
+  const auto r = test::runCommand(fmt::format("{} sim --config {} --duration 4 {}--out {}",
+                                              test::supervinsBinary().string(), (dir / "sim.yaml").string(),
+                                              depth ? "--depth " : "", (dir / "seq").string()));
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  return dir / "seq";
+}
+
+std::string runLine(const fs::path& sequence, const fs::path& out, const std::string& extra) {
+  return fmt::format("{} run --dataset {} --config {} --stereo --deterministic --progress 0 --out {} {}",
+                     test::supervinsBinary().string(), sequence.string(),
+                     (test::sourceDir() / "config" / "sim_stereo_imu.yaml").string(), out.string(), extra);
+}
+
+/// The number after `key` in the run's truth-tracks summary line; NaN when absent.
+double summaryNumber(const std::string& output, const std::string& pattern) {
+  std::smatch m;
+  if (!std::regex_search(output, m, std::regex(pattern))) return std::nan("");
+  return std::stod(m[1].str());
+}
+
+// The truth must agree with what KLT tracked on a clean flight: if the depth images, the camera
+// poses of depth/data.csv and the calibration were not registered to each other, the true
+// projections would lie pixels away from the tracks.
+TEST(TruthTracksCommand, MovesKltTracksBySubPixelAmountsOnACleanFlightAndStillTracks) {
+  const fs::path sequence = shortSequence("truth_tracks_sequence", true);
+  const fs::path dir = sequence.parent_path();
+  const auto truth = test::runCommand(runLine(sequence, dir / "truth.tum", "--truth-tracks 0"));
+  ASSERT_EQ(truth.exit_code, 0) << truth.output;
+  const double distance = summaryNumber(truth.output, R"(mean distance of a cam0 pixel from the truth ([0-9.]+) px)");
+  const double started = summaryNumber(truth.output, R"(; ([0-9]+) tracks from the depth image)");
+  ASSERT_FALSE(std::isnan(distance)) << truth.output;
+  EXPECT_GT(started, 100) << truth.output;
+  EXPECT_GT(distance, 0.01) << "KLT's pixels are not the truth; the pixels were not compared";
+  EXPECT_LT(distance, 1.0) << "half-resolution KLT tracks over 4 s of a clean flight lie well within a pixel";
+  std::printf("KLT against the truth: mean %.3f px over %.0f tracks\n", distance, started);
+  const auto control = test::runCommand(runLine(sequence, dir / "control.tum", "--truth-tracks 0 --truth-tracks-control"));
+  ASSERT_EQ(control.exit_code, 0) << control.output;
+  EXPECT_NE(control.output.find("control: the pixels kept"), std::string::npos) << control.output;
+  EXPECT_NE(test::readText(dir / "truth.tum"), test::readText(dir / "control.tum")) << "the truth changed nothing";
+}
+
+TEST(TruthTracksCommand, RefusesASequenceWithoutDepthAndOptionsWithoutTheFlag) {
+  const fs::path sequence = shortSequence("truth_tracks_no_depth", false);
+  const fs::path dir = sequence.parent_path();
+  const auto r = test::runCommand(runLine(sequence, dir / "t.tum", "--truth-tracks 0.2"));
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("cam0/depth/data.csv"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("--depth"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir / "t.tum")) << "no trajectory from a refused run";
+  const auto seed_alone = test::runCommand(runLine(sequence, dir / "t.tum", "--truth-tracks-seed 3"));
+  EXPECT_EQ(seed_alone.exit_code, 2) << seed_alone.output;
+  EXPECT_NE(seed_alone.output.find("--truth-tracks"), std::string::npos) << seed_alone.output;
+  const auto negative = test::runCommand(runLine(sequence, dir / "t.tum", "--truth-tracks -1"));
+  EXPECT_EQ(negative.exit_code, 2) << negative.output;
 }
 
 }  // namespace
