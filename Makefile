@@ -59,6 +59,16 @@ bench-loop-recall: configure
 	    --markdown $(BUILD)/bench-loop-recall/table.md --json $(BUILD)/bench-loop-recall/results.json \
 	    --png $(BUILD)/bench-loop-recall/pr_curves.png $(LOOP_RECALL_ARGS)
 
+# Difficult motion (issue 21; docs/benchmarks.md, "Difficult motion"): bench/suites/sim_difficult.yaml
+# (MH_04's path, dark and normal; generated into $(BUILD)/sim-difficult when missing, ~10 min),
+# KLT mono and stereo, one deterministic run per cell, scored by bench/drift_analysis.py; the
+# table goes to $(BUILD)/bench-difficult/table.md, the drift and bias plots to docs/images.
+.PHONY: bench-difficult
+bench-difficult: configure
+	cmake --build $(BUILD) --target supervins -j$(JOBS)
+	/usr/bin/python3 bench/run_difficult.py --supervins $(BUILD)/bin/supervins --sequences $(BUILD)/sim-difficult \
+	    --out $(BUILD)/bench-difficult --markdown $(BUILD)/bench-difficult/table.md --images docs/images
+
 # Bounded memory over a long run (issue 17, item 7; docs/benchmarks.md, "A 30-minute looping
 # run"): one simulated 20.5 s lap of a circle (loop_trajectories.py lap, ~5 CPU-min to render)
 # tiled into 30 minutes (tile_laps.py: images hard-linked), then a mono KLT run with loop

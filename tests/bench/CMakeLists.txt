@@ -38,3 +38,11 @@ if(EXISTS /usr/bin/python3)
   add_test(NAME bench_track_accuracy COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/bench/test_track_accuracy.py)
   set_tests_properties(bench_track_accuracy PROPERTIES LABELS "bench;frontend" TIMEOUT 60)
 endif()
+# test_run_difficult.py: bench/run_difficult.py (make bench-difficult, issue 21) on a one-sequence
+# 4 s suite at half resolution it generates: the cell's row, results and plot, a failing run
+# named, a missing binary and a bad mode refused (~10 s).
+if(EXISTS /usr/bin/python3)
+  add_test(NAME bench_run_difficult
+           COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/bench/test_run_difficult.py $<TARGET_FILE:supervins>)
+  set_tests_properties(bench_run_difficult PROPERTIES LABELS "bench;estimator" TIMEOUT 120)
+endif()
