@@ -17,9 +17,9 @@
 #include "supervins/pipeline/run_html_report.h"
 #include "supervins/pipeline/track_images.h"
 #include "supervins/pipeline/track_snapshots.h"
-#include "supervins/sim/sim_config.h"
 #include "support/check_list.h"
 #include "support/headless_browser.h"
+#include "support/short_sequence.h"
 #include "support/test_support.h"
 
 namespace supervins {
@@ -207,21 +207,7 @@ std::vector<unsigned char> decodeBase64(const std::string& text) {
 }
 
 // A 3 s stereo + IMU flight at half EuRoC resolution (as the sweep tests use): a run takes seconds.
-fs::path shortSequence() {
-  const fs::path dir = test::scratchDir("report_sequence");
-  auto camera = [](const CameraCalibration& c) {
-    return fmt::format("{{resolution: [376, 240], intrinsics: [{}, {}, {}, {}]}}", c.intrinsics[0] / 2,
-                       c.intrinsics[1] / 2, (c.intrinsics[2] + 0.5) / 2 - 0.5, (c.intrinsics[3] + 0.5) / 2 - 0.5);
-  };
-  test::writeText(dir / "sim.yaml",
-                  fmt::format("preset: normal\nrig:\n  cam0: {}\n  cam1: {}\n", camera(sim::RigConfig::eurocCam0()),
-                              camera(sim::RigConfig::eurocCam1())));
-  const auto r =
-      test::runCommand(fmt::format("{} sim --config {} --duration 3 --out {}", test::supervinsBinary().string(),
-                                   (dir / "sim.yaml").string(), (dir / "seq").string()));
-  EXPECT_EQ(r.exit_code, 0) << r.output;
-  return dir / "seq";
-}
+fs::path shortSequence() { return test::halfResolutionSequence("report_sequence", 3.0); }
 
 std::string runCommandLine(const fs::path& sequence, const fs::path& out) {
   return fmt::format("{} run --dataset {} --config {} --stereo --deterministic --progress 0 --out {}",

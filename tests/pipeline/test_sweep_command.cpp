@@ -13,6 +13,7 @@
 #include "supervins/common/error.h"
 #include "supervins/pipeline/parameter_sweep.h"
 #include "supervins/sim/sim_config.h"
+#include "support/short_sequence.h"
 #include "support/test_support.h"
 
 namespace supervins {
@@ -106,22 +107,8 @@ TEST(SweepBest, LowestAteAmongRunsWithoutFailure) {
   EXPECT_FALSE(bestSweepRow({}).has_value());
 }
 
-/// A 3 s simulated stereo + IMU sequence at half EuRoC resolution (376 x 240, intrinsics
-/// halved): stereo + IMU initialises in its first half second, and a run of it takes seconds.
-fs::path shortSequence() {
-  const fs::path dir = test::scratchDir("sweep_sequence");
-  auto camera = [](const CameraCalibration& c) {
-    return fmt::format("{{resolution: [376, 240], intrinsics: [{}, {}, {}, {}]}}", c.intrinsics[0] / 2,
-                       c.intrinsics[1] / 2, (c.intrinsics[2] + 0.5) / 2 - 0.5, (c.intrinsics[3] + 0.5) / 2 - 0.5);
-  };
-  test::writeText(dir / "sim.yaml",
-                  fmt::format("preset: normal\nrig:\n  cam0: {}\n  cam1: {}\n", camera(sim::RigConfig::eurocCam0()),
-                              camera(sim::RigConfig::eurocCam1())));
-  const auto r = test::runCommand(fmt::format("{} sim --config {} --duration 3 --out {}", supervins(),
-                                              (dir / "sim.yaml").string(), (dir / "seq").string()));
-  EXPECT_EQ(r.exit_code, 0) << r.output;
-  return dir / "seq";
-}
+/// A 3 s simulated stereo + IMU sequence at half EuRoC resolution.
+fs::path shortSequence() { return test::halfResolutionSequence("sweep_sequence", 3.0); }
 
 std::string kltStereoConfig() {
   return (test::sourceDir() / "config" / "sim_stereo_imu.yaml").string();

@@ -15,7 +15,7 @@
 #include "supervins/camera/camera_factory.h"
 #include "supervins/common/error.h"
 #include "supervins/pipeline/truth_tracks.h"
-#include "supervins/sim/sim_config.h"
+#include "support/short_sequence.h"
 #include "support/test_support.h"
 
 namespace supervins {
@@ -214,19 +214,7 @@ TEST(TruthTracks, RefusesAFolderWithoutDepth) {
 
 // A 4 s stereo flight at half EuRoC resolution (as the report tests use), with or without depth.
 fs::path shortSequence(const std::string& name, bool depth) {
-  const fs::path dir = test::scratchDir(name);
-  auto camera = [](const CameraCalibration& c) {
-    return fmt::format("{{resolution: [376, 240], intrinsics: [{}, {}, {}, {}]}}", c.intrinsics[0] / 2,
-                       c.intrinsics[1] / 2, (c.intrinsics[2] + 0.5) / 2 - 0.5, (c.intrinsics[3] + 0.5) / 2 - 0.5);
-  };
-  test::writeText(dir / "sim.yaml",
-                  fmt::format("preset: normal\nrig:\n  cam0: {}\n  cam1: {}\n", camera(sim::RigConfig::eurocCam0()),
-                              camera(sim::RigConfig::eurocCam1())));
-  const auto r = test::runCommand(fmt::format("{} sim --config {} --duration 4 {}--out {}",
-                                              test::supervinsBinary().string(), (dir / "sim.yaml").string(),
-                                              depth ? "--depth " : "", (dir / "seq").string()));
-  EXPECT_EQ(r.exit_code, 0) << r.output;
-  return dir / "seq";
+  return test::halfResolutionSequence(name, 4.0, depth ? "--depth" : "");
 }
 
 std::string runLine(const fs::path& sequence, const fs::path& out, const std::string& extra) {
