@@ -217,11 +217,12 @@ void registerRunCommand(CLI::App& app) {
                   "since it first initialised; also when it ends lost or never initialises")
       ->check(numberWithin(0.0, 1.0))
       ->capture_default_str();
-  auto* truth = cmd->add_option("--truth-tracks", args->truth_tracks_px,
-                  "Diagnostic, for a sequence from `supervins sim --depth`: keep the front end's tracks but put "
-                  "each observation at the true projection of the 3-D point the track's first observation saw, "
-                  "plus white noise of this many px (docs/benchmarks.md, issue 21)")
-      ->check(CLI::NonNegativeNumber);
+  auto* truth =
+      cmd->add_option("--truth-tracks", args->truth_tracks_px,
+                      "Diagnostic, for a sequence from `supervins sim --depth`: keep the front end's tracks but put "
+                      "each observation at the true projection of the 3-D point the track's first observation saw, "
+                      "plus white noise of this many px (docs/benchmarks.md, issue 21)")
+          ->check(CLI::NonNegativeNumber);
   auto* truth_seed = cmd->add_option("--truth-tracks-seed", args->truth_tracks_seed, "Seed of --truth-tracks' noise")
                          ->capture_default_str();
   auto* truth_control =

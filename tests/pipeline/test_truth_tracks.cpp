@@ -84,7 +84,9 @@ fs::path writeDepthFolder(const std::string& name, const cv::Mat& frame1_depth) 
   return mav0;
 }
 
-cv::Mat wall() { return cv::Mat(kHeight, kWidth, CV_16UC1, cv::Scalar(kWall * 1000)); }
+cv::Mat wall() {
+  return cv::Mat(kHeight, kWidth, CV_16UC1, cv::Scalar(kWall * 1000));
+}
 
 StereoImages imagesAt(TimestampNs t) {
   StereoImages images;
@@ -93,7 +95,9 @@ StereoImages imagesAt(TimestampNs t) {
 }
 
 /// Where a point seen at pixel (u, v) of frame 0 on the wall lies in frame 1.
-Eigen::Vector2d trueInFrame1(double u, double v) { return {u - kF * kSlide / kWall, v}; }
+Eigen::Vector2d trueInFrame1(double u, double v) {
+  return {u - kF * kSlide / kWall, v};
+}
 
 TEST(TruthTracks, PutsEachLaterObservationAtItsTrueProjection) {
   const fs::path mav0 = writeDepthFolder("truth_tracks_true", wall());
@@ -209,7 +213,6 @@ TEST(TruthTracks, RefusesAFolderWithoutDepth) {
   }
 }
 
-
 // ---- supervins run --truth-tracks ------------------------------------------------------------
 
 // A 4 s stereo flight at half EuRoC resolution (as the report tests use), with or without depth.
@@ -245,7 +248,8 @@ TEST(TruthTracksCommand, MovesKltTracksBySubPixelAmountsOnACleanFlightAndStillTr
   EXPECT_GT(distance, 0.01) << "KLT's pixels are not the truth; the pixels were not compared";
   EXPECT_LT(distance, 1.0) << "half-resolution KLT tracks over 4 s of a clean flight lie well within a pixel";
   std::printf("KLT against the truth: mean %.3f px over %.0f tracks\n", distance, started);
-  const auto control = test::runCommand(runLine(sequence, dir / "control.tum", "--truth-tracks 0 --truth-tracks-control"));
+  const auto control =
+      test::runCommand(runLine(sequence, dir / "control.tum", "--truth-tracks 0 --truth-tracks-control"));
   ASSERT_EQ(control.exit_code, 0) << control.output;
   EXPECT_NE(control.output.find("control: the pixels kept"), std::string::npos) << control.output;
   EXPECT_NE(test::readText(dir / "truth.tum"), test::readText(dir / "control.tum")) << "the truth changed nothing";

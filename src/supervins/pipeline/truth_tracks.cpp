@@ -1,11 +1,12 @@
 #include "supervins/pipeline/truth_tracks.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 #include <fmt/format.h>
-#include <opencv2/imgcodecs.hpp>
 #include <spdlog/spdlog.h>
+#include <opencv2/imgcodecs.hpp>
 
 #include "supervins/common/error.h"
 #include "supervins/common/text_file.h"
@@ -41,8 +42,9 @@ TruthTrackTracker::~TruthTrackTracker() {
   spdlog::info(
       "truth tracks ({}): {} observations; {} tracks from the depth image, {} dropped off a smooth surface, {} cut "
       "where hidden; {} cam1 observations hidden; mean distance of a cam0 pixel from the truth {:.3f} px",
-      options_.replace_pixels ? fmt::format("{:.2f} px noise", options_.noise_px) : "control: the pixels kept", stats_.observations, stats_.tracks_started, stats_.tracks_off_surface, stats_.tracks_hidden,
-      stats_.cam1_dropped, stats_.mean_correction_px);
+      options_.replace_pixels ? fmt::format("{:.2f} px noise", options_.noise_px) : "control: the pixels kept",
+      stats_.observations, stats_.tracks_started, stats_.tracks_off_surface, stats_.tracks_hidden, stats_.cam1_dropped,
+      stats_.mean_correction_px);
 }
 
 std::unordered_map<TimestampNs, TruthTrackTracker::DepthView> TruthTrackTracker::readDepthList(
@@ -79,9 +81,9 @@ void TruthTrackTracker::loadDepth(int camera, const DepthView& view) {
     throw InputError(view.image.string(), 0, "cannot read it as a 16-bit depth image");
   const auto& model = camera == 0 ? cameras_.cam0 : cameras_.cam1;
   if (raw_.cols != model->width() || raw_.rows != model->height())
-    throw InputError(view.image.string(), 0,
-                     fmt::format("{}x{}, the calibration says {}x{}", raw_.cols, raw_.rows, model->width(),
-                                 model->height()));
+    throw InputError(
+        view.image.string(), 0,
+        fmt::format("{}x{}, the calibration says {}x{}", raw_.cols, raw_.rows, model->width(), model->height()));
   raw_.convertTo(depth_[camera], CV_32F, 1e-3);
 }
 
@@ -98,7 +100,7 @@ bool TruthTrackTracker::visiblePixel(int camera, const DepthView& view, const Ei
 FeatureFrame TruthTrackTracker::track(const StereoImages& images) {
   FeatureFrame frame = inner_->track(images);
   const int n = static_cast<int>(views_.size());
-  std::vector<const DepthView*> views(n);
+  std::array<const DepthView*, 2> views{};
   for (int c = 0; c < n; ++c) {
     views[c] = &viewAt(c, frame.t);
     loadDepth(c, *views[c]);

@@ -43,12 +43,12 @@ struct TruthTrackOptions {
 
 /// What the truth changed over a run (for the log and tests).
 struct TruthTrackStats {
-  std::uint64_t observations = 0;          ///< observations passed on, both cameras
-  std::uint64_t tracks_started = 0;        ///< tracks with a 3-D point from the depth image
-  std::uint64_t tracks_off_surface = 0;    ///< tracks dropped at their start (depth edge, no depth)
-  std::uint64_t tracks_hidden = 0;         ///< tracks cut where their point was hidden or left the image
-  std::uint64_t cam1_dropped = 0;          ///< cam1 observations dropped (hidden in cam1)
-  double mean_correction_px = 0.0;         ///< mean |truth - wrapped tracker's pixel| of cam0 observations
+  std::uint64_t observations = 0;        ///< observations passed on, both cameras
+  std::uint64_t tracks_started = 0;      ///< tracks with a 3-D point from the depth image
+  std::uint64_t tracks_off_surface = 0;  ///< tracks dropped at their start (depth edge, no depth)
+  std::uint64_t tracks_hidden = 0;       ///< tracks cut where their point was hidden or left the image
+  std::uint64_t cam1_dropped = 0;        ///< cam1 observations dropped (hidden in cam1)
+  double mean_correction_px = 0.0;       ///< mean |truth - wrapped tracker's pixel| of cam0 observations
 };
 
 class TruthTrackTracker : public FeatureTracker {
@@ -90,9 +90,9 @@ class TruthTrackTracker : public FeatureTracker {
   TrackerCameras cameras_;
   TruthTrackOptions options_;
   std::vector<std::unordered_map<TimestampNs, DepthView>> views_;  // per camera
-  std::vector<cv::Mat> depth_;                                      // per camera, CV_32F metres
+  std::vector<cv::Mat> depth_;                                     // per camera, CV_32F metres
   cv::Mat raw_;
-  std::unordered_map<FeatureId, Track> tracks_;
+  std::unordered_map<FeatureId, Track> tracks_;  // one entry per track of the run (a diagnostic)
   std::mt19937 rng_;
   std::normal_distribution<double> noise_{0.0, 1.0};
   TruthTrackStats stats_;
