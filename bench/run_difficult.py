@@ -25,21 +25,9 @@ import subprocess
 import sys
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, os.path.join(ROOT, "bench"))
+from run_klt_suite import load_suite  # noqa: E402  (the suite reader the KLT benchmark uses)
 MODES = ("mono", "stereo")
-
-
-def suite_names(path):
-    """The sequence names of a suite file (its `- {name: X, ...}` lines)."""
-    names = []
-    for n, line in enumerate(open(path), 1):
-        s = line.strip()
-        if s.startswith("- {name:"):
-            names.append(s[len("- {name:"):].split(",")[0].strip())
-        elif s.startswith("- ") and "name" in s:
-            raise SystemExit(f"{path}:{n}: cannot read the sequence name of '{s}'")
-    if not names:
-        raise SystemExit(f"{path}: no sequences")
-    return names
 
 
 def run_cell(args, seq, mode, out):
@@ -107,7 +95,7 @@ def main(argv=None):
     if not os.path.isfile(args.suite):
         print(f"{args.suite}: no such file", file=sys.stderr)
         return 1
-    names = suite_names(args.suite)
+    names = [s["name"] for s in load_suite(args.suite)]
     if any(not os.path.isdir(os.path.join(args.sequences, n, "mav0")) for n in names):
         rc = subprocess.call([args.supervins, "sim", "--suite", args.suite, "--out", args.sequences])
         if rc != 0:

@@ -118,9 +118,10 @@ void runOdometry(const RunArguments& args) {
   // same numbers, but one thread makes the run's timing comparable and free of scheduling.
   if (args.deterministic) cv::setNumThreads(1);
   if (args.truth_tracks_px >= 0.0) {
-    if (args.source.isBag()) throw InputError("--truth-tracks needs a simulated --dataset folder, not a bag");
-    std::filesystem::path mav0 = std::filesystem::path(args.source.dataset) / "mav0";
-    if (!std::filesystem::is_directory(mav0)) mav0 = args.source.dataset;
+    // The folder the dataset reader resolved (mav0/ or the folder itself); a bag has no depth.
+    const auto* folder = dynamic_cast<const EurocDataset*>(&dataset);
+    if (folder == nullptr) throw InputError("--truth-tracks needs a simulated --dataset folder, not a bag");
+    const std::filesystem::path mav0 = folder->root();
     TruthTrackOptions truth;
     truth.noise_px = args.truth_tracks_px;
     truth.seed = args.truth_tracks_seed;

@@ -119,17 +119,22 @@ TEST(TruthTracks, PutsEachLaterObservationAtItsTrueProjection) {
   // The normalised-plane coordinates follow the pixel.
   const Eigen::Vector2d xy((t1.x() - kCx) / kF, (t1.y() - kCy) / kF);
   EXPECT_LT((out1.observations[0].xy - xy).norm(), 1e-9);
-  EXPECT_NEAR(tracker.truthStats().mean_correction_px, (1.5 + 0.8) / 2 / 2, 1e-6)
+  EXPECT_NEAR(tracker.truthStats().meanCorrectionPx(), (1.5 + 0.8) / 2 / 2, 1e-6)
       << "over the four cam0 observations, two of them moved";
   EXPECT_EQ(tracker.truthStats().tracks_started, 2u);
 }
 
+/// Frame 1's depth: the wall, with something 1 m away in front of where the point seen at
+/// (u, v) in frame 0 lands.
+cv::Mat wallHidingPointOf(double u, double v) {
+  cv::Mat depth = wall();
+  const Eigen::Vector2d t = trueInFrame1(u, v);
+  depth(cv::Rect(static_cast<int>(t.x()) - 3, static_cast<int>(t.y()) - 3, 7, 7)).setTo(1000);
+  return depth;
+}
+
 TEST(TruthTracks, DropsTracksOffASmoothSurfaceAndCutsHiddenOnes) {
-  cv::Mat frame1 = wall();
-  // Something 1 m away in front of where track 3's point lands in frame 1.
-  const Eigen::Vector2d t3 = trueInFrame1(60.0, 20.0);
-  frame1(cv::Rect(static_cast<int>(t3.x()) - 3, static_cast<int>(t3.y()) - 3, 7, 7)).setTo(1000);
-  const fs::path mav0 = writeDepthFolder("truth_tracks_drop", frame1);
+  const fs::path mav0 = writeDepthFolder("truth_tracks_drop", wallHidingPointOf(60.0, 20.0));  // track 3's
   FeatureFrame f0, f1;
   f0.observations = {observation(1, 40.0, 60.0), observation(2, 120.0, 60.0), observation(3, 60.0, 20.0),
                      observation(4, 0.2, 60.0)};
@@ -150,10 +155,7 @@ TEST(TruthTracks, DropsTracksOffASmoothSurfaceAndCutsHiddenOnes) {
 }
 
 TEST(TruthTracks, TheControlRunDropsTheSameTracksAndKeepsThePixels) {
-  cv::Mat frame1 = wall();
-  const Eigen::Vector2d t3 = trueInFrame1(60.0, 20.0);
-  frame1(cv::Rect(static_cast<int>(t3.x()) - 3, static_cast<int>(t3.y()) - 3, 7, 7)).setTo(1000);
-  const fs::path mav0 = writeDepthFolder("truth_tracks_control", frame1);
+  const fs::path mav0 = writeDepthFolder("truth_tracks_control", wallHidingPointOf(60.0, 20.0));  // track 3's
   FeatureFrame f0, f1;
   f0.observations = {observation(1, 40.0, 60.0), observation(2, 120.0, 60.0), observation(3, 60.0, 20.0)};
   f1.observations = {observation(1, 33.0, 61.0), observation(2, 115.0, 60.0), observation(3, 55.0, 20.0)};
@@ -169,7 +171,7 @@ TEST(TruthTracks, TheControlRunDropsTheSameTracksAndKeepsThePixels) {
   EXPECT_LT((out1.observations[0].xy - Eigen::Vector2d((33.0 - kCx) / kF, (61.0 - kCy) / kF)).norm(), 1e-9);
   // It still measures how far the pixels are from the truth (without the noise it does not add):
   // track 1 is 2 px and 1 px off in frame 1, the other two observations are exact.
-  EXPECT_NEAR(tracker.truthStats().mean_correction_px, std::hypot(2.0, 1.0) / 3, 1e-9);
+  EXPECT_NEAR(tracker.truthStats().meanCorrectionPx(), std::hypot(2.0, 1.0) / 3, 1e-9);
 }
 
 TEST(TruthTracks, AddsWhiteNoiseOfTheAskedSizeReproducibly) {

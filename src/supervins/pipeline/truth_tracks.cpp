@@ -44,7 +44,7 @@ TruthTrackTracker::~TruthTrackTracker() {
       "where hidden; {} cam1 observations hidden; mean distance of a cam0 pixel from the truth {:.3f} px",
       options_.replace_pixels ? fmt::format("{:.2f} px noise", options_.noise_px) : "control: the pixels kept",
       stats_.observations, stats_.tracks_started, stats_.tracks_off_surface, stats_.tracks_hidden, stats_.cam1_dropped,
-      stats_.mean_correction_px);
+      stats_.meanCorrectionPx());
 }
 
 std::unordered_map<TimestampNs, TruthTrackTracker::DepthView> TruthTrackTracker::readDepthList(
@@ -144,8 +144,8 @@ FeatureFrame TruthTrackTracker::track(const StereoImages& images) {
       continue;
     }
     if (obs.camera == 0) {
-      correction_sum_px_ += (uv - obs.uv).norm();
-      ++corrected_;
+      stats_.correction_sum_px += (uv - obs.uv).norm();
+      ++stats_.corrected;
     }
     if (options_.replace_pixels) {
       uv += options_.noise_px * Eigen::Vector2d(noise_(rng_), noise_(rng_));
@@ -159,7 +159,6 @@ FeatureFrame TruthTrackTracker::track(const StereoImages& images) {
   }
   frame.observations.resize(kept);
   stats_.observations += kept;
-  stats_.mean_correction_px = corrected_ > 0 ? correction_sum_px_ / static_cast<double>(corrected_) : 0.0;
   return frame;
 }
 

@@ -48,7 +48,9 @@ struct TruthTrackStats {
   std::uint64_t tracks_off_surface = 0;  ///< tracks dropped at their start (depth edge, no depth)
   std::uint64_t tracks_hidden = 0;       ///< tracks cut where their point was hidden or left the image
   std::uint64_t cam1_dropped = 0;        ///< cam1 observations dropped (hidden in cam1)
-  double mean_correction_px = 0.0;       ///< mean |truth - wrapped tracker's pixel| of cam0 observations
+  double correction_sum_px = 0.0;        ///< sum of |truth - wrapped tracker's pixel| over cam0 observations
+  std::uint64_t corrected = 0;           ///< cam0 observations in that sum
+  double meanCorrectionPx() const { return corrected > 0 ? correction_sum_px / static_cast<double>(corrected) : 0.0; }
 };
 
 class TruthTrackTracker : public FeatureTracker {
@@ -96,8 +98,6 @@ class TruthTrackTracker : public FeatureTracker {
   std::mt19937 rng_;
   std::normal_distribution<double> noise_{0.0, 1.0};
   TruthTrackStats stats_;
-  double correction_sum_px_ = 0.0;
-  std::uint64_t corrected_ = 0;
 };
 
 }  // namespace supervins
