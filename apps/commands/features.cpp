@@ -236,6 +236,9 @@ void run(const FeaturesOptions& o) {
       {"keypoint_threshold",
        xfeat ? nlohmann::json(nullptr) : nlohmann::json(decimal(extractor_options.keypoint_threshold))},
       {"nms_radius", xfeat ? nlohmann::json(nullptr) : nlohmann::json(extractor_options.nms_radius)},
+      {"min_keypoints", xfeat ? nlohmann::json(nullptr) : nlohmann::json(extractor_options.min_keypoints)},
+      {"keypoint_threshold_min",
+       xfeat ? nlohmann::json(nullptr) : nlohmann::json(decimal(extractor_options.keypoint_threshold_min))},
       {"subpixel", xfeat ? "none" : nn::subpixelRefinementName(extractor_options.subpixel)},
       {"subpixel_window", extractor_options.subpixel_window},
       {"precision", l.precision},
@@ -253,12 +256,17 @@ void run(const FeaturesOptions& o) {
                        {"klt_levels", f.klt_levels},
                        {"flow_back", f.flow_back},
                        {"flow_back_max_error", f.flow_back_max_error_px}};
-  fmt::print("{}: long side {}, top {}, {} (weights and matcher loaded in {:.0f} ms)\n", o.extractor,
-             l.long_side == 0 ? std::string("full") : std::to_string(l.long_side), extractor_options.max_keypoints,
-             xfeat ? std::string("official detector settings")
-                   : fmt::format("threshold {}, NMS radius {}, sub-pixel {}", extractor_options.keypoint_threshold,
-                                 extractor_options.nms_radius, nn::subpixelRefinementName(extractor_options.subpixel)),
-             load_ms);
+  fmt::print(
+      "{}: long side {}, top {}, {} (weights and matcher loaded in {:.0f} ms)\n", o.extractor,
+      l.long_side == 0 ? std::string("full") : std::to_string(l.long_side), extractor_options.max_keypoints,
+      xfeat ? std::string("official detector settings")
+            : fmt::format("threshold {}{}, NMS radius {}, sub-pixel {}", extractor_options.keypoint_threshold,
+                          extractor_options.min_keypoints > 0
+                              ? fmt::format(" (down to {} for at least {})", extractor_options.keypoint_threshold_min,
+                                            extractor_options.min_keypoints)
+                              : std::string(),
+                          extractor_options.nms_radius, nn::subpixelRefinementName(extractor_options.subpixel)),
+      load_ms);
 
   nlohmann::json out_pairs = nlohmann::json::array();
   LearnedKeypoints k[2];

@@ -582,6 +582,57 @@ TEST(LearnedFeatureTracker, MissingWeightsNameTheKey) {
   }
 }
 
+// The fallback threshold (superpoint_min_keypoints / superpoint_keypoint_threshold_min): on an
+// image whose contrast is too low for the first threshold it makes up the count from the peaks
+// below it, strongest first, after the ones the first threshold keeps; where enough pass, the
+// output is what it was without the fallback.
+TEST(LearnedExtractor, FallbackThresholdMakesUpTheCountWhereContrastIsLow) {
+  const cv::Mat texture = test::makeTexture(kWidth, kHeight, 11);
+  cv::Mat faint;
+  texture.convertTo(faint, CV_8U, 0.03, 128.0 * 0.97);  // 128 +- 4 DN: a plain wall in a dark hall
+  LearnedTrackerConfig plain_config = shippedConfig().learned;
+  plain_config.max_keypoints = 300;
+  LearnedTrackerConfig fallback_config = plain_config;
+  fallback_config.min_keypoints = 200;
+  fallback_config.keypoint_threshold_min = 0.0005;
+  const auto weights = test::sourceDir() / "models" / "superpoint_supervins.safetensors";
+  LearnedExtractor plain(learnedExtractorOptions(plain_config, LearnedExtractorKind::kSuperPoint, weights));
+  LearnedExtractor fallback(learnedExtractorOptions(fallback_config, LearnedExtractorKind::kSuperPoint, weights));
+
+  LearnedKeypoints a, b;
+  plain.extract(faint, a);
+  fallback.extract(faint, b);
+  ASSERT_LT(a.size(), 100u) << "the faint texture no longer starves the first threshold";
+  ASSERT_EQ(b.size(), 200u);
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    ASSERT_EQ(b.net.keypoints[i], a.net.keypoints[i]) << i;
+    ASSERT_EQ(b.net.scores[i], a.net.scores[i]) << i;
+  }
+  for (std::size_t i = a.size(); i < b.size(); ++i) {
+    EXPECT_LE(b.net.scores[i], plain_config.keypoint_threshold) << i;
+    EXPECT_GT(b.net.scores[i], fallback_config.keypoint_threshold_min) << i;
+    if (i > 0) {
+      EXPECT_LE(b.net.scores[i], b.net.scores[i - 1]) << i;
+    }
+  }
+  // The fallback's peaks are not handed on as "more keypoints" (loop closure's budget stays the
+  // first threshold's).
+  nn::Features more;
+  fallback.moreKeypoints(b, 400, more);
+  EXPECT_EQ(more.size(), b.size());
+
+  // Full contrast: more than 200 pass the first threshold and nothing changes.
+  plain.extract(texture, a);
+  fallback.extract(texture, b);
+  ASSERT_GE(a.size(), 200u);
+  ASSERT_EQ(b.size(), a.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    ASSERT_EQ(b.net.keypoints[i], a.net.keypoints[i]) << i;
+    ASSERT_EQ(b.net.scores[i], a.net.scores[i]) << i;
+  }
+  EXPECT_EQ(b.net.descriptors, a.net.descriptors);
+}
+
 TEST(LearnedFeatureTracker, WrongImageSizeIsAnInputError) {
   auto tracker = makeTracker(shippedConfig(), monoCameras());
   EXPECT_THROW(tracker->track({0, cv::Mat(100, 100, CV_8UC1, cv::Scalar(0)), {}}), InputError);
@@ -627,8 +678,34 @@ TEST(LearnedTrackerConfig, ChoiceKeysReadTheirValuesAndNameTheChoicesOnError) {
   expectRefused("learned_ransac_method: lmeds\n", "learned_ransac_method", "must be ransac or magsac, found 'lmeds'");
   expectRefused("superpoint_subpixel: softargmax\n", "superpoint_subpixel",
                 "must be none, quadratic or corner, found 'softargmax'");
-  expectRefused("superpoint_subpixel_window: 4\n", "superpoint_subpixel_window", "must be odd and within [3, 15] px, found 4");
+  expectRefused("superpoint_subpixel_window: 4\n", "superpoint_subpixel_window",
+                "must be odd and within [3, 15] px, found 4");
   expectRefused("superpoint_subpixel_window: 17\n", "superpoint_subpixel_window", "found 17");
+}
+
+// The fallback threshold's two keys: read, and refused when the fallback lies above the first
+// threshold (it would then be the threshold) or the count is negative.
+TEST(LearnedTrackerConfig, FallbackThresholdKeysAreReadAndChecked) {
+  const auto dir = test::scratchDir("learned_config_fallback");
+  test::writeText(dir / "ok.yaml", "superpoint_min_keypoints: 120\nsuperpoint_keypoint_threshold_min: 0.001\n");
+  const LearnedTrackerConfig ok = readLearnedTrackerConfig(YamlFile(dir / "ok.yaml"));
+  EXPECT_EQ(ok.min_keypoints, 120);
+  EXPECT_DOUBLE_EQ(ok.keypoint_threshold_min, 0.001);
+  const auto expectRefused = [&](const std::string& text, const std::string& key, const std::string& why) {
+    test::writeText(dir / "bad.yaml", text);
+    try {
+      readLearnedTrackerConfig(YamlFile(dir / "bad.yaml"));
+      FAIL() << text << " was accepted";
+    } catch (const ConfigError& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find(key), std::string::npos) << what;
+      EXPECT_NE(what.find(why), std::string::npos) << what;
+    }
+  };
+  expectRefused("superpoint_min_keypoints: 100\nsuperpoint_keypoint_threshold_min: 0.01\n",
+                "superpoint_keypoint_threshold_min",
+                "must not exceed superpoint_keypoint_threshold (0.005), found 0.01");
+  expectRefused("superpoint_min_keypoints: -1\n", "superpoint_min_keypoints", "found -1");
 }
 
 }  // namespace

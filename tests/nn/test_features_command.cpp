@@ -132,6 +132,8 @@ TEST(FeaturesCommand, JsonHoldsTheShippedDetectorsKeypointsMatchesAndKltWithRuns
   config.max_keypoints = settings.at("max_keypoints").get<int>();
   config.keypoint_threshold = settings.at("keypoint_threshold").get<float>();
   config.nms_radius = settings.at("nms_radius").get<int>();
+  config.min_keypoints = settings.at("min_keypoints").get<int>();
+  config.keypoint_threshold_min = settings.at("keypoint_threshold_min").get<float>();
   config.subpixel = parseSubpixelRefinement(settings.at("subpixel").get<std::string>());
   config.subpixel_window = settings.at("subpixel_window").get<int>();
   config.precision = parsePrecision(settings.at("precision").get<std::string>());

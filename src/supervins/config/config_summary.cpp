@@ -80,6 +80,9 @@ std::vector<ConfigValue> effectiveConfigValues(const VinsConfig& c, const std::s
     add("learned front end", "learned_max_keypoints", std::to_string(l.max_keypoints));
     add("learned front end", "superpoint_keypoint_threshold, superpoint_nms_radius",
         fmt::format("{:g}, {}", l.keypoint_threshold, l.nms_radius));
+    if (!xfeat)
+      add("learned front end", "superpoint_min_keypoints, superpoint_keypoint_threshold_min",
+          l.min_keypoints > 0 ? fmt::format("{}, {:g}", l.min_keypoints, l.keypoint_threshold_min) : "0 (off)");
     add("learned front end", "superpoint_subpixel", fmt::format("{} (window {})", l.subpixel, l.subpixel_window));
     add("learned front end", "learned_ransac_model",
         l.ransac_model == LearnedRansacModel::kHomography    ? "homography"

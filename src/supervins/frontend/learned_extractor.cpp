@@ -14,6 +14,8 @@ LearnedExtractorOptions learnedExtractorOptions(const LearnedTrackerConfig& c, L
   o.long_side = c.long_side;
   o.max_keypoints = c.max_keypoints;
   o.keypoint_threshold = static_cast<float>(c.keypoint_threshold);
+  o.min_keypoints = c.min_keypoints;
+  o.keypoint_threshold_min = static_cast<float>(c.keypoint_threshold_min);
   o.nms_radius = c.nms_radius;
   o.subpixel = nn::parseSubpixelRefinement(c.subpixel);
   o.subpixel_window = c.subpixel_window;
@@ -26,6 +28,8 @@ LearnedExtractor::LearnedExtractor(const LearnedExtractorOptions& options) : opt
     auto config = nn::SuperPointConfig::fromWeights(options_.weights);
     config.max_keypoints = options_.max_keypoints;
     config.keypoint_threshold = options_.keypoint_threshold;
+    config.min_keypoints = options_.min_keypoints;
+    config.keypoint_threshold_min = options_.keypoint_threshold_min;
     config.nms_radius = options_.nms_radius;
     config.subpixel = options_.subpixel;
     config.subpixel_window = options_.subpixel_window;

@@ -28,8 +28,10 @@ struct LearnedExtractorOptions {
   std::filesystem::path weights;
   int long_side = 0;  ///< 0 = full size
   int max_keypoints = 400;
-  float keypoint_threshold = 0.005f;                                ///< SuperPoint only (XFeat keeps its official 0.05)
-  int nms_radius = 4;                                               ///< SuperPoint only
+  float keypoint_threshold = 0.005f;       ///< SuperPoint only (XFeat keeps its official 0.05)
+  int min_keypoints = 0;                   ///< SuperPoint only: the fallback threshold's count (0: off)
+  float keypoint_threshold_min = 0.0005f;  ///< SuperPoint only: the fallback threshold
+  int nms_radius = 4;                      ///< SuperPoint only
   nn::SubpixelRefinement subpixel = nn::SubpixelRefinement::kNone;  ///< SuperPoint only
   int subpixel_window = 5;                                          ///< SuperPoint only
   nn::Precision precision = nn::Precision::kFp32;

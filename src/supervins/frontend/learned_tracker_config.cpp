@@ -5,13 +5,15 @@
 #include <utility>
 #include <vector>
 
+#include <fmt/format.h>
+
+#include "supervins/common/error.h"
 #include "supervins/common/option_table.h"
 #include "supervins/io/camera_calibration_check.h"
 
 namespace supervins {
 
 namespace {
-
 
 OptionTable<LearnedTrackerConfig> makeTable() {
   OptionTable<LearnedTrackerConfig> t;
@@ -20,10 +22,14 @@ OptionTable<LearnedTrackerConfig> makeTable() {
            "the networks see the image resized to this longer side (0: full size)");
   // LightGlue's attention is quadratic in the keypoints: 20000 per image is ~2500x the work of
   // the default 400.
-  t.number("learned_max_keypoints", SV_FIELD(max_keypoints), Bounds::closed(8, 20000), "",
-           "top-k keypoints per image");
+  t.number("learned_max_keypoints", SV_FIELD(max_keypoints), Bounds::closed(8, 20000), "", "top-k keypoints per image");
   t.number("superpoint_keypoint_threshold", SV_FIELD(keypoint_threshold), Bounds{0.0, 1.0, false, true}, "",
            "SuperPoint's detection threshold");
+  t.number("superpoint_min_keypoints", SV_FIELD(min_keypoints), Bounds::closed(0, 20000), "",
+           "fewer keypoints than this above the threshold: the strongest above superpoint_keypoint_threshold_min make "
+           "up the number (0: off)");
+  t.number("superpoint_keypoint_threshold_min", SV_FIELD(keypoint_threshold_min), Bounds{0.0, 1.0, false, true}, "",
+           "SuperPoint's fallback detection threshold (at most superpoint_keypoint_threshold)");
   t.number("superpoint_nms_radius", SV_FIELD(nms_radius), Bounds::closed(0, 32), "px",
            "SuperPoint's non-maximum suppression radius (network image)");
   t.choice("superpoint_subpixel", SV_FIELD(subpixel),
@@ -69,11 +75,14 @@ OptionTable<LearnedTrackerConfig> makeTable() {
   return t;
 }
 
-
 }  // namespace
 
 void LearnedTrackerConfig::validate(const std::string& source) const {
   learnedTrackerOptionTable().check(*this, source);
+  if (min_keypoints > 0 && keypoint_threshold_min > keypoint_threshold)
+    throw ConfigError(source, "superpoint_keypoint_threshold_min",
+                      fmt::format("must not exceed superpoint_keypoint_threshold ({:g}), found {:g}",
+                                  keypoint_threshold, keypoint_threshold_min));
 }
 
 const OptionTable<LearnedTrackerConfig>& learnedTrackerOptionTable() {

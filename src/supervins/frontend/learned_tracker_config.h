@@ -51,6 +51,13 @@ struct LearnedTrackerConfig {
   /// detector settings the shipped weights were evaluated with (config/models.yaml).
   double keypoint_threshold = 0.005;
   int nms_radius = 4;
+  /// `superpoint_min_keypoints`, `superpoint_keypoint_threshold_min`: where fewer than this many
+  /// keypoints pass superpoint_keypoint_threshold (a plain wall, a dark frame: the detector's
+  /// scores fall with the image's contrast), the strongest below it, down to the second
+  /// threshold, make up the number, as ORB-SLAM falls back to minThFAST and as Shi-Tomasi's
+  /// relative quality level adapts KLT's corners. 0 turns it off. SuperPoint only.
+  int min_keypoints = 0;
+  double keypoint_threshold_min = 0.0005;
   /// `superpoint_subpixel`: "none", "quadratic" (maximum of a quadratic fitted to the score map)
   /// or "corner" (cv::cornerSubPix on the network image); `superpoint_subpixel_window` [px of
   /// the network image, odd, 3..15]: the window of either (nn::SuperPointConfig::subpixel).

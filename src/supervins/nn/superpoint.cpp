@@ -116,6 +116,7 @@ SuperPoint::SuperPoint(const std::filesystem::path& weights, const SuperPointCon
     layers_[static_cast<std::size_t>(i)] = loadConv(file, kLayerNames[i], out[i], in[i], kernel);
   }
   if (config.nms_radius < 0) throw std::invalid_argument("SuperPoint: nms_radius must be >= 0");
+  if (config.min_keypoints < 0) throw std::invalid_argument("SuperPoint: min_keypoints must be >= 0");
   if (config.subpixel != SubpixelRefinement::kNone &&
       (config.subpixel_window < 3 || config.subpixel_window > 15 || config.subpixel_window % 2 == 0))
     throw std::invalid_argument(
@@ -207,20 +208,32 @@ void SuperPoint::detectAndDescribe(const cv::Mat& gray, Features& out) {
     std::copy_n(padded_scores_.data() + static_cast<std::ptrdiff_t>(y) * wp, w,
                 dense_scores_.data() + static_cast<std::ptrdiff_t>(y) * w);
 
-  // Candidates inside the image, away from the border, above threshold; best first (ties: raster).
+  // Candidates inside the image, away from the border, above threshold (or above the fallback
+  // threshold, when one is set); best first (ties: raster), so the peaks above the first
+  // threshold come first in the same order as without a fallback.
   candidates_.clear();
   const int b = config_.remove_borders;
+  const float collect = config_.min_keypoints > 0 ? std::min(config_.keypoint_threshold, config_.keypoint_threshold_min)
+                                                  : config_.keypoint_threshold;
   for (int y = b; y < h - b; ++y) {
     const float* row = nms_.data() + static_cast<std::ptrdiff_t>(y) * wp;
     for (int x = b; x < w - b; ++x)
-      if (row[x] > config_.keypoint_threshold) candidates_.push_back(static_cast<std::int64_t>(y) * wp + x);
+      if (row[x] > collect) candidates_.push_back(static_cast<std::int64_t>(y) * wp + x);
   }
   const float* s = nms_.data();
   std::stable_sort(candidates_.begin(), candidates_.end(), [s](std::int64_t a, std::int64_t c) { return s[a] > s[c]; });
-  // All candidates stay (moreKeypoints() hands on the next strongest); the first n are returned.
-  const std::size_t n =
-      config_.max_keypoints >= 0 ? std::min(candidates_.size(), static_cast<std::size_t>(config_.max_keypoints))
-                                 : candidates_.size();
+  const float threshold = config_.keypoint_threshold;
+  above_threshold_ =
+      static_cast<std::size_t>(std::partition_point(candidates_.begin(), candidates_.end(),
+                                                    [s, threshold](std::int64_t i) { return s[i] > threshold; }) -
+                               candidates_.begin());
+  // All candidates stay (moreKeypoints() hands on the next strongest); the first n are returned:
+  // those above the threshold, made up to min_keypoints from the fallback's when they are fewer.
+  const std::size_t cap =
+      config_.max_keypoints >= 0 ? static_cast<std::size_t>(config_.max_keypoints) : candidates_.size();
+  std::size_t n = std::min(above_threshold_, cap);
+  const auto wanted = std::min(static_cast<std::size_t>(std::max(config_.min_keypoints, 0)), cap);
+  if (n < wanted) n = std::min(wanted, candidates_.size());
   returned_ = n;
 
   // Descriptors: normalise the map, sample bilinearly at the keypoints, normalise again.
@@ -254,7 +267,7 @@ void SuperPoint::detectAndDescribe(const cv::Mat& gray, Features& out) {
 
 void SuperPoint::moreKeypoints(const Features& last, std::size_t max_keypoints, Features& out) const {
   const std::size_t n = std::min(last.size(), returned_);
-  const std::size_t total = std::max(n, std::min(max_keypoints, candidates_.size()));
+  const std::size_t total = std::max(n, std::min(max_keypoints, above_threshold_));
   const int dim = config_.descriptor_dim;
   const auto d = static_cast<std::size_t>(dim);
   out.descriptor_dim = dim;

@@ -55,8 +55,14 @@ struct SuperPointConfig {
   int descriptor_dim = 256;
   int nms_radius = 4;                  ///< suppression window is (2r+1)^2 pixels
   float keypoint_threshold = 0.0005f;  ///< minimum detector probability
-  int remove_borders = 4;              ///< drop keypoints closer than this (px) to the border
-  int max_keypoints = -1;              ///< keep the best k by score; -1 keeps all
+  /// A second, lower threshold for images where the first finds too few keypoints, as ORB-SLAM
+  /// falls back from iniThFAST to minThFAST: when fewer than `min_keypoints` NMS peaks lie above
+  /// keypoint_threshold, the strongest peaks above keypoint_threshold_min make up the number
+  /// (never more than max_keypoints). 0 turns it off; with enough peaks the output is unchanged.
+  int min_keypoints = 0;
+  float keypoint_threshold_min = 0.0005f;
+  int remove_borders = 4;  ///< drop keypoints closer than this (px) to the border
+  int max_keypoints = -1;  ///< keep the best k by score; -1 keeps all
   /// Sub-pixel refinement of each NMS peak in a subpixel_window x subpixel_window neighbourhood
   /// (odd, 3..15): the offset never leaves the window (quadratic: clamped; corner: OpenCV
   /// resets a point that leaves it). Scores stay the peak's; descriptors are sampled at the
@@ -99,7 +105,8 @@ class SuperPoint {
   const SuperPointConfig& config() const { return config_; }
   /// Up to `max_keypoints` keypoints of the last call without running the network again: the
   /// ones it returned (`last`, refined as configured), then the next strongest NMS peaks above
-  /// the threshold that max_keypoints cut off (integer pixels), their descriptors sampled the
+  /// keypoint_threshold that max_keypoints cut off (integer pixels; the fallback threshold never
+  /// adds to these), their descriptors sampled the
   /// same way. For a consumer that wants more keypoints than tracking does (loop closure's
   /// keyframes). `out` reuses its storage; `last` must be the last call's output.
   void moreKeypoints(const Features& last, std::size_t max_keypoints, Features& out) const;
@@ -135,6 +142,7 @@ class SuperPoint {
   std::vector<cv::Point2f> corner_work_;  ///< keypoints handed to cv::cornerSubPix
   std::vector<std::int64_t> candidates_;  ///< every NMS peak of the last call, strongest first
   std::size_t returned_ = 0;              ///< how many of them it returned
+  std::size_t above_threshold_ = 0;       ///< how many lie above keypoint_threshold (the rest: above the fallback)
   std::size_t graph_builds_ = 0;
   double network_ms_ = 0, postprocess_ms_ = 0;
 };
