@@ -41,6 +41,8 @@ ransacReprojThreshold: 3.0    # matching-enhancement RANSAC threshold [px of a 4
 learned_long_side: 376        # the networks see 376x240 (half of 752x480)
 learned_max_keypoints: 300    # LightGlue is most of the frame: 300 keypoints cost 0.72x of 400 (docs/notes/benchmarks-log.md), still 2x max_cnt
 superpoint_keypoint_threshold: 0.005
+superpoint_min_keypoints: 300          # fewer pass the threshold (a plain wall, a dark hall): the strongest peaks above
+superpoint_keypoint_threshold_min: 0.0005  # this one make up 300, as ORB-SLAM's minThFAST; without it superpoint lost track on MH04_hard (docs/benchmarks.md, issue 15)
 superpoint_nms_radius: 4
 superpoint_subpixel: none      # none|quadratic|corner: corner (cv::cornerSubPix in superpoint_subpixel_window px of the network image) puts keypoints ~0.3 px from exact corners (1.9 px without), but one VIO run each was mixed: docs/benchmarks.md (issue 15)
 superpoint_subpixel_window: 7

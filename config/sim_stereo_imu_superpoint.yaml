@@ -26,6 +26,8 @@ matcher_weight_path: "../models/lightglue_supervins.safetensors"
 learned_long_side: 376        # the networks see 376x240 (half of 752x480)
 learned_max_keypoints: 300    # LightGlue is most of the frame: 300 keypoints cost 0.72x of 400 (docs/notes/benchmarks-log.md), still 2x max_cnt
 superpoint_keypoint_threshold: 0.005
+superpoint_min_keypoints: 300          # fewer pass the threshold (a plain wall, a dark hall): the strongest peaks above
+superpoint_keypoint_threshold_min: 0.0005  # this one make up 300, as ORB-SLAM's minThFAST; without it superpoint lost track on MH04_hard (docs/benchmarks.md, issue 15)
 superpoint_nms_radius: 4
 superpoint_subpixel: none      # none|quadratic|corner: corner (cv::cornerSubPix in superpoint_subpixel_window px of the network image) puts keypoints ~0.3 px from exact corners (1.9 px without), but one VIO run each was mixed: docs/benchmarks.md (issue 15)
 superpoint_subpixel_window: 7
@@ -38,6 +40,7 @@ learned_klt_max_px: 3.0
 nn_precision: bf16             # SuperPoint convolutions in bfloat16: 1.7x faster extraction, ATE no worse (docs/notes/benchmarks-log.md); fp32 on CPUs without AVX512-BF16
 learned_temporal_matcher: lightglue  # SuperVINS; klt = the KLT-first hybrid (what `--frontend hybrid` runs)
 learned_stereo_matcher: klt    # right observations by KLT from the left tracks (VINS-Fusion): 1.5x cheaper, lower ATE than LightGlue stereo (docs/benchmarks.md)
+learned_klt_continue: 1        # KLT follows tracks LightGlue missed: suite stereo median 2.21x -> 1.65x KLT, no loss on MH04_hard (docs/benchmarks.md, issue 15)
 
 #optimization parameters
 max_solver_time: 0.04

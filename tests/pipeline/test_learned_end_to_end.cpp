@@ -6,8 +6,9 @@
 //
 // Bounds: measured on this 10 s V1_01-motion flight (seed 7, --deterministic; 2-core AMD EPYC,
 // fp32 networks), KLT 1.0 mm, superpoint 3.16x and hybrid 1.37x KLT (docs/benchmarks.md: the
-// suite's normal cells are 1.16-2.34x for superpoint); the bounds (4x, 2x) hold that with a
-// margin and fail on any gross error. About 2 CPU-minutes.
+// suite's normal cells are 1.16-2.34x for superpoint); with bf16 networks (AVX512-BF16 host) and
+// superpoint's fallback threshold and stereo KLT continuation, superpoint 1.88x and hybrid 1.16x.
+// The bounds (4x, 2x) hold both with a margin and fail on any gross error. About 2 CPU-minutes.
 
 #include <gtest/gtest.h>
 
