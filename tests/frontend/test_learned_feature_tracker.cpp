@@ -621,6 +621,21 @@ TEST(LearnedExtractor, FallbackThresholdMakesUpTheCountWhereContrastIsLow) {
   fallback.moreKeypoints(b, 400, more);
   EXPECT_EQ(more.size(), b.size());
 
+  // A constant frame (black, saturated, blank) gets nothing from the fallback although the
+  // network's peaks there lie above its threshold; on a frame half black, half faint texture, the
+  // fallback's keypoints lie in the textured half only.
+  for (const int value : {0, 255, 128}) {
+    const cv::Mat constant(kHeight, kWidth, CV_8UC1, cv::Scalar(value));
+    plain.extract(constant, a);
+    fallback.extract(constant, b);
+    EXPECT_EQ(b.size(), a.size()) << "grey level " << value;
+  }
+  cv::Mat half = faint.clone();
+  half(cv::Rect(0, 0, kWidth / 2, kHeight)).setTo(0);
+  fallback.extract(half, b);
+  EXPECT_GT(b.size(), 50u);
+  for (std::size_t i = 0; i < b.size(); ++i) EXPECT_GE(b.uv[i].x(), kWidth / 2 - 8.0) << i;
+
   // Full contrast: more than 200 pass the first threshold and nothing changes.
   plain.extract(texture, a);
   fallback.extract(texture, b);

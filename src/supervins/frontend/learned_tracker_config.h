@@ -55,7 +55,8 @@ struct LearnedTrackerConfig {
   /// keypoints pass superpoint_keypoint_threshold (a plain wall, a dark frame: the detector's
   /// scores fall with the image's contrast), the strongest below it, down to the second
   /// threshold, make up the number, as ORB-SLAM falls back to minThFAST and as Shi-Tomasi's
-  /// relative quality level adapts KLT's corners. 0 turns it off. SuperPoint only.
+  /// relative quality level adapts KLT's corners; only where the image varies (a black or
+  /// saturated frame gets none: nn::SuperPointConfig::min_keypoints). 0 turns it off. SuperPoint only.
   int min_keypoints = 0;
   double keypoint_threshold_min = 0.0005;
   /// `superpoint_subpixel`: "none", "quadratic" (maximum of a quadratic fitted to the score map)

@@ -25,6 +25,23 @@ constexpr const char* kLayerNames[12] = {"conv1a", "conv1b", "conv2a", "conv2b",
 // cv::cornerSubPix's stopping rule; training/supervins_models/superpoint.py uses the same.
 const cv::TermCriteria kCornerCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 30, 1e-3);
 
+// A peak the fallback threshold adds must stand on image structure: its 9x9 neighbourhood in the
+// input must span at least this many grey levels (of 255). On a constant image (a black,
+// saturated or blank frame) the network's peaks still reach ~0.002, above the fallback
+// threshold, and nothing there is a point; a plain wall's albedo and sensor noise pass (as
+// Shi-Tomasi finds corners there too).
+constexpr double kFallbackMinRangeDn = 2.0;
+constexpr int kFallbackWindowRadius = 4;
+
+// max - min of `gray` (8-bit, or float in [0, 1] scaled to 255) in the window around (x, y).
+double greyRange(const cv::Mat& gray, int x, int y, int radius) {
+  const int x0 = std::max(x - radius, 0), x1 = std::min(x + radius, gray.cols - 1);
+  const int y0 = std::max(y - radius, 0), y1 = std::min(y + radius, gray.rows - 1);
+  double lo = 0.0, hi = 0.0;
+  cv::minMaxLoc(gray(cv::Range(y0, y1 + 1), cv::Range(x0, x1 + 1)), &lo, &hi);
+  return gray.depth() == CV_8U ? hi - lo : 255.0 * (hi - lo);
+}
+
 }  // namespace
 
 Eigen::Vector2d quadraticPeakOffset(const float* scores, int h, int w, int x, int y, int r) {
@@ -233,7 +250,16 @@ void SuperPoint::detectAndDescribe(const cv::Mat& gray, Features& out) {
       config_.max_keypoints >= 0 ? static_cast<std::size_t>(config_.max_keypoints) : candidates_.size();
   std::size_t n = std::min(above_threshold_, cap);
   const auto wanted = std::min(static_cast<std::size_t>(std::max(config_.min_keypoints, 0)), cap);
-  if (n < wanted) n = std::min(wanted, candidates_.size());
+  if (n < wanted) {
+    // The fallback's peaks, strongest first, where the image has structure (kFallbackMinRangeDn).
+    std::size_t kept = above_threshold_;
+    for (std::size_t i = above_threshold_; i < candidates_.size() && kept < wanted; ++i) {
+      const int y = static_cast<int>(candidates_[i] / wp), x = static_cast<int>(candidates_[i] % wp);
+      if (greyRange(gray, x, y, kFallbackWindowRadius) >= kFallbackMinRangeDn) candidates_[kept++] = candidates_[i];
+    }
+    candidates_.resize(kept);
+    n = kept;
+  }
   returned_ = n;
 
   // Descriptors: normalise the map, sample bilinearly at the keypoints, normalise again.

@@ -58,7 +58,9 @@ struct SuperPointConfig {
   /// A second, lower threshold for images where the first finds too few keypoints, as ORB-SLAM
   /// falls back from iniThFAST to minThFAST: when fewer than `min_keypoints` NMS peaks lie above
   /// keypoint_threshold, the strongest peaks above keypoint_threshold_min make up the number
-  /// (never more than max_keypoints). 0 turns it off; with enough peaks the output is unchanged.
+  /// (never more than max_keypoints), each where the image varies by at least 2 grey levels in
+  /// its 9x9 neighbourhood (a constant black, saturated or blank patch has no point to find,
+  /// whatever the network scores there). 0 turns it off; with enough peaks the output is unchanged.
   int min_keypoints = 0;
   float keypoint_threshold_min = 0.0005f;
   int remove_borders = 4;  ///< drop keypoints closer than this (px) to the border
