@@ -659,6 +659,20 @@ TEST(LearnedFeatureTracker, WrongImageSizeIsAnInputError) {
 namespace supervins {
 namespace {
 
+// `text` as a learned-tracker config is refused with a ConfigError naming `key` and saying `why`.
+void expectConfigRefused(const std::filesystem::path& dir, const std::string& text, const std::string& key,
+                         const std::string& why) {
+  test::writeText(dir / "bad.yaml", text);
+  try {
+    readLearnedTrackerConfig(YamlFile(dir / "bad.yaml"));
+    FAIL() << text << " was accepted";
+  } catch (const ConfigError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find(key), std::string::npos) << what;
+    EXPECT_NE(what.find(why), std::string::npos) << what;
+  }
+}
+
 // The named-choice keys read their values and refuse anything else, listing the choices.
 TEST(LearnedTrackerConfig, ChoiceKeysReadTheirValuesAndNameTheChoicesOnError) {
   const auto dir = test::scratchDir("learned_config");
@@ -675,15 +689,7 @@ TEST(LearnedTrackerConfig, ChoiceKeysReadTheirValuesAndNameTheChoicesOnError) {
   EXPECT_EQ(ok.subpixel_window, 7);
 
   const auto expectRefused = [&](const std::string& text, const std::string& key, const std::string& choices) {
-    test::writeText(dir / "bad.yaml", text);
-    try {
-      readLearnedTrackerConfig(YamlFile(dir / "bad.yaml"));
-      FAIL() << text << " was accepted";
-    } catch (const ConfigError& e) {
-      const std::string what = e.what();
-      EXPECT_NE(what.find(key), std::string::npos) << what;
-      EXPECT_NE(what.find(choices), std::string::npos) << what;
-    }
+    expectConfigRefused(dir, text, key, choices);
   };
   expectRefused("learned_ransac_model: affine\n", "learned_ransac_model",
                 "must be homography, fundamental or none, found 'affine'");
@@ -707,15 +713,7 @@ TEST(LearnedTrackerConfig, FallbackThresholdKeysAreReadAndChecked) {
   EXPECT_EQ(ok.min_keypoints, 120);
   EXPECT_DOUBLE_EQ(ok.keypoint_threshold_min, 0.001);
   const auto expectRefused = [&](const std::string& text, const std::string& key, const std::string& why) {
-    test::writeText(dir / "bad.yaml", text);
-    try {
-      readLearnedTrackerConfig(YamlFile(dir / "bad.yaml"));
-      FAIL() << text << " was accepted";
-    } catch (const ConfigError& e) {
-      const std::string what = e.what();
-      EXPECT_NE(what.find(key), std::string::npos) << what;
-      EXPECT_NE(what.find(why), std::string::npos) << what;
-    }
+    expectConfigRefused(dir, text, key, why);
   };
   expectRefused("superpoint_min_keypoints: 100\nsuperpoint_keypoint_threshold_min: 0.01\n",
                 "superpoint_keypoint_threshold_min",
