@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <numeric>
 #include <stdexcept>
 
@@ -225,33 +226,31 @@ void SuperPoint::detectAndDescribe(const cv::Mat& gray, Features& out) {
     std::copy_n(padded_scores_.data() + static_cast<std::ptrdiff_t>(y) * wp, w,
                 dense_scores_.data() + static_cast<std::ptrdiff_t>(y) * w);
 
-  // Candidates inside the image, away from the border, above threshold (or above the fallback
-  // threshold, when one is set); best first (ties: raster), so the peaks above the first
-  // threshold come first in the same order as without a fallback.
-  candidates_.clear();
+  // Candidates inside the image, away from the border, above threshold; best first (ties: raster).
   const int b = config_.remove_borders;
-  const float collect = config_.min_keypoints > 0 ? std::min(config_.keypoint_threshold, config_.keypoint_threshold_min)
-                                                  : config_.keypoint_threshold;
-  for (int y = b; y < h - b; ++y) {
-    const float* row = nms_.data() + static_cast<std::ptrdiff_t>(y) * wp;
-    for (int x = b; x < w - b; ++x)
-      if (row[x] > collect) candidates_.push_back(static_cast<std::int64_t>(y) * wp + x);
-  }
   const float* s = nms_.data();
-  std::stable_sort(candidates_.begin(), candidates_.end(), [s](std::int64_t a, std::int64_t c) { return s[a] > s[c]; });
-  const float threshold = config_.keypoint_threshold;
-  above_threshold_ =
-      static_cast<std::size_t>(std::partition_point(candidates_.begin(), candidates_.end(),
-                                                    [s, threshold](std::int64_t i) { return s[i] > threshold; }) -
-                               candidates_.begin());
+  const auto collect = [&](float above, float at_most) {
+    const std::size_t first = candidates_.size();
+    for (int y = b; y < h - b; ++y) {
+      const float* row = s + static_cast<std::ptrdiff_t>(y) * wp;
+      for (int x = b; x < w - b; ++x)
+        if (row[x] > above && row[x] <= at_most) candidates_.push_back(static_cast<std::int64_t>(y) * wp + x);
+    }
+    std::stable_sort(candidates_.begin() + static_cast<std::ptrdiff_t>(first), candidates_.end(),
+                     [s](std::int64_t a, std::int64_t c) { return s[a] > s[c]; });
+  };
+  candidates_.clear();
+  collect(config_.keypoint_threshold, std::numeric_limits<float>::infinity());
+  above_threshold_ = candidates_.size();
   // All candidates stay (moreKeypoints() hands on the next strongest); the first n are returned:
-  // those above the threshold, made up to min_keypoints from the fallback's when they are fewer.
+  // those above the threshold, made up to min_keypoints when they are fewer by the fallback's
+  // peaks (a second pass only then), strongest first, where the image has structure.
   const std::size_t cap =
       config_.max_keypoints >= 0 ? static_cast<std::size_t>(config_.max_keypoints) : candidates_.size();
   std::size_t n = std::min(above_threshold_, cap);
-  const auto wanted = std::min(static_cast<std::size_t>(std::max(config_.min_keypoints, 0)), cap);
+  const std::size_t wanted = std::min(static_cast<std::size_t>(config_.min_keypoints), cap);
   if (n < wanted) {
-    // The fallback's peaks, strongest first, where the image has structure (kFallbackMinRangeDn).
+    collect(config_.keypoint_threshold_min, config_.keypoint_threshold);
     std::size_t kept = above_threshold_;
     for (std::size_t i = above_threshold_; i < candidates_.size() && kept < wanted; ++i) {
       const int y = static_cast<int>(candidates_[i] / wp), x = static_cast<int>(candidates_[i] % wp);
