@@ -7,7 +7,8 @@ smooth random texture, 1 DN of noise); depth images of 4,000 mm; 16 frames. Chec
 true poses the errors are small at every age (median < 0.1 px at age 1 and 10) and the mean
 error along the motion is near 0; with poses that claim 2.4 cm per frame (a 20 % wrong motion)
 the error grows with age as predicted (0.4 px per frame: median at age 10 within 3-5 px) and the
-tracks lag along the motion; with a cam1 11 cm to the right (`--stereo`) the left-right matches
+tracks lag along the motion; `--affine-anchor` refines the true flight's tracks, drops none and
+keeps the age-10 median below 0.1 px; with a cam1 11 cm to the right (`--stereo`) the left-right matches
 are exact to 0.1 px, and a cam1 pose that claims 13 cm shows as the 2 px it predicts; a folder
 without depth and an unreadable image exit 1 naming the path. Exits non-zero on a failure.
 """
@@ -90,6 +91,16 @@ def main():
             check(a10 is not None and a10["median_px"] < 0.1, f"true poses: age-10 median < 0.1 px ({a10 and a10['median_px']:.3f})")
             along = good["along_motion"]["mean_px"]
             check(abs(along) < 0.05, f"true poses: mean error along the motion ~0 ({along:.3f} px)")
+        # --affine-anchor on the same flight: every track is aligned with its first patch, and
+        # on a sliding plane nothing is dropped and the errors stay as small.
+        rc, aff = run(os.path.join(scratch, "true"), "--affine-anchor")
+        check(rc == 0 and aff and aff["affine_anchor"]["refined"] > 10 * FRAMES,
+              f"affine anchor: tracks refined ({rc}, {aff and aff['affine_anchor']})")
+        if aff:
+            a10 = aff["by_age"].get("10")
+            check(a10 is not None and a10["median_px"] < 0.1,
+                  f"affine anchor: age-10 median < 0.1 px ({a10 and a10['median_px']:.3f})")
+            check(aff["affine_anchor"]["dropped"] == 0, f"affine anchor: nothing dropped ({aff['affine_anchor']})")
         rc, bad = run(write_sequence(os.path.join(scratch, "wrong"), 1.2 * STEP_M))
         check(rc == 0, "wrong poses: exit 0")
         if bad:

@@ -17,7 +17,11 @@ image motion (negative: the track lags), across it, and along the radius from th
 point. With `--anchor N`, each track is refined after the frame-to-frame step by LK from the
 image where it was last anchored (re-anchored every N frames or when the refinement moves it
 more than 2 px): it tells drift accumulated from frame to frame from error that the appearance
-change itself causes.
+change itself causes. With `--affine-anchor`, each track is instead aligned after the
+frame-to-frame step with the patch of its first observation under an affine warp (OpenCV's ECC,
+21x21 px, zero-mean normalised), dropped when the correlation falls below 0.7 and re-anchored
+where the alignment fails or moves it more than 2 px: the method of the tracker's
+`klt_anchor_refine` (src/supervins/features/anchor_patch_refiner.h), through ECC.
 
   supervins sim --suite bench/suites/sim_difficult.yaml --out SEQS --depth
   /usr/bin/python3 bench/track_accuracy.py SEQS/MH04_dark [--frames 600] [--json out.json]
@@ -44,6 +48,36 @@ LK_LEVELS = 3
 MAX_BACKWARD_PX = 0.5
 SMOOTH_DEPTH = 0.02  # the first observation's 3x3 depth neighbourhood spread, relative
 VISIBLE_DEPTH = 0.03  # a later observation's true depth against the depth image there, relative
+
+
+AFFINE_HALF = 10  # the anchor patch is 21x21 px
+AFFINE_MARGIN = 4  # search crop: the patch plus this many px each side
+AFFINE_MIN_CORRELATION = 0.7
+AFFINE_MAX_SHIFT_PX = 2.0
+AFFINE_CRITERIA = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 30, 0.001)
+
+
+def affine_anchor_patch(img_f, uv):
+    return cv2.getRectSubPix(img_f, (2 * AFFINE_HALF + 1, 2 * AFFINE_HALF + 1), uv)
+
+
+def affine_refine(patch, img_f, uv):
+    """('refined', uv), ('reanchor', None) or ('drop', None): `patch` aligned with `img_f` around uv."""
+    side = 2 * (AFFINE_HALF + AFFINE_MARGIN) + 1
+    crop = cv2.getRectSubPix(img_f, (side, side), uv)
+    warp = np.array([[1, 0, AFFINE_MARGIN], [0, 1, AFFINE_MARGIN]], np.float32)
+    try:
+        cc, warp = cv2.findTransformECC(patch, crop, warp, cv2.MOTION_AFFINE, AFFINE_CRITERIA, None, 1)
+    except cv2.error:
+        return "reanchor", None
+    if cc < AFFINE_MIN_CORRELATION:
+        return "drop", None
+    h, c = AFFINE_HALF, AFFINE_HALF + AFFINE_MARGIN
+    du = warp[0, 0] * h + warp[0, 1] * h + warp[0, 2] - c
+    dv = warp[1, 0] * h + warp[1, 1] * h + warp[1, 2] - c
+    if not np.isfinite(du + dv) or np.hypot(du, dv) > AFFINE_MAX_SHIFT_PX:
+        return "reanchor", None
+    return "refined", (uv[0] + float(du), uv[1] + float(dv))
 
 
 class InputError(Exception):
@@ -126,7 +160,7 @@ def smooth_surface_point(depth, u, v, K, D):
     return bilinear(depth, u, v) * unproject(u, v, K, D)
 
 
-def track_sequence(seq, frames=0, max_cnt=150, min_dist=30, anchor=0, pairs=None):
+def track_sequence(seq, frames=0, max_cnt=150, min_dist=30, anchor=0, pairs=None, affine=False):
     """Returns (tracks, anchor counts): tracks as dicts with the world point, first frame and
     the observations (frame, observed uv, true uv, visible). With a list `pairs`, every visible
     observation is also matched into cam1 as the stereo front end does (from the tracked cam0
@@ -144,11 +178,13 @@ def track_sequence(seq, frames=0, max_cnt=150, min_dist=30, anchor=0, pairs=None
     if frames:
         rows = rows[:frames]
     tracks, active, anchors, images = {}, {}, {}, {}
-    anchor_counts = {"refined": 0, "reanchored": 0}
+    anchor_counts = {"refined": 0, "reanchored": 0, "dropped": 0}
+    patches = {}  # affine: each track's anchor patch
     next_id = 0
     prev = None
     for f, (name, R, p) in enumerate(rows):
         img = read_image(os.path.join(cam_dir, "data", name), cv2.IMREAD_GRAYSCALE)
+        img_f = img.astype(np.float32) if affine else None
         depth = read_image(os.path.join(cam_dir, "depth", "data", name), cv2.IMREAD_UNCHANGED).astype(np.float64) * 1e-3
         if prev is not None and active:
             ids = list(active)
@@ -165,6 +201,19 @@ def track_sequence(seq, frames=0, max_cnt=150, min_dist=30, anchor=0, pairs=None
                 if 1 <= u < img.shape[1] - 2 and 1 <= v < img.shape[0] - 2:
                     kept[i] = (float(u), float(v))
             active = kept
+            if affine:
+                for i in list(active):
+                    outcome, uv = affine_refine(patches[i], img_f, active[i])
+                    if outcome == "refined":
+                        active[i] = uv
+                        anchor_counts["refined"] += 1
+                    elif outcome == "drop":
+                        del active[i]
+                        anchor_counts["dropped"] += 1
+                    else:
+                        patches[i] = affine_anchor_patch(img_f, active[i])
+                        anchor_counts["reanchored"] += 1
+                patches = {i: q for i, q in patches.items() if i in active}
             if anchor:
                 by_anchor = {}
                 for i in active:
@@ -238,6 +287,8 @@ def track_sequence(seq, frames=0, max_cnt=150, min_dist=30, anchor=0, pairs=None
                 next_id += 1
                 active[i] = (u, v)
                 anchors[i] = (f, (u, v))
+                if affine:
+                    patches[i] = affine_anchor_patch(img_f, (u, v))
                 P_c = smooth_surface_point(depth, u, v, K, D)
                 if P_c is None:
                     continue
@@ -390,16 +441,20 @@ def main(argv=None):
     ap.add_argument("--max-cnt", type=int, default=150)
     ap.add_argument("--min-dist", type=int, default=30)
     ap.add_argument("--anchor", type=int, default=0, help="refine against the anchor image, re-anchoring every N frames")
+    ap.add_argument("--affine-anchor", action="store_true",
+                    help="align every track with its first patch (affine ECC), as klt_anchor_refine does")
     ap.add_argument("--stereo", action="store_true",
                     help="also score left-to-right matches (cam1 and its depth/data.csv needed), every 5th frame")
     ap.add_argument("--json", help="also write the result here")
     args = ap.parse_args(argv)
     if args.frames < 0 or args.max_cnt < 1 or args.min_dist < 1 or args.anchor < 0:
         ap.error("--frames and --anchor must be >= 0, --max-cnt and --min-dist >= 1")
+    if args.anchor and args.affine_anchor:
+        ap.error("--anchor and --affine-anchor are two ways of anchoring: give one")
     try:
         pairs = [] if args.stereo else None
         tracks, anchor_counts, K = track_sequence(args.sequence, args.frames, args.max_cnt, args.min_dist, args.anchor,
-                                                  pairs)
+                                                  pairs, args.affine_anchor)
     except InputError as e:
         print(f"track_accuracy: error: {e}", file=sys.stderr)
         return 1
@@ -413,6 +468,8 @@ def main(argv=None):
             return 1
     if args.anchor:
         out["anchor"] = dict(anchor_counts, frames=args.anchor)
+    if args.affine_anchor:
+        out["affine_anchor"] = anchor_counts
     text = json.dumps(out, indent=1)
     print(text)
     if args.json:

@@ -348,10 +348,41 @@ TEST(KltFeatureTracker, EqualizeTracksTheClaheImages) {
   }
 }
 
+TEST(KltFeatureTracker, AnchorRefinementKeepsOldTracksWhereTheyStarted) {
+  FrontendConfig plain;
+  plain.max_cnt = 120;
+  FrontendConfig anchored = plain;
+  anchored.klt_anchor_refine = true;
+  KltFeatureTracker plain_tracker(plain, monoCameras());
+  KltFeatureTracker anchored_tracker(anchored, monoCameras());
+  const cv::Size size(kWidth, kHeight);
+  const std::vector<double> drifting = test::errorsAfterPlaneFlight(plain_tracker, 30, size);
+  int dropped = 0;
+  const std::vector<double> refined = test::errorsAfterPlaneFlight(anchored_tracker, 30, size, &dropped);
+  ASSERT_GE(drifting.size(), 60U);
+  ASSERT_GE(refined.size(), 60U) << "the refinement must not drop tracks that are right";
+  const double drift_median = drifting[drifting.size() / 2];
+  const double refined_median = refined[refined.size() / 2];
+  const double drift_p90 = drifting[drifting.size() * 9 / 10];
+  const double refined_p90 = refined[refined.size() * 9 / 10];
+  EXPECT_LT(refined_median, 0.5 * drift_median) << "median after 30 frames: " << refined_median << " px with, "
+                                                << drift_median << " px without";
+  EXPECT_LT(refined_p90, 0.5 * drift_p90) << "90th percentile: " << refined_p90 << " px with, " << drift_p90
+                                          << " px without";
+  EXPECT_LT(refined_median, 0.1);
+  EXPECT_LT(dropped, 10) << "no track here changes its appearance beyond the affine warp";
+}
+
 TEST(KltFeatureTracker, InvalidConfigIsRejected) {
   FrontendConfig config;
   config.max_cnt = 0;
   EXPECT_THROW(KltFeatureTracker(config, monoCameras()), ConfigError);
+  FrontendConfig even_window;
+  even_window.klt_anchor_window = 20;
+  EXPECT_THROW(KltFeatureTracker(even_window, monoCameras()), ConfigError);
+  FrontendConfig no_shift;
+  no_shift.klt_anchor_max_shift_px = 0.0;
+  EXPECT_THROW(KltFeatureTracker(no_shift, monoCameras()), ConfigError);
   EXPECT_THROW(KltFeatureTracker(FrontendConfig{}, TrackerCameras{}), std::invalid_argument);
 }
 

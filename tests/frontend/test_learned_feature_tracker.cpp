@@ -556,6 +556,35 @@ TEST(LearnedFeatureTracker, HybridCarriesTracksByKltAtTheTrueMotion) {
   return checks.result();
 }
 
+// klt_anchor_refine in the learned trackers: KLT carries (hybrid) or refines (superpoint) the
+// tracks from frame to frame, so their errors add up as KLT's do; refined against the patch each
+// track started with, they do not (the KLT tracker's test of the same flight has the numbers).
+TEST(LearnedFeatureTracker, AnchorRefinementKeepsOldTracksWhereTheyStarted) {
+  // LightGlue with the shipped weights keeps few of this noise texture's tracks for 30 frames
+  // (9 here; KLT, which carries the hybrid's, 116), hence the smaller count for superpoint.
+  for (const auto& [name, least_tracks] : {std::pair{"hybrid", 40U}, std::pair{"superpoint", 5U}}) {
+    FrontendConfig plain = shippedConfig();
+    plain.learned.klt_refine = true;
+    plain.learned.klt_continue = true;
+    FrontendConfig anchored = plain;
+    anchored.klt_anchor_refine = true;
+    const cv::Size size(kWidth, kHeight);
+    auto plain_tracker = makeLearnedFeatureTracker(name, plain, monoCameras());
+    auto anchored_tracker = makeLearnedFeatureTracker(name, anchored, monoCameras());
+    const std::vector<double> drifting = test::errorsAfterPlaneFlight(*plain_tracker, 30, size);
+    int dropped = 0;
+    const std::vector<double> refined = test::errorsAfterPlaneFlight(*anchored_tracker, 30, size, &dropped);
+    ASSERT_GE(drifting.size(), least_tracks) << name;
+    ASSERT_GE(refined.size(), least_tracks) << name << ": the refinement must not drop tracks that are right";
+    const double drift_median = drifting[drifting.size() / 2];
+    const double refined_median = refined[refined.size() / 2];
+    EXPECT_LT(refined_median, 0.5 * drift_median)
+        << name << ": median after 30 frames " << refined_median << " px with, " << drift_median << " px without";
+    EXPECT_LT(refined_median, 0.1) << name;
+    EXPECT_LT(dropped, 10) << name;
+  }
+}
+
 TEST(HomographyRansac, RemovesInjectedOutliers) {
   EXPECT_TRUE(outliersRemoved(cv::RANSAC));
 }

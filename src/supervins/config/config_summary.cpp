@@ -61,6 +61,11 @@ std::vector<ConfigValue> effectiveConfigValues(const VinsConfig& c, const std::s
   add("front end", "min_dist", fmt::format("{:g} px", f.min_dist));
   add("front end", "equalize", flag(f.equalize));
   add("front end", "stereo_epipolar_threshold", fmt::format("{:g} px", f.stereo_epipolar_threshold_px));
+  add("front end", "klt_anchor_refine", flag(f.klt_anchor_refine));
+  if (f.klt_anchor_refine)
+    add("front end", "klt_anchor_window, klt_anchor_min_correlation, klt_anchor_max_shift",
+        fmt::format("{} px, {:g}, {:g} px", f.klt_anchor_window, f.klt_anchor_min_correlation,
+                    f.klt_anchor_max_shift_px));
   if (frontend == "klt") {
     add("front end", "F_threshold", fmt::format("{:g} px", f.f_threshold));
     add("front end", "flow_back", flag(f.flow_back));

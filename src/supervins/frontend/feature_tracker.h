@@ -30,6 +30,8 @@ struct TrackerCameras {
 struct TrackingStats {
   int tracked = 0;          ///< features carried over from the previous frame
   int rejected_ransac = 0;  ///< of those, dropped by the two-view RANSAC
+  int rejected_anchor = 0;  ///< of those, dropped because their patch no longer matched its anchor
+  int refined_anchor = 0;   ///< of those, moved by the anchor-patch refinement
   int dropped_by_mask = 0;  ///< dropped because a longer track was within min_dist
   int detected = 0;         ///< new features
   int stereo_matched = 0;   ///< features also found in the right image

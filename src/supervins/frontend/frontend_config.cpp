@@ -34,6 +34,13 @@ OptionTable<FrontendConfig> makeTable() {
   t.number("klt_levels", SV_FIELD(klt_levels), Bounds::closed(0, 8), "", "KLT pyramid levels above the image");
   t.number("flow_back_max_error", SV_FIELD(flow_back_max_error_px), Bounds::positiveAtMost(100.0), "px",
            "largest forward-backward KLT error");
+  t.flag("klt_anchor_refine", SV_FIELD(klt_anchor_refine), "refine KLT tracks against their first patch (affine)");
+  t.number("klt_anchor_window", SV_FIELD(klt_anchor_window), Bounds::closed(5, 101).oddOnly(), "px",
+           "side of a track's anchor patch");
+  t.number("klt_anchor_min_correlation", SV_FIELD(klt_anchor_min_correlation), Bounds::closed(-1.0, 1.0), "",
+           "tracks correlating less with their anchor patch are dropped");
+  t.number("klt_anchor_max_shift", SV_FIELD(klt_anchor_max_shift_px), Bounds::positiveAtMost(100.0), "px",
+           "largest move the anchor refinement may make");
   t.number("shi_tomasi_quality", SV_FIELD(shi_tomasi_quality), Bounds{0.0, 1.0, true, true}, "",
            "Shi-Tomasi quality level of new features");
   t.number("stereo_epipolar_threshold", SV_FIELD(stereo_epipolar_threshold_px), Bounds::closed(0.0, 100.0), "px",

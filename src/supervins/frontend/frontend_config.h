@@ -33,6 +33,18 @@ struct FrontendConfig {
   int klt_levels = 3;
   /// `flow_back_max_error` [px]: largest forward-backward distance a kept point may have.
   double flow_back_max_error_px = 0.5;
+  /// `klt_anchor_refine`: after each frame-to-frame KLT step, refine every track against the
+  /// patch it had where it was first seen (affine ECC alignment; features/anchor_patch_refiner.h)
+  /// and drop the tracks whose patch no longer correlates with it. Stops KLT's error from growing
+  /// with the track's age.
+  bool klt_anchor_refine = false;
+  /// `klt_anchor_window` [px]: side of the anchor patch.
+  int klt_anchor_window = 21;
+  /// `klt_anchor_min_correlation`: a track whose patch correlates less with its anchor is dropped.
+  double klt_anchor_min_correlation = 0.7;
+  /// `klt_anchor_max_shift` [px]: a refinement moving a point farther from KLT's position is not
+  /// applied; the track is re-anchored where KLT put it.
+  double klt_anchor_max_shift_px = 2.0;
   /// `shi_tomasi_quality`: corners weaker than this fraction of the strongest are skipped.
   double shi_tomasi_quality = 0.01;
   /// `stereo_epipolar_threshold` [px of the virtual focal length]: left-right matches farther

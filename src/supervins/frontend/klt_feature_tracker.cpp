@@ -35,6 +35,7 @@ KltFeatureTracker::KltFeatureTracker(const FrontendConfig& config, TrackerCamera
   if (cameras_.cam1 && config_.stereo_epipolar_threshold_px > 0.0)
     epipolar_check_.emplace(cameras_.T_cam0_cam1, config_.stereo_epipolar_threshold_px, config_.virtual_focal_px);
   if (config_.equalize) clahe_ = cv::createCLAHE(3.0, cv::Size(8, 8));
+  if (config_.klt_anchor_refine) anchors_.emplace(config_);
 }
 
 const cv::Mat& KltFeatureTracker::prepare(const cv::Mat& image, cv::Mat& buffer) const {
@@ -68,10 +69,12 @@ FeatureFrame KltFeatureTracker::track(const StereoImages& images) {
   const cv::Mat& left = prepare(images.left, equalized_left_);
   current_pyramid_.build(left, config_.klt_window, config_.klt_levels);
   trackFromPreviousFrame();
+  if (anchors_) refineAgainstAnchors(left);
   rejectWithRansac();
   for (int& length : track_lengths_) ++length;
   applySpreadMask();
   detectNewFeatures(left);
+  if (anchors_) anchors_->addMissing(left, ids_, points_);
   if (stereo) {
     matchRight(prepare(images.right, equalized_right_));
   } else {
@@ -112,6 +115,28 @@ void KltFeatureTracker::trackFromPreviousFrame() {
   stats_.tracked = static_cast<int>(points_.size());
   xy_.resize(points_.size());
   for (std::size_t i = 0; i < points_.size(); ++i) xy_[i] = cameras_.cam0->liftToNormalizedPlane(toEigen(points_[i]));
+}
+
+void KltFeatureTracker::refineAgainstAnchors(const cv::Mat& image) {
+  status_.assign(points_.size(), 1);
+  stats_.refined_anchor = anchors_->refine(image, ids_, points_, status_);
+  // A point refined to within the border KLT keeps clear of is dropped, as KLT drops it there.
+  const float border = static_cast<float>(temporal_klt_.options().border_px);
+  const float max_x = static_cast<float>(image.cols - 1) - border;
+  const float max_y = static_cast<float>(image.rows - 1) - border;
+  for (std::size_t i = 0; i < points_.size(); ++i) {
+    const cv::Point2f& p = points_[i];
+    if (p.x < border || p.y < border || p.x > max_x || p.y > max_y) status_[i] = 0;
+    if (status_[i]) xy_[i] = cameras_.cam0->liftToNormalizedPlane(toEigen(p));
+  }
+  const auto kept = static_cast<int>(std::count(status_.begin(), status_.end(), std::uint8_t{1}));
+  stats_.rejected_anchor = static_cast<int>(points_.size()) - kept;
+  if (stats_.rejected_anchor == 0) return;
+  keepFlagged(points_, status_);
+  keepFlagged(ids_, status_);
+  keepFlagged(track_lengths_, status_);
+  keepFlagged(previous_xy_, status_);
+  keepFlagged(xy_, status_);
 }
 
 void KltFeatureTracker::rejectWithRansac() {

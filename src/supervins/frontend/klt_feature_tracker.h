@@ -19,6 +19,7 @@
 #include "supervins/features/shi_tomasi_detector.h"
 #include "supervins/features/spread_mask.h"
 #include "supervins/features/stereo_epipolar_check.h"
+#include "supervins/frontend/anchored_tracks.h"
 #include "supervins/frontend/feature_tracker.h"
 #include "supervins/frontend/frontend_config.h"
 
@@ -38,6 +39,7 @@ class KltFeatureTracker final : public FeatureTracker {
   /// The image the tracker works on: `image` itself, or its equalised copy in `buffer`.
   const cv::Mat& prepare(const cv::Mat& image, cv::Mat& buffer) const;
   void trackFromPreviousFrame();
+  void refineAgainstAnchors(const cv::Mat& image);
   void rejectWithRansac();
   void applySpreadMask();
   void detectNewFeatures(const cv::Mat& image);
@@ -52,6 +54,7 @@ class KltFeatureTracker final : public FeatureTracker {
   features::SpreadMask spread_mask_;
   features::FundamentalRansac ransac_;
   std::optional<features::StereoEpipolarCheck> epipolar_check_;
+  std::optional<frontend_detail::AnchoredTracks> anchors_;  // set when klt_anchor_refine
 
   FeatureId next_id_ = 0;
   std::optional<TimestampNs> previous_t_;

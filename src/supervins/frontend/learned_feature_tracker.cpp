@@ -95,6 +95,7 @@ LearnedFeatureTracker::LearnedFeatureTracker(const FrontendConfig& config, Track
   if (cameras_.cam1 && config_.stereo_epipolar_threshold_px > 0.0)
     epipolar_check_.emplace(cameras_.T_cam0_cam1, config_.stereo_epipolar_threshold_px, config_.virtual_focal_px);
   if (config_.equalize) clahe_ = cv::createCLAHE(3.0, cv::Size(8, 8));
+  if (config_.klt_anchor_refine) anchors_.emplace(config_);
 }
 
 void LearnedFeatureTracker::checkImage(const cv::Mat& image, const camera::CameraModel& camera,
@@ -151,6 +152,7 @@ FeatureFrame LearnedFeatureTracker::track(const StereoImages& images) {
   // (ATE 0.0164 -> 0.0258 m, one run each; docs/benchmarks.md "The KLT-first hybrid").
   const bool hybrid = learned_.temporal_matcher == LearnedTemporalMatcher::kKlt;
   if (hybrid) refineRecoveredWithKlt();
+  if (anchors_) refineAgainstAnchors(images.left);
   t0 = std::chrono::steady_clock::now();
   rejectWithRansac();
   learned_stats_.ransac_ms = msSince(t0);
@@ -158,6 +160,7 @@ FeatureFrame LearnedFeatureTracker::track(const StereoImages& images) {
   applySpreadMask();
   rememberLostTracks();
   detectNewFeatures(images.left.size());
+  if (anchors_) anchors_->addMissing(images.left, ids_, uv_);
   learned_stats_.mask_detect_ms = msSince(t0);
 
   if (has_right && learned_.stereo) {
@@ -466,6 +469,16 @@ void LearnedFeatureTracker::refineWithKlt(const cv::Mat& left) {
     stats_.tracked = static_cast<int>(ids_.size());
   }
   std::swap(previous_pyramid_, current_pyramid_);
+}
+
+void LearnedFeatureTracker::refineAgainstAnchors(const cv::Mat& left) {
+  status_.assign(ids_.size(), 1);
+  stats_.refined_anchor = anchors_->refine(left, ids_, uv_, status_);
+  for (std::size_t i = 0; i < ids_.size(); ++i)
+    if (status_[i]) xy_[i] = cameras_.cam0->liftToNormalizedPlane(toEigen(uv_[i]));
+  const auto kept = static_cast<int>(std::count(status_.begin(), status_.end(), std::uint8_t{1}));
+  stats_.rejected_anchor = static_cast<int>(ids_.size()) - kept;
+  if (stats_.rejected_anchor > 0) keepTracks(status_);
 }
 
 void LearnedFeatureTracker::rejectWithRansac() {

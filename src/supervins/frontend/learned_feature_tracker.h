@@ -42,6 +42,7 @@
 #include "supervins/features/pyramidal_klt.h"
 #include "supervins/features/spread_mask.h"
 #include "supervins/features/stereo_epipolar_check.h"
+#include "supervins/frontend/anchored_tracks.h"
 #include "supervins/frontend/feature_tracker.h"
 #include "supervins/frontend/frontend_config.h"
 #include "supervins/frontend/learned_extractor.h"
@@ -128,6 +129,7 @@ class LearnedFeatureTracker final : public FeatureTracker {
   /// Keeps the left pyramids of the last recovery_frames frames before the previous one.
   void keepPyramidHistory();
   void refineWithKlt(const cv::Mat& left);
+  void refineAgainstAnchors(const cv::Mat& left);
   void rejectWithRansac();
   void applySpreadMask();
   void rememberLostTracks();
@@ -156,6 +158,7 @@ class LearnedFeatureTracker final : public FeatureTracker {
   features::HomographyRansac homography_ransac_;
   features::FundamentalRansac fundamental_ransac_;
   std::optional<features::StereoEpipolarCheck> epipolar_check_;
+  std::optional<frontend_detail::AnchoredTracks> anchors_;  // set when klt_anchor_refine
   features::PyramidalKlt refine_klt_;
   features::PyramidalKlt temporal_klt_;  // learned_temporal_matcher: klt
   features::PyramidalKlt stereo_klt_;    // learned_stereo_matcher: klt
