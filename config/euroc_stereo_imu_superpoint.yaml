@@ -42,6 +42,7 @@ freq: 0                 # at most this many frames per second to the estimator; 
 F_threshold: 1.0        # ransac threshold [px]
 show_track: 0
 flow_back: 1            # forward and backward optical flow
+klt_anchor_refine: 1          # KLT-carried and KLT-refined tracks aligned with their first patch (docs/benchmarks.md, issue 21)
 # learned front end (SuperVINS keys): the project's own weights, see models/MODEL_CARD.md
 extractor_weight_path: "../models/superpoint_supervins.safetensors"
 matcher_weight_path: "../models/lightglue_supervins.safetensors"

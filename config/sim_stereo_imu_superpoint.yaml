@@ -17,6 +17,7 @@ freq: 0
 F_threshold: 1.0              # used by --frontend klt only
 show_track: 0
 flow_back: 1                  # used by --frontend klt only
+klt_anchor_refine: 1          # KLT-carried and KLT-refined tracks aligned with their first patch (docs/benchmarks.md, issue 21)
 matche_score_threshold: 0.2   # LightGlue match probability
 ransacReprojThreshold: 3.0    # matching-enhancement RANSAC threshold [px of a 460 px focal length]
 extractor_weight_path: "../models/superpoint_supervins.safetensors"
