@@ -257,6 +257,60 @@ TEST(TruthTracksCommand, MovesKltTracksBySubPixelAmountsOnACleanFlightAndStillTr
   EXPECT_NE(test::readText(dir / "truth.tum"), test::readText(dir / "control.tum")) << "the truth changed nothing";
 }
 
+// Issue 21's cause, as a test on a short difficult segment: KLT's track error grew with the
+// track's age (MH04_dark: 0.16 px median at age 1, 0.43 px at age 20; docs/benchmarks.md,
+// "Difficult motion"), and the estimate's error with it. 8 s of MH_04's motion in the dark
+// preset at half resolution: with the shipped front end (klt_anchor_refine) observations 15 or
+// more frames into their track lie no farther from the truth than those 1-2 frames in; with the
+// key off they lie farther, as they did.
+TEST(TruthTracksCommand, ShippedKltTracksDoNotDriftWithAgeOnADarkMachineHallSegment) {
+  SUPERVINS_REQUIRE_SHARED(motion, "data/real/openvins_euroc_groundtruth/MH_04_difficult.csv");
+  const fs::path dir = test::scratchDir("truth_tracks_dark_mh04");
+  auto camera = [](const CameraCalibration& c) {
+    return fmt::format("{{resolution: [376, 240], intrinsics: [{}, {}, {}, {}]}}", c.intrinsics[0] / 2,
+                       c.intrinsics[1] / 2, (c.intrinsics[2] + 0.5) / 2 - 0.5, (c.intrinsics[3] + 0.5) / 2 - 0.5);
+  };
+  test::writeText(dir / "sim.yaml",
+                  fmt::format("preset: dark\nrig:\n  cam0: {}\n  cam1: {}\nmotion: {{trajectory: \"{}\", "
+                              "start_offset_s: 10}}\n",
+                              camera(sim::RigConfig::eurocCam0()), camera(sim::RigConfig::eurocCam1()),
+                              motion.string()));
+  const fs::path sequence = dir / "seq";
+  const auto sim = test::runCommand(fmt::format("{} sim --config {} --duration 8 --depth --out {}",
+                                                test::supervinsBinary().string(), (dir / "sim.yaml").string(),
+                                                sequence.string()));
+  ASSERT_EQ(sim.exit_code, 0) << sim.output;
+  const fs::path shipped = test::sourceDir() / "config" / "sim_stereo_imu.yaml";
+  std::string text = test::readText(shipped);
+  const std::size_t key = text.find("klt_anchor_refine: 1");
+  ASSERT_NE(key, std::string::npos) << "the shipped config refines against anchors";
+  test::writeText(dir / "off.yaml", text.replace(key, 20, "klt_anchor_refine: 0"));
+  struct Ages {
+    double young = std::nan(""), old = std::nan("");
+  };
+  auto measure = [&](const fs::path& config, const std::string& name) {
+    const auto r = test::runCommand(fmt::format(
+        "{} run --dataset {} --config {} --stereo --deterministic --progress 0 --out {} --truth-tracks 0 "
+        "--truth-tracks-control",
+        test::supervinsBinary().string(), sequence.string(), config.string(), (dir / (name + ".tum")).string()));
+    EXPECT_EQ(r.exit_code, 0) << r.output;
+    Ages a;
+    a.young = summaryNumber(r.output, R"(ages 1-2: ([0-9.]+) px)");
+    a.old = summaryNumber(r.output, R"(ages >= 15: ([0-9.]+) px)");
+    EXPECT_FALSE(std::isnan(a.young) || std::isnan(a.old)) << r.output;
+    return a;
+  };
+  const Ages on = measure(shipped, "on");
+  const Ages off = measure(dir / "off.yaml", "off");
+  std::printf("mean distance from the truth, ages 1-2 / >= 15: shipped %.3f / %.3f px, without anchors %.3f / %.3f px\n",
+              on.young, on.old, off.young, off.old);
+  // Measured when written (mean over the observations, so the tail counts): shipped 0.272 px at
+  // ages 1-2 and 0.197 px at >= 15; without anchors 0.226 / 0.294 px.
+  EXPECT_LT(on.old, on.young) << "the shipped tracks drift with age";
+  EXPECT_GT(off.old, 1.15 * off.young) << "without the anchors the tracks no longer drift: the test lost its point";
+  EXPECT_LT(on.old, 0.8 * off.old);
+}
+
 TEST(TruthTracksCommand, RefusesASequenceWithoutDepthAndOptionsWithoutTheFlag) {
   const fs::path sequence = shortSequence("truth_tracks_no_depth", false);
   const fs::path dir = sequence.parent_path();

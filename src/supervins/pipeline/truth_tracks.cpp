@@ -41,10 +41,12 @@ TruthTrackTracker::TruthTrackTracker(std::unique_ptr<FeatureTracker> inner, cons
 TruthTrackTracker::~TruthTrackTracker() {
   spdlog::info(
       "truth tracks ({}): {} observations; {} tracks from the depth image, {} dropped off a smooth surface, {} cut "
-      "where hidden; {} cam1 observations hidden; mean distance of a cam0 pixel from the truth {:.3f} px",
+      "where hidden; {} cam1 observations hidden; mean distance of a cam0 pixel from the truth {:.3f} px (track "
+      "ages 1-2: {:.3f} px over {}, ages >= {}: {:.3f} px over {})",
       options_.replace_pixels ? fmt::format("{:.2f} px noise", options_.noise_px) : "control: the pixels kept",
       stats_.observations, stats_.tracks_started, stats_.tracks_off_surface, stats_.tracks_hidden, stats_.cam1_dropped,
-      stats_.meanCorrectionPx());
+      stats_.meanCorrectionPx(), stats_.meanYoungPx(), stats_.young, TruthTrackStats::kOldTrackAge,
+      stats_.meanOldPx(), stats_.old);
 }
 
 std::unordered_map<TimestampNs, TruthTrackTracker::DepthView> TruthTrackTracker::readDepthList(
@@ -144,8 +146,17 @@ FeatureFrame TruthTrackTracker::track(const StereoImages& images) {
       continue;
     }
     if (obs.camera == 0) {
-      stats_.correction_sum_px += (uv - obs.uv).norm();
+      const double distance = (uv - obs.uv).norm();
+      stats_.correction_sum_px += distance;
       ++stats_.corrected;
+      const int age = ++it->second.age;
+      if (age >= 1 && age <= 2) {
+        stats_.young_sum_px += distance;
+        ++stats_.young;
+      } else if (age >= TruthTrackStats::kOldTrackAge) {
+        stats_.old_sum_px += distance;
+        ++stats_.old;
+      }
     }
     if (options_.replace_pixels) {
       uv += options_.noise_px * Eigen::Vector2d(noise_(rng_), noise_(rng_));

@@ -51,6 +51,14 @@ struct TruthTrackStats {
   double correction_sum_px = 0.0;        ///< sum of |truth - wrapped tracker's pixel| over cam0 observations
   std::uint64_t corrected = 0;           ///< cam0 observations in that sum
   double meanCorrectionPx() const { return corrected > 0 ? correction_sum_px / static_cast<double>(corrected) : 0.0; }
+  /// The same split by the observation's track age (frames since the track's first cam0
+  /// observation): young = 1-2, old = kOldTrackAge or more. KLT's error growing with age (issue
+  /// 21) shows as old >> young.
+  static constexpr int kOldTrackAge = 15;
+  double young_sum_px = 0.0, old_sum_px = 0.0;
+  std::uint64_t young = 0, old = 0;
+  double meanYoungPx() const { return young > 0 ? young_sum_px / static_cast<double>(young) : 0.0; }
+  double meanOldPx() const { return old > 0 ? old_sum_px / static_cast<double>(old) : 0.0; }
 };
 
 class TruthTrackTracker : public FeatureTracker {
@@ -78,6 +86,7 @@ class TruthTrackTracker : public FeatureTracker {
   };
   struct Track {
     bool alive = false;
+    int age = -1;  // frames since the first cam0 observation, counted at each cam0 observation
     Eigen::Vector3d p_world = Eigen::Vector3d::Zero();
   };
 
