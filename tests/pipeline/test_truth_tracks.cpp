@@ -266,15 +266,9 @@ TEST(TruthTracksCommand, MovesKltTracksBySubPixelAmountsOnACleanFlightAndStillTr
 TEST(TruthTracksCommand, ShippedKltTracksDoNotDriftWithAgeOnADarkMachineHallSegment) {
   SUPERVINS_REQUIRE_SHARED(motion, "data/real/openvins_euroc_groundtruth/MH_04_difficult.csv");
   const fs::path dir = test::scratchDir("truth_tracks_dark_mh04");
-  auto camera = [](const CameraCalibration& c) {
-    return fmt::format("{{resolution: [376, 240], intrinsics: [{}, {}, {}, {}]}}", c.intrinsics[0] / 2,
-                       c.intrinsics[1] / 2, (c.intrinsics[2] + 0.5) / 2 - 0.5, (c.intrinsics[3] + 0.5) / 2 - 0.5);
-  };
-  test::writeText(dir / "sim.yaml",
-                  fmt::format("preset: dark\nrig:\n  cam0: {}\n  cam1: {}\nmotion: {{trajectory: \"{}\", "
-                              "start_offset_s: 10}}\n",
-                              camera(sim::RigConfig::eurocCam0()), camera(sim::RigConfig::eurocCam1()),
-                              motion.string()));
+  test::writeText(dir / "sim.yaml", "preset: dark\n" + test::halfResolutionRig() +
+                                        fmt::format("motion: {{trajectory: \"{}\", start_offset_s: 10}}\n",
+                                                    motion.string()));
   const fs::path sequence = dir / "seq";
   const auto sim = test::runCommand(fmt::format("{} sim --config {} --duration 8 --depth --out {}",
                                                 test::supervinsBinary().string(), (dir / "sim.yaml").string(),

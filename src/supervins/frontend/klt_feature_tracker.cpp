@@ -117,6 +117,14 @@ void KltFeatureTracker::trackFromPreviousFrame() {
   for (std::size_t i = 0; i < points_.size(); ++i) xy_[i] = cameras_.cam0->liftToNormalizedPlane(toEigen(points_[i]));
 }
 
+void KltFeatureTracker::keepTracks(const std::vector<std::uint8_t>& keep) {
+  keepFlagged(points_, keep);
+  keepFlagged(ids_, keep);
+  keepFlagged(track_lengths_, keep);
+  keepFlagged(previous_xy_, keep);
+  keepFlagged(xy_, keep);
+}
+
 void KltFeatureTracker::refineAgainstAnchors(const cv::Mat& image) {
   status_.assign(points_.size(), 1);
   stats_.refined_anchor = anchors_->refine(image, ids_, points_, status_);
@@ -132,11 +140,7 @@ void KltFeatureTracker::refineAgainstAnchors(const cv::Mat& image) {
   const auto kept = static_cast<int>(std::count(status_.begin(), status_.end(), std::uint8_t{1}));
   stats_.rejected_anchor = static_cast<int>(points_.size()) - kept;
   if (stats_.rejected_anchor == 0) return;
-  keepFlagged(points_, status_);
-  keepFlagged(ids_, status_);
-  keepFlagged(track_lengths_, status_);
-  keepFlagged(previous_xy_, status_);
-  keepFlagged(xy_, status_);
+  keepTracks(status_);
 }
 
 void KltFeatureTracker::rejectWithRansac() {
@@ -145,11 +149,7 @@ void KltFeatureTracker::rejectWithRansac() {
   const auto kept = static_cast<int>(std::count(status_.begin(), status_.end(), std::uint8_t{1}));
   stats_.rejected_ransac = static_cast<int>(points_.size()) - kept;
   if (stats_.rejected_ransac == 0) return;
-  keepFlagged(points_, status_);
-  keepFlagged(ids_, status_);
-  keepFlagged(track_lengths_, status_);
-  keepFlagged(previous_xy_, status_);
-  keepFlagged(xy_, status_);
+  keepTracks(status_);
 }
 
 void KltFeatureTracker::applySpreadMask() {
@@ -157,11 +157,7 @@ void KltFeatureTracker::applySpreadMask() {
   const auto kept = static_cast<int>(std::count(status_.begin(), status_.end(), std::uint8_t{1}));
   stats_.dropped_by_mask = static_cast<int>(points_.size()) - kept;
   if (stats_.dropped_by_mask == 0) return;
-  keepFlagged(points_, status_);
-  keepFlagged(ids_, status_);
-  keepFlagged(track_lengths_, status_);
-  keepFlagged(previous_xy_, status_);
-  keepFlagged(xy_, status_);
+  keepTracks(status_);
 }
 
 void KltFeatureTracker::detectNewFeatures(const cv::Mat& image) {

@@ -39,6 +39,8 @@ class KltFeatureTracker final : public FeatureTracker {
   /// The image the tracker works on: `image` itself, or its equalised copy in `buffer`.
   const cv::Mat& prepare(const cv::Mat& image, cv::Mat& buffer) const;
   void trackFromPreviousFrame();
+  /// Keeps the tracks whose flag is set, in all the per-track arrays (pixels, ids, lengths, xy).
+  void keepTracks(const std::vector<std::uint8_t>& keep);
   void refineAgainstAnchors(const cv::Mat& image);
   void rejectWithRansac();
   void applySpreadMask();
