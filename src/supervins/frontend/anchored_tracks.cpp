@@ -17,8 +17,9 @@ features::AnchorRefinerOptions refinerOptions(const FrontendConfig& config) {
 AnchoredTracks::AnchoredTracks(const FrontendConfig& config) : refiner_(refinerOptions(config)) {}
 
 int AnchoredTracks::refine(const cv::Mat& image, const std::vector<FeatureId>& ids, std::vector<cv::Point2f>& points,
-                           std::vector<std::uint8_t>& keep) {
+                           std::vector<std::uint8_t>& keep, std::vector<std::uint8_t>* moved_flags) {
   seen_.assign(slots_.size(), 0);
+  if (moved_flags) moved_flags->assign(ids.size(), 0);
   int moved = 0;
   for (std::size_t i = 0; i < ids.size(); ++i) {
     const auto it = slot_of_.find(ids[i]);
@@ -31,6 +32,7 @@ int AnchoredTracks::refine(const cv::Mat& image, const std::vector<FeatureId>& i
       case features::AnchorOutcome::kRefined:
         points[i] = p;
         ++moved;
+        if (moved_flags) (*moved_flags)[i] = 1;
         break;
       case features::AnchorOutcome::kReanchor:
         refiner_.makeAnchor(image, points[i], anchor);

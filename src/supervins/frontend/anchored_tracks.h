@@ -23,9 +23,11 @@ class AnchoredTracks {
   /// Refines `points[i]` (track `ids[i]`, in `image`) against the track's anchor where it has
   /// one; sets `keep[i]` to 0 (and leaves the rest as they are) for a track whose patch no longer
   /// matches its anchor, and takes a new anchor where the refinement could not be trusted.
-  /// Anchors of tracks not in `ids` are released. Returns how many points were moved.
+  /// Anchors of tracks not in `ids` are released (those whose `keep` is 0 on entry are skipped
+  /// and keep theirs until a later call). Returns how many points were moved; `moved`, when
+  /// given, is set to 1 for each of them and 0 for the rest.
   int refine(const cv::Mat& image, const std::vector<FeatureId>& ids, std::vector<cv::Point2f>& points,
-             std::vector<std::uint8_t>& keep);
+             std::vector<std::uint8_t>& keep, std::vector<std::uint8_t>* moved = nullptr);
 
   /// Takes an anchor in `image` for every track in `ids` that has none (new and recovered ones).
   void addMissing(const cv::Mat& image, const std::vector<FeatureId>& ids, const std::vector<cv::Point2f>& points);

@@ -68,8 +68,7 @@ FeatureFrame KltFeatureTracker::track(const StereoImages& images) {
   stats_ = TrackingStats{};
   const cv::Mat& left = prepare(images.left, equalized_left_);
   current_pyramid_.build(left, config_.klt_window, config_.klt_levels);
-  trackFromPreviousFrame();
-  if (anchors_) refineAgainstAnchors(left);
+  trackFromPreviousFrame(left);
   rejectWithRansac();
   for (int& length : track_lengths_) ++length;
   applySpreadMask();
@@ -97,7 +96,7 @@ FeatureFrame KltFeatureTracker::track(const StereoImages& images) {
   return frame;
 }
 
-void KltFeatureTracker::trackFromPreviousFrame() {
+void KltFeatureTracker::trackFromPreviousFrame(const cv::Mat& image) {
   if (points_.empty() || previous_pyramid_.empty()) {
     points_.clear();
     ids_.clear();
@@ -108,11 +107,14 @@ void KltFeatureTracker::trackFromPreviousFrame() {
   }
   temporal_klt_.track(previous_pyramid_, current_pyramid_, points_, tracked_points_, status_);
   std::swap(points_, tracked_points_);
+  stats_.tracked = static_cast<int>(std::count(status_.begin(), status_.end(), std::uint8_t{1}));
+  // The anchor refinement moves and drops in the same flags, so the tracks are filtered and
+  // lifted to the normalised plane once.
+  if (anchors_) refineAgainstAnchors(image);
   keepFlagged(points_, status_);
   keepFlagged(ids_, status_);
   keepFlagged(track_lengths_, status_);
   keepFlagged(previous_xy_, status_);
-  stats_.tracked = static_cast<int>(points_.size());
   xy_.resize(points_.size());
   for (std::size_t i = 0; i < points_.size(); ++i) xy_[i] = cameras_.cam0->liftToNormalizedPlane(toEigen(points_[i]));
 }
@@ -126,7 +128,7 @@ void KltFeatureTracker::keepTracks(const std::vector<std::uint8_t>& keep) {
 }
 
 void KltFeatureTracker::refineAgainstAnchors(const cv::Mat& image) {
-  status_.assign(points_.size(), 1);
+  // status_ holds KLT's flags for every previous track; the refiner skips the lost ones.
   stats_.refined_anchor = anchors_->refine(image, ids_, points_, status_);
   // A point refined to within the border KLT keeps clear of is dropped, as KLT drops it there.
   const float border = static_cast<float>(temporal_klt_.options().border_px);
@@ -135,12 +137,9 @@ void KltFeatureTracker::refineAgainstAnchors(const cv::Mat& image) {
   for (std::size_t i = 0; i < points_.size(); ++i) {
     const cv::Point2f& p = points_[i];
     if (p.x < border || p.y < border || p.x > max_x || p.y > max_y) status_[i] = 0;
-    if (status_[i]) xy_[i] = cameras_.cam0->liftToNormalizedPlane(toEigen(p));
   }
-  const auto kept = static_cast<int>(std::count(status_.begin(), status_.end(), std::uint8_t{1}));
-  stats_.rejected_anchor = static_cast<int>(points_.size()) - kept;
-  if (stats_.rejected_anchor == 0) return;
-  keepTracks(status_);
+  stats_.rejected_anchor =
+      stats_.tracked - static_cast<int>(std::count(status_.begin(), status_.end(), std::uint8_t{1}));
 }
 
 void KltFeatureTracker::rejectWithRansac() {

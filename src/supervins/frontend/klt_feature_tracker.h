@@ -38,9 +38,10 @@ class KltFeatureTracker final : public FeatureTracker {
   void checkImage(const cv::Mat& image, const camera::CameraModel& camera, const char* which) const;
   /// The image the tracker works on: `image` itself, or its equalised copy in `buffer`.
   const cv::Mat& prepare(const cv::Mat& image, cv::Mat& buffer) const;
-  void trackFromPreviousFrame();
+  void trackFromPreviousFrame(const cv::Mat& image);
   /// Keeps the tracks whose flag is set, in all the per-track arrays (pixels, ids, lengths, xy).
   void keepTracks(const std::vector<std::uint8_t>& keep);
+  /// Refines and drops in status_ (KLT's flags, before the tracks are filtered).
   void refineAgainstAnchors(const cv::Mat& image);
   void rejectWithRansac();
   void applySpreadMask();

@@ -473,9 +473,9 @@ void LearnedFeatureTracker::refineWithKlt(const cv::Mat& left) {
 
 void LearnedFeatureTracker::refineAgainstAnchors(const cv::Mat& left) {
   status_.assign(ids_.size(), 1);
-  stats_.refined_anchor = anchors_->refine(left, ids_, uv_, status_);
+  stats_.refined_anchor = anchors_->refine(left, ids_, uv_, status_, &anchor_moved_);
   for (std::size_t i = 0; i < ids_.size(); ++i)
-    if (status_[i]) xy_[i] = cameras_.cam0->liftToNormalizedPlane(toEigen(uv_[i]));
+    if (anchor_moved_[i]) xy_[i] = cameras_.cam0->liftToNormalizedPlane(toEigen(uv_[i]));
   const auto kept = static_cast<int>(std::count(status_.begin(), status_.end(), std::uint8_t{1}));
   stats_.rejected_anchor = static_cast<int>(ids_.size()) - kept;
   if (stats_.rejected_anchor > 0) keepTracks(status_);

@@ -243,6 +243,7 @@ class LearnedFeatureTracker final : public FeatureTracker {
   std::vector<std::size_t> candidate_keypoint_;  ///< hybrid recovery: keypoint of each subset point
   std::vector<std::uint8_t> status_;
   std::vector<std::uint8_t> used_;
+  std::vector<std::uint8_t> anchor_moved_;  ///< refineAgainstAnchors: the tracks it moved
   std::vector<std::size_t> order_;
   cv::Mat free_mask_;
 };
