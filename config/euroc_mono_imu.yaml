@@ -31,7 +31,7 @@ freq: 0                 # at most this many frames per second to the estimator; 
 F_threshold: 1.0        # ransac threshold [px]
 show_track: 0
 flow_back: 1            # forward and backward optical flow
-klt_anchor_refine: 1     # each track aligned with its first patch (affine): suite median 0.52x ATE, MH04_dark 0.33-0.52x (docs/benchmarks.md, issue 21)
+klt_anchor_refine: 0     # off in mono KLT: on the procedural 10 s half-resolution flight it delayed the monocular initialisation from 2.6 to 5.6 s (BagCommand test, found at the end of 2026-12-22); the mono figures in docs/benchmarks.md marked "with klt_anchor_refine" used 1
 # learned front end (SuperVINS keys): the project's own weights, see models/MODEL_CARD.md
 extractor_weight_path: "../models/superpoint_supervins.safetensors"
 matcher_weight_path: "../models/lightglue_supervins.safetensors"

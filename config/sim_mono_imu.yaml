@@ -19,7 +19,7 @@ freq: 0
 F_threshold: 1.0
 show_track: 0
 flow_back: 1
-klt_anchor_refine: 1     # each track aligned with its first patch (affine): suite median 0.52x ATE, MH04_dark 0.33-0.52x (docs/benchmarks.md, issue 21)
+klt_anchor_refine: 0     # off in mono KLT: on the procedural 10 s half-resolution flight it delayed the monocular initialisation from 2.6 to 5.6 s (BagCommand test, found at the end of 2026-12-22); the mono figures in docs/benchmarks.md marked "with klt_anchor_refine" used 1
 
 #optimization parameters
 max_solver_time: 0.04
